@@ -1,0 +1,74 @@
+// Shared structs and bindings of the skylight kernels.
+// Keep in sync with src/gpu/pack.rs (the #[repr(C)] Pod mirrors; a test checks the layouts
+// against naga's reflection). All positions are relative to the scene origin (room-local).
+
+// A window: (u, v) frame on its plane, vertices in `window_uv`.
+struct Window {
+    origin: vec4<f32>,      // xyz: frame origin; w: transmittance
+    e1: vec4<f32>,          // xyz: first in-plane axis
+    e2: vec4<f32>,          // xyz: second in-plane axis, e1 x e2 = normal
+    normal: vec4<f32>,      // xyz: unit normal into the room
+    first_vertex: u32,
+    vertex_count: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// A convex solid: ranges of planes and edges.
+struct Solid {
+    inner: vec4<f32>,       // xyz: a point inside; w: luminance
+    first_plane: u32,
+    plane_count: u32,
+    first_edge: u32,
+    edge_count: u32,
+    flat: u32,              // 1 for a two-sided polygon
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// An edge with the planes of its two faces (indices relative to the solid's first plane).
+struct Edge {
+    a: vec4<f32>,           // xyz: first endpoint
+    b: vec4<f32>,           // xyz: second endpoint
+    face_left: u32,
+    face_right: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// A sample point: position, receiving normal, and which occluder lists apply.
+struct Sample {
+    p: vec4<f32>,           // xyz: position
+    n: vec4<f32>,           // xyz: unit normal
+    list_base: u32,         // index of this sample's first List (one per window); NO_LIST = all
+    skip: u32,              // 1: no evaluation (background pixel)
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// Occluder and exterior lists of one (receiving face, window) pair, as ranges in `list_items`.
+struct List {
+    occ_first: u32,
+    occ_count: u32,
+    ext_first: u32,
+    ext_count: u32,
+    unlit: u32,             // 1: the face cannot see this window (E = 0 from it)
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// Per-dispatch constants.
+struct Params {
+    sample_count: u32,
+    window_count: u32,
+    interior_count: u32,
+    solid_count: u32,
+    sky_luminance: f32,
+    ground_luminance: f32,
+    scale: f32,             // length scale for tolerances (room diameter)
+    sample_offset: u32,     // first sample of this dispatch (tiling)
+}
+
+const NO_LIST: u32 = 0xffffffffu;

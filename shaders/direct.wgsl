@@ -1,0 +1,399 @@
+// Exact direct sky light at sample points: E = pi * sum L_i C_i over the visible convex
+// pieces of each window. Each function mirrors the Rust function of the same name in
+// src/direct/kernel.rs (the f64 reference); see the module documentation there for the
+// construction. Prepended at load time: common.wgsl.
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> windows: array<Window>;
+@group(0) @binding(2) var<storage, read> window_uv: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> solids: array<Solid>;
+@group(0) @binding(4) var<storage, read> planes: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> edges: array<Edge>;
+@group(0) @binding(6) var<storage, read> samples: array<Sample>;
+@group(0) @binding(7) var<storage, read> lists: array<List>;
+@group(0) @binding(8) var<storage, read> list_items: array<u32>;
+// Per sample: x sky, y ground, z exterior (lux), w status (0 ok, 1 capacity overflow).
+@group(0) @binding(9) var<storage, read_write> results: array<vec4<f32>>;
+
+// Fixed per-invocation capacities; a sample that exceeds one is flagged and recomputed on
+// the CPU (never silently wrong).
+const MAX_V: u32 = 12u;          // vertices per convex piece
+const MAX_PIECES: u32 = 24u;     // convex pieces per window
+const MAX_HP: u32 = 16u;         // silhouette half-planes per solid
+const PI: f32 = 3.14159265358979;
+
+alias Poly = array<vec2<f32>, 12>;
+
+var<private> piece_v: array<Poly, 24>;
+var<private> piece_n: array<u32, 24>;
+var<private> piece_owner: array<i32, 24>;
+var<private> piece_count: u32;
+var<private> hp: array<vec3<f32>, 16>;
+var<private> hp_count: u32;
+var<private> poly_a: Poly;
+var<private> poly_b: Poly;
+var<private> poly_c: Poly;
+var<private> overflow: bool;
+
+fn hp_eval(h: vec3<f32>, q: vec2<f32>) -> f32 {
+    return h.x * q.x + h.y * q.y + h.z;
+}
+
+// HalfPlane::through_p: the trace on the window plane of the half-space normal.(x - P) >= 0.
+fn through_p(normal: vec3<f32>, w: Window, o_minus_p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(normal, w.e1.xyz), dot(normal, w.e2.xyz), dot(normal, o_minus_p));
+}
+
+fn lift(w: Window, q: vec2<f32>, o_minus_p: vec3<f32>) -> vec3<f32> {
+    return o_minus_p + w.e1.xyz * q.x + w.e2.xyz * q.y;
+}
+
+fn area2(poly: ptr<private, Poly>, n: u32) -> f32 {
+    var s = 0.0;
+    for (var i = 0u; i < n; i++) {
+        let a = (*poly)[i];
+        let b = (*poly)[(i + 1u) % n];
+        s += a.x * b.y - a.y * b.x;
+    }
+    return s;
+}
+
+// Sutherland-Hodgman clip of src to h >= 0 (sign 1) or h <= 0 (sign -1) into dst;
+// returns the vertex count (0 when fewer than 3 remain).
+fn clip_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, sign: f32, dst: ptr<private, Poly>) -> u32 {
+    var m = 0u;
+    for (var i = 0u; i < n; i++) {
+        let a = (*src)[i];
+        let b = (*src)[(i + 1u) % n];
+        let sa = sign * hp_eval(h, a);
+        let sb = sign * hp_eval(h, b);
+        if (sa >= 0.0) {
+            if (m == MAX_V) { overflow = true; return 0u; }
+            (*dst)[m] = a;
+            m++;
+        }
+        if ((sa > 0.0 && sb < 0.0) || (sa < 0.0 && sb > 0.0)) {
+            if (m == MAX_V) { overflow = true; return 0u; }
+            (*dst)[m] = a + (b - a) * (sa / (sa - sb));
+            m++;
+        }
+    }
+    if (m < 3u) { return 0u; }
+    return m;
+}
+
+fn copy_poly(src: ptr<private, Poly>, dst: ptr<private, Poly>, n: u32) {
+    for (var i = 0u; i < n; i++) { (*dst)[i] = (*src)[i]; }
+}
+
+fn push_piece(src: ptr<private, Poly>, n: u32, owner: i32) {
+    if (piece_count == MAX_PIECES) { overflow = true; return; }
+    for (var i = 0u; i < n; i++) { piece_v[piece_count][i] = (*src)[i]; }
+    piece_n[piece_count] = n;
+    piece_owner[piece_count] = owner;
+    piece_count++;
+}
+
+fn load_piece(i: u32) -> u32 {
+    let n = piece_n[i];
+    for (var k = 0u; k < n; k++) { poly_a[k] = piece_v[i][k]; }
+    return n;
+}
+
+// Drops pieces marked dead (count 0), keeping the order of the others.
+fn compact_pieces() {
+    var m = 0u;
+    for (var i = 0u; i < piece_count; i++) {
+        let n = piece_n[i];
+        if (n > 0u) {
+            if (m != i) {
+                for (var k = 0u; k < n; k++) { piece_v[m][k] = piece_v[i][k]; }
+                piece_n[m] = n;
+                piece_owner[m] = piece_owner[i];
+            }
+            m++;
+        }
+    }
+    piece_count = m;
+}
+
+// The window clipped to P's tangent half-space, left in poly_a; returns its vertex count.
+fn window_tangent_clip(w: Window, p: vec3<f32>, n: vec3<f32>) -> u32 {
+    let tol = 1e-6 * params.scale;
+    if (dot(w.normal.xyz, p - w.origin.xyz) <= tol) { return 0u; }
+    let count = min(w.vertex_count, MAX_V);
+    if (w.vertex_count > MAX_V) { overflow = true; return 0u; }
+    for (var i = 0u; i < count; i++) { poly_b[i] = window_uv[w.first_vertex + i]; }
+    let tangent = through_p(n, w, w.origin.xyz - p);
+    return clip_halfplane(&poly_b, count, tangent, 1.0, &poly_a);
+}
+
+fn sees_face(s: Solid, f: u32, p: vec3<f32>, tol: f32) -> bool {
+    let pl = planes[s.first_plane + f];
+    return dot(pl.xyz, p) - pl.w > tol;
+}
+
+// The visual cone of solid `si` from P as half-planes (in `hp`); returns their count.
+fn silhouette_halfplanes(si: u32, w: Window, p: vec3<f32>) -> u32 {
+    let s = solids[si];
+    let o_minus_p = w.origin.xyz - p;
+    let tol = 1e-5 * params.scale;
+    var any_seen = false;
+    for (var f = 0u; f < s.plane_count; f++) {
+        if (sees_face(s, f, p, tol)) { any_seen = true; break; }
+    }
+    if (!any_seen) { return 0u; }
+    let to_inner = s.inner.xyz - p;
+    var count = 0u;
+    for (var k = 0u; k < s.edge_count; k++) {
+        let e = edges[s.first_edge + k];
+        if (sees_face(s, e.face_left, p, tol) == sees_face(s, e.face_right, p, tol)) { continue; }
+        let ra = e.a.xyz - p;
+        let ed = e.b.xyz - e.a.xyz;
+        var normal = cross(ra, ed);
+        let len = length(normal);
+        if (len <= 1e-6 * length(ra) * length(ed)) { continue; }
+        if (dot(normal, to_inner) < 0.0) { normal = -normal; }
+        if (count == MAX_HP) { overflow = true; return 0u; }
+        hp[count] = through_p(normal / len, w, o_minus_p);
+        count++;
+    }
+    return count;
+}
+
+// True when poly_a lies entirely on the outer side of one of the half-planes.
+fn misses_cone(n: u32, count: u32) -> bool {
+    for (var k = 0u; k < count; k++) {
+        var all_out = true;
+        for (var i = 0u; i < n; i++) {
+            if (hp_eval(hp[k], poly_a[i]) > 0.0) { all_out = false; break; }
+        }
+        if (all_out) { return true; }
+    }
+    return false;
+}
+
+// Cuts the cone in `hp` (an interior object, luminance 0) out of every piece.
+fn subtract_convex(count: u32, min_area2: f32) {
+    let start = piece_count;
+    for (var i = 0u; i < start; i++) {
+        var n = load_piece(i);
+        if (misses_cone(n, count)) { continue; }
+        let owner = piece_owner[i];
+        piece_n[i] = 0u;
+        for (var k = 0u; k < count; k++) {
+            let m = clip_halfplane(&poly_a, n, hp[k], -1.0, &poly_b);
+            if (m > 0u && area2(&poly_b, m) > min_area2) { push_piece(&poly_b, m, owner); }
+            n = clip_halfplane(&poly_a, n, hp[k], 1.0, &poly_c);
+            if (n == 0u) { break; }
+            copy_poly(&poly_c, &poly_a, n);
+        }
+    }
+    compact_pieces();
+}
+
+// Distance along P + t d to where the ray enters solid `si` (a large number on a miss).
+fn entry_depth(si: u32, p: vec3<f32>, d: vec3<f32>) -> f32 {
+    let s = solids[si];
+    let miss = 3.0e38;
+    if (s.flat == 1u) {
+        let pl = planes[s.first_plane];
+        let denom = dot(pl.xyz, d);
+        if (denom == 0.0) { return miss; }
+        let t = (pl.w - dot(pl.xyz, p)) / denom;
+        if (t > 0.0) { return t; }
+        return miss;
+    }
+    var t_in = 0.0;
+    var t_out = miss;
+    for (var f = 0u; f < s.plane_count; f++) {
+        let pl = planes[s.first_plane + f];
+        let denom = dot(pl.xyz, d);
+        let dist = pl.w - dot(pl.xyz, p);
+        if (denom < 0.0) { t_in = max(t_in, dist / denom); }
+        else if (denom > 0.0) { t_out = min(t_out, dist / denom); }
+    }
+    if (t_in <= t_out) { return t_in; }
+    return miss;
+}
+
+fn poly_centroid(poly: ptr<private, Poly>, n: u32) -> vec2<f32> {
+    var c = vec2<f32>(0.0);
+    for (var i = 0u; i < n; i++) { c += (*poly)[i]; }
+    return c / f32(n);
+}
+
+// Overlays exterior solid j (cone in `hp`): where it covers a piece and is nearer than
+// the piece's current owner, it takes that part over.
+fn overlay_exterior(count: u32, j: u32, w: Window, p: vec3<f32>, min_area2: f32) {
+    let o_minus_p = w.origin.xyz - p;
+    let start = piece_count;
+    for (var i = 0u; i < start; i++) {
+        var n = load_piece(i);
+        if (misses_cone(n, count)) { continue; }
+        // The part inside the cone, in poly_b.
+        copy_poly(&poly_a, &poly_b, n);
+        var ni = n;
+        for (var k = 0u; k < count; k++) {
+            ni = clip_halfplane(&poly_b, ni, hp[k], 1.0, &poly_c);
+            if (ni == 0u) { break; }
+            copy_poly(&poly_c, &poly_b, ni);
+        }
+        if (ni == 0u || area2(&poly_b, ni) <= min_area2) { continue; }
+        let d = lift(w, poly_centroid(&poly_b, ni), o_minus_p);
+        let owner = piece_owner[i];
+        if (owner >= 0 && entry_depth(j, p, d) >= entry_depth(u32(owner), p, d)) { continue; }
+        piece_n[i] = 0u;
+        for (var k = 0u; k < count; k++) {
+            let m = clip_halfplane(&poly_a, n, hp[k], -1.0, &poly_b);
+            if (m > 0u && area2(&poly_b, m) > min_area2) { push_piece(&poly_b, m, owner); }
+            n = clip_halfplane(&poly_a, n, hp[k], 1.0, &poly_c);
+            if (n == 0u) { break; }
+            copy_poly(&poly_c, &poly_a, n);
+        }
+        if (n > 0u && area2(&poly_a, n) > min_area2) { push_piece(&poly_a, n, i32(j)); }
+    }
+    compact_pieces();
+}
+
+// The angle of the vector (x, y), y >= 0, in [0, pi]: atan2 with a few-ULP error.
+// The driver's atan2 may be off by thousands of ULP (Vulkan allows 4096), which would
+// dominate the error of the configuration factor, so it is computed here: octant
+// reduction to |z| <= tan(pi/8), then the odd Taylor series to z^19 (|z|^21/21 < 2e-10).
+fn edge_angle(y: f32, x: f32) -> f32 {
+    let ax = abs(x);
+    let swap = y > ax;
+    let den = max(ax, y);
+    if (den <= 0.0) { return 0.0; }
+    let a = min(ax, y) / den;
+    var z = a;
+    var base = 0.0;
+    if (a > 0.41421356) {
+        z = (a - 1.0) / (a + 1.0);
+        base = 0.78539816;
+    }
+    let z2 = z * z;
+    var poly = 1.0 / 19.0;
+    poly = 1.0 / 17.0 - z2 * poly;
+    poly = 1.0 / 15.0 - z2 * poly;
+    poly = 1.0 / 13.0 - z2 * poly;
+    poly = 1.0 / 11.0 - z2 * poly;
+    poly = 1.0 / 9.0 - z2 * poly;
+    poly = 1.0 / 7.0 - z2 * poly;
+    poly = 1.0 / 5.0 - z2 * poly;
+    poly = 1.0 / 3.0 - z2 * poly;
+    var r = base + (z - z * z2 * poly);
+    if (swap) { r = 1.5707963 - r; }
+    if (x < 0.0) { r = PI - r; }
+    return r;
+}
+
+// Lambert's boundary integral, C = 1/(2 pi) sum beta_l cos delta_l, of a polygon on the
+// window plane seen from P with normal n.
+fn configuration_factor(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: vec3<f32>, n: vec3<f32>) -> f32 {
+    var sum = 0.0;
+    for (var i = 0u; i < m; i++) {
+        let qa = (*poly)[i];
+        let qb = (*poly)[(i + 1u) % m];
+        let ra = lift(w, qa, o_minus_p);
+        // Edge vector from the 2-D difference: no cancellation between two long vectors.
+        let edge = w.e1.xyz * (qb.x - qa.x) + w.e2.xyz * (qb.y - qa.y);
+        let rb = ra + edge;
+        let c = cross(ra, edge);
+        let cl = length(c);
+        if (cl <= 0.0) { continue; }
+        // The angle from |a x b| and a.b: accurate at small angles, unlike acos.
+        let beta = edge_angle(cl, dot(ra, rb));
+        sum += beta * dot(n, c) / cl;
+    }
+    return -sum / (2.0 * PI);
+}
+
+fn horizon_halfplane(w: Window, o_minus_p: vec3<f32>) -> vec3<f32> {
+    return through_p(vec3<f32>(0.0, 0.0, 1.0), w, o_minus_p);
+}
+
+// Sky and ground configuration factors of the piece in poly_a (count n).
+fn horizon_split(n: u32, w: Window, o_minus_p: vec3<f32>, nrm: vec3<f32>, with_ground: bool) -> vec2<f32> {
+    let h = horizon_halfplane(w, o_minus_p);
+    var above = true;
+    for (var i = 0u; i < n; i++) {
+        if (hp_eval(h, poly_a[i]) < 0.0) { above = false; break; }
+    }
+    if (above) { return vec2<f32>(configuration_factor(&poly_a, n, w, o_minus_p, nrm), 0.0); }
+    var c_sky = 0.0;
+    let ms = clip_halfplane(&poly_a, n, h, 1.0, &poly_b);
+    if (ms > 0u) { c_sky = configuration_factor(&poly_b, ms, w, o_minus_p, nrm); }
+    var c_ground = 0.0;
+    if (with_ground) {
+        let mg = clip_halfplane(&poly_a, n, h, -1.0, &poly_c);
+        if (mg > 0u) { c_ground = configuration_factor(&poly_c, mg, w, o_minus_p, nrm); }
+    }
+    return vec2<f32>(c_sky, c_ground);
+}
+
+// The contribution of window wi: (sky, ground, exterior) in lux.
+fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bool) -> vec3<f32> {
+    if (use_list && list.unlit == 1u) { return vec3<f32>(0.0); }
+    let w = windows[wi];
+    let nv = window_tangent_clip(w, p, n);
+    if (nv == 0u) { return vec3<f32>(0.0); }
+    let a2 = area2(&poly_a, nv);
+    if (a2 <= 0.0) { return vec3<f32>(0.0); }
+    let min_area2 = 1e-9 * a2;
+    piece_count = 0u;
+    push_piece(&poly_a, nv, -1);
+    var occ_count = params.interior_count;
+    var ext_count = params.solid_count - params.interior_count;
+    if (use_list) { occ_count = list.occ_count; ext_count = list.ext_count; }
+    for (var k = 0u; k < occ_count; k++) {
+        var si = k;
+        if (use_list) { si = list_items[list.occ_first + k]; }
+        let count = silhouette_halfplanes(si, w, p);
+        if (count == 0u) { continue; }
+        subtract_convex(count, min_area2);
+        if (piece_count == 0u) { return vec3<f32>(0.0); }
+    }
+    for (var k = 0u; k < ext_count; k++) {
+        var sj = params.interior_count + k;
+        if (use_list) { sj = list_items[list.ext_first + k]; }
+        let count = silhouette_halfplanes(sj, w, p);
+        if (count == 0u) { continue; }
+        overlay_exterior(count, sj, w, p, min_area2);
+    }
+    let o_minus_p = w.origin.xyz - p;
+    let with_ground = params.ground_luminance > 0.0;
+    var out = vec3<f32>(0.0);
+    for (var i = 0u; i < piece_count; i++) {
+        let m = load_piece(i);
+        let owner = piece_owner[i];
+        if (owner >= 0) {
+            out.z += solids[u32(owner)].inner.w * configuration_factor(&poly_a, m, w, o_minus_p, n);
+        } else {
+            let c = horizon_split(m, w, o_minus_p, n, with_ground);
+            out.x += params.sky_luminance * c.x;
+            out.y += params.ground_luminance * c.y;
+        }
+    }
+    return PI * w.origin.w * out;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let idx = gid.x + params.sample_offset;
+    if (gid.x >= params.sample_count) { return; }
+    let s = samples[idx];
+    if (s.skip == 1u) { results[idx] = vec4<f32>(0.0); return; }
+    overflow = false;
+    let n = normalize(s.n.xyz);
+    var total = vec3<f32>(0.0);
+    for (var wi = 0u; wi < params.window_count; wi++) {
+        var list = List(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
+        let use_list = s.list_base != NO_LIST;
+        if (use_list) { list = lists[s.list_base + wi]; }
+        total += evaluate_window(wi, s.p.xyz, n, list, use_list);
+    }
+    var status = 0.0;
+    if (overflow) { status = 1.0; }
+    results[idx] = vec4<f32>(total, status);
+}

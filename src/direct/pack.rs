@@ -1,0 +1,187 @@
+//! Flat, packed scene data for the evaluation: windows as vertex ranges in their own
+//! (u, v) coordinates, solids as ranges of planes and edges. The GPU buffers
+//! (`gpu::pack`) are the same layout in f32, relative to a scene origin.
+
+use crate::scene::Scene;
+use glam::{DVec2, DVec3};
+
+/// A window, packed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PackedWindow {
+    /// Origin of the window's (u, v) frame (its centroid).
+    pub origin: DVec3,
+    /// First in-plane axis (unit).
+    pub e1: DVec3,
+    /// Second in-plane axis (unit), with e1 × e2 = normal.
+    pub e2: DVec3,
+    /// Unit normal pointing into the room.
+    pub normal: DVec3,
+    /// First vertex in [`DirectScene::window_uv`].
+    pub first_vertex: u32,
+    /// Number of vertices (anticlockwise in (u, v), i.e. seen from inside).
+    pub vertex_count: u32,
+    /// Transmittance.
+    pub transmittance: f64,
+}
+
+impl PackedWindow {
+    /// Signed distance of `p` from the window plane, positive on the room side.
+    pub fn height(&self, p: DVec3) -> f64 {
+        self.normal.dot(p - self.origin)
+    }
+    /// The 3-D point of window-plane coordinates `uv`, relative to `p`.
+    pub fn lift(&self, uv: DVec2, o_minus_p: DVec3) -> DVec3 {
+        o_minus_p + self.e1 * uv.x + self.e2 * uv.y
+    }
+}
+
+/// An edge of a solid with the two faces beside it (plane indices relative to the solid).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PackedEdge {
+    /// First endpoint.
+    pub a: DVec3,
+    /// Second endpoint.
+    pub b: DVec3,
+    /// Plane index (relative to the solid's first plane) of one adjacent face.
+    pub face_left: u32,
+    /// Plane index of the other adjacent face.
+    pub face_right: u32,
+}
+
+/// A convex solid (interior or exterior object), packed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PackedSolid {
+    /// First plane in [`DirectScene::planes`].
+    pub first_plane: u32,
+    /// Number of planes (faces).
+    pub plane_count: u32,
+    /// First edge in [`DirectScene::edges`].
+    pub first_edge: u32,
+    /// Number of edges.
+    pub edge_count: u32,
+    /// A point strictly inside (centroid for a flat polygon).
+    pub inner_point: DVec3,
+    /// Luminance seen from the room (0 for interior objects in the direct computation).
+    pub luminance: f64,
+    /// A two-sided polygon (two opposite planes).
+    pub flat: bool,
+}
+
+/// A face plane `normal · x = offset`, outward normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PackedPlane {
+    /// Outward unit normal.
+    pub normal: DVec3,
+    /// Offset.
+    pub offset: f64,
+}
+
+/// The packed scene for the direct computation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DirectScene {
+    /// Windows.
+    pub windows: Vec<PackedWindow>,
+    /// Window vertices in each window's (u, v) frame.
+    pub window_uv: Vec<DVec2>,
+    /// Solids: interior objects first (index = object index), then exterior objects.
+    pub solids: Vec<PackedSolid>,
+    /// Face planes of all solids.
+    pub planes: Vec<PackedPlane>,
+    /// Edges of all solids.
+    pub edges: Vec<PackedEdge>,
+    /// Number of interior objects (solids `0..interior_count`).
+    pub interior_count: u32,
+    /// Sky luminance L0 (uniform) or Lz (CIE overcast).
+    pub sky_luminance: f64,
+    /// Ground luminance (0 without ground).
+    pub ground_luminance: f64,
+    /// Length scale (room diameter) for tolerances.
+    pub scale: f64,
+}
+
+impl DirectScene {
+    /// Packs a validated scene.
+    pub fn new(scene: &Scene) -> Self {
+        let mut windows = Vec::new();
+        let mut window_uv = Vec::new();
+        for w in &scene.windows {
+            let origin = crate::geometry::centroid(&w.polygon);
+            let normal = w.plane.normal;
+            let e1 = (w.polygon[1] - w.polygon[0]).normalize();
+            let e2 = normal.cross(e1).normalize();
+            let first = window_uv.len() as u32;
+            for v in &w.polygon {
+                let d = *v - origin;
+                window_uv.push(DVec2::new(d.dot(e1), d.dot(e2)));
+            }
+            windows.push(PackedWindow {
+                origin,
+                e1,
+                e2,
+                normal,
+                first_vertex: first,
+                vertex_count: w.polygon.len() as u32,
+                transmittance: w.transmittance,
+            });
+        }
+        let mut out = DirectScene {
+            windows,
+            window_uv,
+            solids: Vec::new(),
+            planes: Vec::new(),
+            edges: Vec::new(),
+            interior_count: scene.objects.len() as u32,
+            sky_luminance: scene.sky.luminance,
+            ground_luminance: scene.ground_luminance(),
+            scale: scene.scale().max(1e-9),
+        };
+        for o in &scene.objects {
+            out.push_solid(&o.solid, 0.0);
+        }
+        for e in &scene.exteriors {
+            out.push_solid(&e.solid, e.luminance);
+        }
+        out
+    }
+
+    fn push_solid(&mut self, s: &crate::geometry::ConvexSolid, luminance: f64) {
+        let first_plane = self.planes.len() as u32;
+        let first_edge = self.edges.len() as u32;
+        for f in &s.faces {
+            self.planes.push(PackedPlane { normal: f.plane.normal, offset: f.plane.offset });
+        }
+        for e in &s.edges {
+            self.edges.push(PackedEdge {
+                a: s.vertices[e.a as usize],
+                b: s.vertices[e.b as usize],
+                face_left: e.face_left,
+                face_right: e.face_right,
+            });
+        }
+        self.solids.push(PackedSolid {
+            first_plane,
+            plane_count: s.faces.len() as u32,
+            first_edge,
+            edge_count: s.edges.len() as u32,
+            inner_point: s.inner_point,
+            luminance,
+            flat: s.flat,
+        });
+    }
+
+    /// Indices of all interior solids (the conservative occluder list).
+    pub fn all_interior(&self) -> Vec<u32> {
+        (0..self.interior_count).collect()
+    }
+
+    /// Indices of all exterior solids.
+    pub fn all_exterior(&self) -> Vec<u32> {
+        (self.interior_count..self.solids.len() as u32).collect()
+    }
+
+    /// Vertices of window `w` in its (u, v) frame.
+    pub fn window_polygon(&self, w: usize) -> &[DVec2] {
+        let win = &self.windows[w];
+        &self.window_uv[win.first_vertex as usize..(win.first_vertex + win.vertex_count) as usize]
+    }
+}

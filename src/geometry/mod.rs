@@ -1,0 +1,138 @@
+//! Convex geometry in f64: planes, convex solids (polyhedra and two-sided polygons)
+//! and the small polygon utilities that the scene validation and the evaluation share.
+
+pub mod solid;
+
+pub use solid::{ConvexSolid, SolidError, SolidFace, SolidEdge};
+
+use glam::DVec3;
+
+/// A plane `normal · x = offset`, with a unit normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plane {
+    /// Unit normal.
+    pub normal: DVec3,
+    /// Signed offset along the normal.
+    pub offset: f64,
+}
+
+impl Plane {
+    /// Signed distance of `p` from the plane (positive on the side the normal points to).
+    pub fn distance(&self, p: DVec3) -> f64 {
+        self.normal.dot(p) - self.offset
+    }
+}
+
+/// Newell's normal of a polygon (not normalised): robust for any planar polygon,
+/// its length is twice the polygon's area.
+pub fn newell_normal(vertices: &[DVec3]) -> DVec3 {
+    let c = centroid(vertices);
+    let mut n = DVec3::ZERO;
+    for i in 0..vertices.len() {
+        let a = vertices[i] - c;
+        let b = vertices[(i + 1) % vertices.len()] - c;
+        n += a.cross(b);
+    }
+    n
+}
+
+/// Mean of the vertices.
+pub fn centroid(vertices: &[DVec3]) -> DVec3 {
+    let mut c = DVec3::ZERO;
+    for v in vertices {
+        c += *v;
+    }
+    c / vertices.len().max(1) as f64
+}
+
+/// Area of a planar polygon.
+pub fn polygon_area(vertices: &[DVec3]) -> f64 {
+    0.5 * newell_normal(vertices).length()
+}
+
+/// Largest distance between any two vertices (a length scale for tolerances).
+pub fn diameter(vertices: &[DVec3]) -> f64 {
+    let mut d: f64 = 0.0;
+    for a in vertices {
+        for b in vertices {
+            d = d.max((*a - *b).length());
+        }
+    }
+    d
+}
+
+/// Why a polygon was rejected.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PolygonProblem {
+    /// Fewer than three vertices.
+    TooFewVertices(usize),
+    /// Two consecutive vertices coincide.
+    RepeatedVertex(usize),
+    /// All vertices on one line (zero area).
+    Degenerate,
+    /// A vertex lies off the polygon's plane by this distance.
+    NotPlanar(usize, f64),
+    /// The polygon turns the other way (or goes straight) at this vertex.
+    NotConvex(usize),
+}
+
+impl std::fmt::Display for PolygonProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PolygonProblem::TooFewVertices(n) => {
+                write!(f, "a polygon needs at least 3 vertices, found {n}")
+            }
+            PolygonProblem::RepeatedVertex(i) => {
+                write!(f, "vertex {i} repeats the vertex before it")
+            }
+            PolygonProblem::Degenerate => write!(f, "the vertices are collinear (zero area)"),
+            PolygonProblem::NotPlanar(i, d) => {
+                write!(f, "not planar: vertex {i} is {d:.3e} m off the polygon's plane")
+            }
+            PolygonProblem::NotConvex(i) => write!(
+                f,
+                "not convex: the boundary turns the wrong way or goes straight at vertex {i}"
+            ),
+        }
+    }
+}
+
+/// Checks that a polygon is planar, strictly convex and non-degenerate; returns its
+/// plane (normal following the vertex order by the right-hand rule).
+pub fn check_convex_polygon(vertices: &[DVec3]) -> Result<Plane, PolygonProblem> {
+    let n = vertices.len();
+    if n < 3 {
+        return Err(PolygonProblem::TooFewVertices(n));
+    }
+    let scale = diameter(vertices);
+    let tol = 1e-9 * scale.max(1.0);
+    for i in 0..n {
+        if (vertices[(i + 1) % n] - vertices[i]).length() <= tol {
+            return Err(PolygonProblem::RepeatedVertex((i + 1) % n));
+        }
+    }
+    let nn = newell_normal(vertices);
+    if nn.length() <= 1e-12 * scale * scale {
+        return Err(PolygonProblem::Degenerate);
+    }
+    let normal = nn.normalize();
+    let c = centroid(vertices);
+    let plane = Plane { normal, offset: normal.dot(c) };
+    for (i, v) in vertices.iter().enumerate() {
+        let d = plane.distance(*v).abs();
+        if d > 1e-6 * scale.max(1.0) {
+            return Err(PolygonProblem::NotPlanar(i, d));
+        }
+    }
+    for i in 0..n {
+        let a = vertices[(i + n - 1) % n];
+        let b = vertices[i];
+        let c = vertices[(i + 1) % n];
+        let turn = (b - a).cross(c - b).dot(normal);
+        // Strict convexity: each corner must turn by a measurable angle.
+        if turn <= 1e-9 * (b - a).length() * (c - b).length() {
+            return Err(PolygonProblem::NotConvex(i));
+        }
+    }
+    Ok(plane)
+}

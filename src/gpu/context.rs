@@ -1,0 +1,58 @@
+//! The wgpu instance, adapter and device.
+
+use crate::{Error, Result};
+
+/// A GPU device ready for compute work.
+pub struct GpuContext {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// What the adapter says about itself (name, backend, driver).
+    pub info: wgpu::AdapterInfo,
+    /// The device's limits.
+    pub limits: wgpu::Limits,
+}
+
+impl GpuContext {
+    /// Finds an adapter (a real GPU, or Mesa's lavapipe on the CPU) and opens a device.
+    pub fn new() -> Result<Self> {
+        pollster::block_on(Self::new_async())
+    }
+
+    async fn new_async() -> Result<Self> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| {
+                Error::Gpu(format!(
+                    "no GPU adapter found ({e}); install Mesa's lavapipe (apt-get install mesa-vulkan-drivers) or use --backend cpu"
+                ))
+            })?;
+        let info = adapter.get_info();
+        // Ask for everything the adapter offers: the kernels bind ten storage buffers and
+        // large scenes want large bindings.
+        let limits = adapter.limits();
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("skylight"),
+                required_features: wgpu::Features::empty(),
+                required_limits: limits.clone(),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| Error::Gpu(format!("could not open a device on {}: {e}", info.name)))?;
+        Ok(GpuContext { device, queue, info, limits })
+    }
+
+    /// "name (backend, driver)" for messages.
+    pub fn describe(&self) -> String {
+        format!("{} ({:?}, {} {})", self.info.name, self.info.backend, self.info.driver, self.info.driver_info)
+    }
+}

@@ -1,0 +1,87 @@
+//! Direct illuminance at arbitrary samples on the GPU, with the CPU f64 reference taking
+//! over the samples that overflow the kernel's fixed capacities.
+
+use super::{DirectKernel, GpuContext, GpuScene};
+use super::pack::{scene_origin, GpuList, GpuSample};
+use crate::direct::{evaluate_sample, Breakdown, DirectScene};
+use crate::scene::Scene;
+use crate::Result;
+use glam::DVec3;
+use std::time::Duration;
+
+/// Occluder lists for GPU samples: per (face, window) entries and the flat item array.
+#[derive(Clone, Debug, Default)]
+pub struct ListSet {
+    /// One entry per (list group, window).
+    pub lists: Vec<GpuList>,
+    /// Solid indices referenced by the lists.
+    pub items: Vec<u32>,
+}
+
+/// What a GPU evaluation did besides producing numbers.
+#[derive(Clone, Debug, Default)]
+pub struct GpuStats {
+    /// Samples that overflowed a kernel capacity and were recomputed on the CPU.
+    pub overflowed: usize,
+    /// Kernel time including upload and readback.
+    pub kernel_time: Duration,
+}
+
+/// A scene uploaded for GPU evaluation.
+pub struct GpuEvaluator<'a> {
+    ctx: &'a GpuContext,
+    kernel: DirectKernel,
+    /// The f64 packed scene (for the CPU fallback).
+    pub direct: DirectScene,
+    /// The f32 packed scene.
+    pub packed: GpuScene,
+}
+
+impl<'a> GpuEvaluator<'a> {
+    /// Packs the scene and compiles the kernel.
+    pub fn new(ctx: &'a GpuContext, scene: &Scene) -> Self {
+        let direct = DirectScene::new(scene);
+        let packed = GpuScene::new(&direct, scene_origin(scene));
+        GpuEvaluator { ctx, kernel: DirectKernel::new(ctx), direct, packed }
+    }
+
+    /// Direct illuminance at points (world coordinates) with every object considered.
+    pub fn evaluate_points(&self, points: &[(DVec3, DVec3)]) -> Result<(Vec<Breakdown>, GpuStats)> {
+        let samples: Vec<GpuSample> =
+            points.iter().map(|(p, n)| self.packed.sample(*p, *n, super::pack::NO_LIST)).collect();
+        let cpu_fallback = |i: usize| {
+            let (p, n) = points[i];
+            evaluate_sample(&self.direct, p, n, &self.direct.all_interior(), &self.direct.all_exterior())
+        };
+        self.evaluate_samples(&samples, &ListSet::default(), cpu_fallback)
+    }
+
+    /// Evaluates prepared samples; `fallback(i)` computes sample i on the CPU when the
+    /// kernel flags it.
+    pub fn evaluate_samples(
+        &self,
+        samples: &[GpuSample],
+        lists: &ListSet,
+        fallback: impl Fn(usize) -> Breakdown + Sync,
+    ) -> Result<(Vec<Breakdown>, GpuStats)> {
+        let run = self.kernel.run(self.ctx, &self.packed, samples, &lists.lists, &lists.items)?;
+        let mut overflowed = Vec::new();
+        let mut out: Vec<Breakdown> = run
+            .results
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                if r[3] != 0.0 {
+                    overflowed.push(i);
+                }
+                Breakdown { sky: r[0] as f64, ground: r[1] as f64, exterior: r[2] as f64 }
+            })
+            .collect();
+        use rayon::prelude::*;
+        let redone: Vec<(usize, Breakdown)> = overflowed.par_iter().map(|&i| (i, fallback(i))).collect();
+        for (i, b) in redone {
+            out[i] = b;
+        }
+        Ok((out, GpuStats { overflowed: overflowed.len(), kernel_time: run.kernel_time }))
+    }
+}

@@ -1,0 +1,12 @@
+//! The GPU pipeline: wgpu context, packed Pod buffers, the WGSL kernels and their dispatch.
+
+pub mod context;
+pub mod direct;
+pub mod evaluate;
+pub mod pack;
+pub mod shaders;
+
+pub use context::GpuContext;
+pub use direct::{DirectKernel, GpuRun};
+pub use evaluate::{GpuEvaluator, GpuStats, ListSet};
+pub use pack::GpuScene;

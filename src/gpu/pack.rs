@@ -1,0 +1,266 @@
+//! GPU buffers: `#[repr(C)]` Pod mirrors of the WGSL structs in `shaders/common.wgsl`
+//! (keep in sync; `tests` below check sizes and offsets against naga's reflection), and
+//! the conversion of the f64 [`DirectScene`] into them, relative to a scene origin near
+//! the room so that f32 keeps its precision far from (0, 0, 0).
+
+use crate::direct::DirectScene;
+use bytemuck::{Pod, Zeroable};
+use glam::DVec3;
+
+/// Keep in sync with `struct Window` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuWindow {
+    /// xyz origin (room-local), w transmittance.
+    pub origin: [f32; 4],
+    /// First in-plane axis.
+    pub e1: [f32; 4],
+    /// Second in-plane axis.
+    pub e2: [f32; 4],
+    /// Normal into the room.
+    pub normal: [f32; 4],
+    /// First vertex in the uv buffer.
+    pub first_vertex: u32,
+    /// Vertex count.
+    pub vertex_count: u32,
+    /// Padding.
+    pub _pad: [u32; 2],
+}
+
+/// Keep in sync with `struct Solid` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuSolid {
+    /// xyz inner point (room-local), w luminance.
+    pub inner: [f32; 4],
+    /// First plane.
+    pub first_plane: u32,
+    /// Plane count.
+    pub plane_count: u32,
+    /// First edge.
+    pub first_edge: u32,
+    /// Edge count.
+    pub edge_count: u32,
+    /// 1 for a two-sided polygon.
+    pub flat: u32,
+    /// Padding.
+    pub _pad: [u32; 3],
+}
+
+/// Keep in sync with `struct Edge` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuEdge {
+    /// First endpoint (room-local).
+    pub a: [f32; 4],
+    /// Second endpoint.
+    pub b: [f32; 4],
+    /// Plane index of one adjacent face (relative to the solid).
+    pub face_left: u32,
+    /// Plane index of the other.
+    pub face_right: u32,
+    /// Padding.
+    pub _pad: [u32; 2],
+}
+
+/// Keep in sync with `struct Sample` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuSample {
+    /// Position (room-local).
+    pub p: [f32; 4],
+    /// Unit normal.
+    pub n: [f32; 4],
+    /// First List of this sample (one per window), or [`NO_LIST`] for all objects.
+    pub list_base: u32,
+    /// 1: skip (background pixel).
+    pub skip: u32,
+    /// Padding.
+    pub _pad: [u32; 2],
+}
+
+/// Keep in sync with `struct List` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuList {
+    /// First occluder in the items buffer.
+    pub occ_first: u32,
+    /// Occluder count.
+    pub occ_count: u32,
+    /// First exterior in the items buffer.
+    pub ext_first: u32,
+    /// Exterior count.
+    pub ext_count: u32,
+    /// 1 when the face cannot see the window.
+    pub unlit: u32,
+    /// Padding.
+    pub _pad: [u32; 3],
+}
+
+/// Keep in sync with `struct Params` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuParams {
+    /// Samples in this dispatch.
+    pub sample_count: u32,
+    /// Windows.
+    pub window_count: u32,
+    /// Interior solids (the first ones).
+    pub interior_count: u32,
+    /// All solids.
+    pub solid_count: u32,
+    /// Sky luminance.
+    pub sky_luminance: f32,
+    /// Ground luminance.
+    pub ground_luminance: f32,
+    /// Length scale for tolerances.
+    pub scale: f32,
+    /// First sample of this dispatch.
+    pub sample_offset: u32,
+}
+
+/// `list_base` meaning "no list: all objects".
+pub const NO_LIST: u32 = u32::MAX;
+
+/// The scene's static buffers in f32, relative to `origin`.
+#[derive(Clone, Debug)]
+pub struct GpuScene {
+    /// Subtracted from every position before conversion to f32.
+    pub origin: DVec3,
+    /// Windows.
+    pub windows: Vec<GpuWindow>,
+    /// Window vertices in (u, v).
+    pub window_uv: Vec<[f32; 2]>,
+    /// Solids.
+    pub solids: Vec<GpuSolid>,
+    /// Planes (xyz normal, w offset relative to origin).
+    pub planes: Vec<[f32; 4]>,
+    /// Edges.
+    pub edges: Vec<GpuEdge>,
+    /// Constants (sample_count and sample_offset are set per dispatch).
+    pub params: GpuParams,
+}
+
+fn v4(v: DVec3, w: f32) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, w]
+}
+
+impl GpuScene {
+    /// Converts the packed f64 scene; the origin is the centre of the room's bounds
+    /// (rounded to whole metres so that printed room-local values stay readable).
+    pub fn new(ds: &DirectScene, origin: DVec3) -> Self {
+        let windows = ds
+            .windows
+            .iter()
+            .map(|w| GpuWindow {
+                origin: v4(w.origin - origin, w.transmittance as f32),
+                e1: v4(w.e1, 0.0),
+                e2: v4(w.e2, 0.0),
+                normal: v4(w.normal, 0.0),
+                first_vertex: w.first_vertex,
+                vertex_count: w.vertex_count,
+                _pad: [0; 2],
+            })
+            .collect();
+        let window_uv = ds.window_uv.iter().map(|q| [q.x as f32, q.y as f32]).collect();
+        let solids = ds
+            .solids
+            .iter()
+            .map(|s| GpuSolid {
+                inner: v4(s.inner_point - origin, s.luminance as f32),
+                first_plane: s.first_plane,
+                plane_count: s.plane_count,
+                first_edge: s.first_edge,
+                edge_count: s.edge_count,
+                flat: s.flat as u32,
+                _pad: [0; 3],
+            })
+            .collect();
+        // Plane offsets relative to the origin: n·(x − o) = offset − n·o, computed in f64.
+        let planes = ds
+            .planes
+            .iter()
+            .map(|p| v4(p.normal, (p.offset - p.normal.dot(origin)) as f32))
+            .collect();
+        let edges = ds
+            .edges
+            .iter()
+            .map(|e| GpuEdge {
+                a: v4(e.a - origin, 0.0),
+                b: v4(e.b - origin, 0.0),
+                face_left: e.face_left,
+                face_right: e.face_right,
+                _pad: [0; 2],
+            })
+            .collect();
+        let params = GpuParams {
+            sample_count: 0,
+            window_count: ds.windows.len() as u32,
+            interior_count: ds.interior_count,
+            solid_count: ds.solids.len() as u32,
+            sky_luminance: ds.sky_luminance as f32,
+            ground_luminance: ds.ground_luminance as f32,
+            scale: ds.scale as f32,
+            sample_offset: 0,
+        };
+        GpuScene { origin, windows, window_uv, solids, planes, edges, params }
+    }
+
+    /// A sample at world position `p` with normal `n`.
+    pub fn sample(&self, p: DVec3, n: DVec3, list_base: u32) -> GpuSample {
+        GpuSample { p: v4(p - self.origin, 0.0), n: v4(n.normalize(), 0.0), list_base, skip: 0, _pad: [0; 2] }
+    }
+}
+
+/// The origin used for a scene: the centre of the room's bounds, rounded to metres.
+pub fn scene_origin(scene: &crate::scene::Scene) -> DVec3 {
+    let (lo, hi) = scene.room.solid.bounds();
+    ((lo + hi) * 0.5).round()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::mem::{offset_of, size_of};
+
+    /// Size and member offsets of a struct in the naga module.
+    fn naga_layout(name: &str) -> (u32, Vec<(String, u32)>) {
+        let src = crate::gpu::shaders::direct_source();
+        let (module, _) = crate::gpu::shaders::validate(&src).unwrap();
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        for (handle, ty) in module.types.iter() {
+            if ty.name.as_deref() == Some(name) {
+                if let naga::TypeInner::Struct { members, span } = &ty.inner {
+                    let _ = layouter[handle];
+                    return (
+                        *span,
+                        members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect(),
+                    );
+                }
+            }
+        }
+        panic!("struct {name} not in the shader");
+    }
+
+    macro_rules! check_layout {
+        ($rust:ty, $wgsl:expr, [$(($field:ident, $wname:expr)),*]) => {{
+            let (size, members) = naga_layout($wgsl);
+            assert_eq!(size as usize, size_of::<$rust>(), "size of {}", $wgsl);
+            $(
+                let off = members.iter().find(|m| m.0 == $wname).unwrap_or_else(|| panic!("{} has no {}", $wgsl, $wname)).1;
+                assert_eq!(off as usize, offset_of!($rust, $field), "{}.{}", $wgsl, $wname);
+            )*
+        }};
+    }
+
+    #[test]
+    fn layouts_match_naga_reflection() {
+        check_layout!(GpuWindow, "Window", [(origin, "origin"), (e1, "e1"), (e2, "e2"), (normal, "normal"), (first_vertex, "first_vertex"), (vertex_count, "vertex_count")]);
+        check_layout!(GpuSolid, "Solid", [(inner, "inner"), (first_plane, "first_plane"), (plane_count, "plane_count"), (first_edge, "first_edge"), (edge_count, "edge_count"), (flat, "flat")]);
+        check_layout!(GpuEdge, "Edge", [(a, "a"), (b, "b"), (face_left, "face_left"), (face_right, "face_right")]);
+        check_layout!(GpuSample, "Sample", [(p, "p"), (n, "n"), (list_base, "list_base"), (skip, "skip")]);
+        check_layout!(GpuList, "List", [(occ_first, "occ_first"), (occ_count, "occ_count"), (ext_first, "ext_first"), (ext_count, "ext_count"), (unlit, "unlit")]);
+        check_layout!(GpuParams, "Params", [(sample_count, "sample_count"), (window_count, "window_count"), (interior_count, "interior_count"), (solid_count, "solid_count"), (sky_luminance, "sky_luminance"), (ground_luminance, "ground_luminance"), (scale, "scale"), (sample_offset, "sample_offset")]);
+    }
+}

@@ -1,0 +1,16 @@
+//! skylight: exact sky-light illuminance inside rooms (Nishita & Nakamae 1986).
+//!
+//! Data flows one way: scene file → [`scene::Scene`] → packed geometry →
+//! evaluation of E at sample points ([`direct`] on the CPU in f64, [`gpu`] in WGSL) →
+//! outputs. See `README.md` and `docs/` for the method and its numerics.
+
+pub mod backend;
+pub mod direct;
+pub mod error;
+pub mod geometry;
+pub mod gpu;
+pub mod output;
+pub mod points;
+pub mod scene;
+
+pub use error::{Error, Result};

@@ -1,0 +1,8 @@
+//! Outputs: files written atomically, and the human-readable scene summary of
+//! `skylight check`.
+
+pub mod atomic;
+pub mod summary;
+
+pub use atomic::{check_output_path, write_atomic};
+pub use summary::scene_summary;

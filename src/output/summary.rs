@@ -1,0 +1,360 @@
+//! The readable summary printed by `skylight check`: what the scene contains and what the
+//! computation will need and skip.
+
+use crate::geometry::{polygon_area, ConvexSolid};
+use crate::scene::{Bounces, FaceKind, Scene, SkyModel};
+use glam::DVec3;
+use std::fmt::Write;
+
+/// A number for people: at most 3 decimals, trailing zeros dropped.
+fn num(x: f64) -> String {
+    let s = format!("{x:.3}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+fn vec3(v: DVec3) -> String {
+    format!("({}, {}, {})", num(v.x), num(v.y), num(v.z))
+}
+
+/// `-y`, `+z`, … for an axis direction, else the vector.
+fn direction(n: DVec3) -> String {
+    for (axis, name) in [(DVec3::X, "x"), (DVec3::Y, "y"), (DVec3::Z, "z")] {
+        let d = n.dot(axis);
+        if (d.abs() - 1.0).abs() < 1e-9 {
+            return format!("{}{}", if d > 0.0 { "+" } else { "-" }, name);
+        }
+    }
+    vec3(n)
+}
+
+fn kind_name(k: FaceKind) -> &'static str {
+    match k {
+        FaceKind::Floor => "floor",
+        FaceKind::Ceiling => "ceiling",
+        FaceKind::Wall => "wall",
+    }
+}
+
+fn solid_shape(s: &ConvexSolid) -> String {
+    let (lo, hi) = s.bounds();
+    let e = hi - lo;
+    if s.flat {
+        format!(
+            "polygon, {} vertices, {} m², within {}–{}",
+            s.vertices.len(),
+            num(polygon_area(&s.vertices)),
+            vec3(lo),
+            vec3(hi)
+        )
+    } else {
+        format!(
+            "{} faces, {} × {} × {} m, {}–{}",
+            s.faces.len(),
+            num(e.x),
+            num(e.y),
+            num(e.z),
+            vec3(lo),
+            vec3(hi)
+        )
+    }
+}
+
+/// Cells of at most `size` × `size` needed to cover a planar convex polygon: its extents
+/// along its longest edge and across it, each divided by `size` and rounded up (exact for
+/// rectangles, an overestimate otherwise).
+fn cells(poly: &[DVec3], size: f64) -> usize {
+    let m = poly.len();
+    let (mut best, mut e1) = (0.0, DVec3::X);
+    for i in 0..m {
+        let d = poly[(i + 1) % m] - poly[i];
+        if d.length() > best {
+            best = d.length();
+            e1 = d / best;
+        }
+    }
+    let n = crate::geometry::newell_normal(poly).normalize_or_zero();
+    let e2 = n.cross(e1);
+    let extent = |axis: DVec3| {
+        let (lo, hi) = poly
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v.dot(axis)), hi.max(v.dot(axis)))
+            });
+        hi - lo
+    };
+    let count = |len: f64| ((len / size - 1e-9).ceil() as usize).max(1);
+    count(extent(e1)) * count(extent(e2))
+}
+
+/// Estimated number of interreflection patches: every room face and every face of every
+/// interior object (both sides of a flat polygon) cut into cells of at most `size`.
+pub fn estimate_patches(scene: &Scene, size: f64) -> usize {
+    let faces = |s: &ConvexSolid| {
+        (0..s.faces.len())
+            .map(|f| cells(&s.face_points(f), size))
+            .sum::<usize>()
+    };
+    faces(&scene.room.solid) + scene.objects.iter().map(|o| faces(&o.solid)).sum::<usize>()
+}
+
+/// The summary text (several lines, ending with a newline).
+pub fn scene_summary(scene: &Scene) -> String {
+    let mut s = String::new();
+    let w = &mut s;
+    let _ = writeln!(
+        w,
+        "scene: {} ({})",
+        scene.name.as_deref().unwrap_or("(unnamed)"),
+        scene.source.display()
+    );
+
+    // Room.
+    let room = &scene.room;
+    let (lo, hi) = room.solid.bounds();
+    let e = hi - lo;
+    let _ = writeln!(
+        w,
+        "room: {} × {} × {} m, {}–{}, {} faces",
+        num(e.x),
+        num(e.y),
+        num(e.z),
+        vec3(lo),
+        vec3(hi),
+        room.solid.faces.len()
+    );
+    for (f, face) in room.solid.faces.iter().enumerate() {
+        let _ = writeln!(
+            w,
+            "  face {f}: {}, outward normal {}, {} m², reflectance {}",
+            kind_name(room.face_kind[f]),
+            direction(face.plane.normal),
+            num(polygon_area(&room.solid.face_points(f))),
+            num(room.face_reflectance[f])
+        );
+    }
+
+    // Windows.
+    let total_area: f64 = scene
+        .windows
+        .iter()
+        .map(|win| polygon_area(&win.polygon))
+        .sum();
+    let _ = writeln!(
+        w,
+        "windows: {}, total area {} m²",
+        scene.windows.len(),
+        num(total_area)
+    );
+    for (i, win) in scene.windows.iter().enumerate() {
+        let f = win.room_face;
+        let (zl, zh) = win
+            .polygon
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v.z), b.max(v.z))
+            });
+        let z = if num(zl) == num(zh) {
+            format!("z {} m", num(zl))
+        } else {
+            format!("z {}–{} m", num(zl), num(zh))
+        };
+        let _ = writeln!(
+            w,
+            "  window[{i}]: {} vertices, {} m², in room face {f} ({}, outward normal {}), {z}, transmittance {}",
+            win.polygon.len(),
+            num(polygon_area(&win.polygon)),
+            kind_name(room.face_kind[f]),
+            direction(room.solid.faces[f].plane.normal),
+            num(win.transmittance)
+        );
+    }
+
+    // Objects and exteriors.
+    let _ = writeln!(w, "objects: {}", scene.objects.len());
+    for o in &scene.objects {
+        let _ = writeln!(
+            w,
+            "  \"{}\": {}, reflectance {}",
+            o.name,
+            solid_shape(&o.solid),
+            num(o.reflectance)
+        );
+    }
+    let _ = writeln!(w, "exteriors: {}", scene.exteriors.len());
+    for x in &scene.exteriors {
+        let _ = writeln!(
+            w,
+            "  \"{}\": {}, luminance {} cd/m²",
+            x.name,
+            solid_shape(&x.solid),
+            num(x.luminance)
+        );
+    }
+
+    // Sky, ground, E_h.
+    match scene.sky.model {
+        SkyModel::Uniform => {
+            let _ = writeln!(
+                w,
+                "sky: uniform, luminance L0 = {} cd/m²",
+                num(scene.sky.luminance)
+            );
+        }
+        SkyModel::CieOvercast => {
+            let _ = writeln!(
+                w,
+                "sky: CIE standard overcast, zenith luminance Lz = {} cd/m² (horizon {} cd/m²)",
+                num(scene.sky.luminance),
+                num(scene.sky.luminance / 3.0)
+            );
+        }
+    }
+    match scene.ground_reflectance {
+        Some(r) => {
+            let _ = writeln!(
+                w,
+                "ground: reflectance {}, luminance {} cd/m²",
+                num(r),
+                num(scene.ground_luminance())
+            );
+        }
+        None => {
+            let _ = writeln!(
+                w,
+                "ground: none: below-horizon parts of windows show luminance 0"
+            );
+        }
+    }
+    let _ = writeln!(
+        w,
+        "E_h (unobstructed horizontal sky illuminance, the daylight-factor denominator): {} lux",
+        num(scene.sky.horizontal_illuminance())
+    );
+
+    // Interreflection.
+    let ir = scene.interreflection;
+    let bounces = match ir.bounces {
+        Bounces::Fixed(0) => None,
+        Bounces::Fixed(n) => Some(format!("{n} bounces")),
+        Bounces::Converge => Some("bounces until converged".to_string()),
+    };
+    let any_reflectance = room.face_reflectance.iter().any(|&r| r > 0.0)
+        || scene.objects.iter().any(|o| o.reflectance > 0.0);
+    match &bounces {
+        Some(b) => {
+            let _ = writeln!(
+                w,
+                "interreflection: {b}, patch size {} m (about {} patches)",
+                num(ir.patch_size),
+                estimate_patches(scene, ir.patch_size)
+            );
+        }
+        None => {
+            let _ = writeln!(w, "interreflection: none (direct light only)");
+        }
+    }
+
+    // Camera.
+    match &scene.camera {
+        Some(c) => {
+            let _ = writeln!(
+                w,
+                "camera: eye {}, looking at {}, vertical field of view {}°, {} × {} pixels",
+                vec3(c.eye),
+                vec3(c.look_at),
+                num(c.fov_deg),
+                c.width,
+                c.height
+            );
+        }
+        None => {
+            let _ = writeln!(w, "camera: none (render and preview need one)");
+        }
+    }
+
+    // The plan.
+    let _ = writeln!(w, "the computation:");
+    if scene.windows.is_empty() {
+        let _ = writeln!(w, "  no windows: every direct illuminance is 0");
+    }
+    match scene.ground_reflectance {
+        Some(_) => {
+            let _ = writeln!(
+                w,
+                "  ground horizon split: yes (points above a window's lowest point see ground below their horizon)"
+            );
+        }
+        None => {
+            let _ = writeln!(w, "  ground horizon split: no (no ground)");
+        }
+    }
+    if scene.exteriors.is_empty() {
+        let _ = writeln!(w, "  exterior layers: no (no exterior objects)");
+    } else {
+        let _ = writeln!(
+            w,
+            "  exterior layers: yes, {} exterior object(s); each visible piece of a window shows the nearest one, or sky/ground",
+            scene.exteriors.len()
+        );
+    }
+    let _ = writeln!(
+        w,
+        "  occluders: {} interior object(s), all tested at every point (no per-face classification in this build)",
+        scene.objects.len()
+    );
+    match (&bounces, any_reflectance) {
+        (None, _) => {
+            let _ = writeln!(
+                w,
+                "  interreflection: off (bounces = 0 or no [interreflection] table)"
+            );
+        }
+        (Some(_), false) => {
+            let _ = writeln!(w, "  interreflection: off (every reflectance is 0)");
+        }
+        (Some(_), true) => {
+            let _ = writeln!(
+                w,
+                "  interreflection: on, but not implemented in this build: indirect_lux is reported as 0"
+            );
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers() {
+        assert_eq!(num(1.0), "1");
+        assert_eq!(num(0.25), "0.25");
+        assert_eq!(num(3141.5926), "3141.593");
+        assert_eq!(num(-0.0001), "0");
+        assert_eq!(direction(DVec3::NEG_Y), "-y");
+        assert_eq!(direction(DVec3::new(0.6, 0.8, 0.0)), "(0.6, 0.8, 0)");
+    }
+
+    #[test]
+    fn cells_of_a_rectangle() {
+        let r = [
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(2.0, 0.0, 1.0),
+            DVec3::new(0.0, 0.0, 1.0),
+        ];
+        assert_eq!(cells(&r, 0.5), 8);
+        assert_eq!(cells(&r, 0.3), 7 * 4);
+        assert_eq!(cells(&r, 5.0), 1);
+    }
+}

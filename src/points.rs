@@ -1,0 +1,365 @@
+//! Sample points: the `points` command's input CSV, the computation at each point and the
+//! output CSV (contract in `docs/SCENE_FORMAT.md`).
+//!
+//! Input: a header line `x,y,z,nx,ny,nz` (these six names, in this order; spaces around
+//! them allowed), then one point per line. Whitespace around fields is tolerated, blank
+//! lines are skipped. Every problem is an [`Error::Input`] whose location is
+//! **`line N`: the 1-based line number in the file** (the header is line 1, blank lines
+//! count), so an editor jumps straight to it. A row is rejected for a wrong number of
+//! columns, a field that is not a number, a NaN or infinite value, a zero normal, or a
+//! point outside the room.
+//!
+//! Output: the input columns echoed as parsed, then `direct_lux,indirect_lux,total_lux,
+//! df_percent`, every number printed with Rust's `{}` for `f64`, the shortest text that
+//! reads back to the same `f64`.
+
+use crate::direct::{direct_illuminance, Breakdown, DirectScene};
+use crate::scene::Scene;
+use crate::{Error, Result};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// The input header, column by column.
+pub const INPUT_COLUMNS: [&str; 6] = ["x", "y", "z", "nx", "ny", "nz"];
+
+/// The output header.
+pub const OUTPUT_HEADER: &str = "x,y,z,nx,ny,nz,direct_lux,indirect_lux,total_lux,df_percent";
+
+/// A point on a receiving surface and that surface's normal (not necessarily unit length;
+/// the computation normalises it, the output echoes it as given).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SamplePoint {
+    /// The point.
+    pub p: DVec3,
+    /// The normal of the receiving surface.
+    pub n: DVec3,
+}
+
+/// Points read from a CSV file, with the line each came from (for messages).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct PointsFile {
+    /// The file name used in messages.
+    pub file: String,
+    /// The points, in file order.
+    pub points: Vec<SamplePoint>,
+    /// `lines[i]`: 1-based line number of `points[i]`.
+    pub lines: Vec<usize>,
+}
+
+/// The result at one point (lux, and percent for the daylight factor).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointResult {
+    /// Direct illuminance split by source.
+    pub direct: Breakdown,
+    /// Direct illuminance (sky + ground + exterior objects).
+    pub direct_lux: f64,
+    /// Interreflected illuminance (0 until interreflection is computed).
+    pub indirect_lux: f64,
+    /// Direct + indirect.
+    pub total_lux: f64,
+    /// Daylight factor, 100 · total / E_h.
+    pub df_percent: f64,
+}
+
+fn input_error(file: &str, line: usize, message: impl Into<String>) -> Error {
+    Error::Input {
+        file: file.to_string(),
+        location: format!("line {line}"),
+        message: message.into(),
+    }
+}
+
+/// Reads a points CSV file. A file that cannot be read is an [`Error::Input`] too (exit
+/// status 2: the argument names no readable file).
+pub fn read_points(path: &Path) -> Result<PointsFile> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
+        file: file.clone(),
+        location: "file".into(),
+        message: format!("cannot read points file: {e}"),
+    })?;
+    parse_points(&text, &file)
+}
+
+/// Parses points CSV text; `file` names it in messages.
+pub fn parse_points(text: &str, file: &str) -> Result<PointsFile> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut out = PointsFile {
+        file: file.to_string(),
+        ..Default::default()
+    };
+    let mut header_seen = false;
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        if raw.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = raw.split(',').map(str::trim).collect();
+        if !header_seen {
+            if fields != INPUT_COLUMNS {
+                return Err(input_error(
+                    file,
+                    line,
+                    format!(
+                        "expected the header `{}`, found `{}`",
+                        INPUT_COLUMNS.join(","),
+                        raw.trim()
+                    ),
+                ));
+            }
+            header_seen = true;
+            continue;
+        }
+        if fields.len() != INPUT_COLUMNS.len() {
+            return Err(input_error(
+                file,
+                line,
+                format!(
+                    "expected {} columns (x,y,z,nx,ny,nz), found {}",
+                    INPUT_COLUMNS.len(),
+                    fields.len()
+                ),
+            ));
+        }
+        let mut v = [0.0f64; 6];
+        for (k, f) in fields.iter().enumerate() {
+            let x: f64 = f.parse().map_err(|_| {
+                input_error(
+                    file,
+                    line,
+                    format!("column {}: `{}` is not a number", INPUT_COLUMNS[k], f),
+                )
+            })?;
+            if !x.is_finite() {
+                return Err(input_error(
+                    file,
+                    line,
+                    format!("column {}: `{}` is not finite", INPUT_COLUMNS[k], f),
+                ));
+            }
+            v[k] = x;
+        }
+        let p = DVec3::new(v[0], v[1], v[2]);
+        let n = DVec3::new(v[3], v[4], v[5]);
+        if n.try_normalize().is_none() {
+            return Err(input_error(file, line, "the normal (nx, ny, nz) is zero"));
+        }
+        out.points.push(SamplePoint { p, n });
+        out.lines.push(line);
+    }
+    if !header_seen {
+        return Err(input_error(
+            file,
+            1,
+            format!("missing header `{}`", INPUT_COLUMNS.join(",")),
+        ));
+    }
+    Ok(out)
+}
+
+/// Checks that every point lies inside the room or on its boundary (tolerance
+/// 1e-6 · max(1, scene scale)); the first one outside is an [`Error::Input`] naming its line.
+pub fn check_inside_room(scene: &Scene, pts: &PointsFile) -> Result<()> {
+    let tol = 1e-6 * scene.scale().max(1.0);
+    for (pt, &line) in pts.points.iter().zip(&pts.lines) {
+        let d = scene.room.solid.plane_distance(pt.p);
+        if d > tol {
+            return Err(input_error(
+                &pts.file,
+                line,
+                format!(
+                    "point lies outside the room: ({}, {}, {}) is {:.6e} m beyond a room face",
+                    pt.p.x, pt.p.y, pt.p.z, d
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Computes every point on the CPU (f64 reference), in parallel.
+pub fn compute_points(scene: &Scene, pts: &[SamplePoint]) -> Vec<PointResult> {
+    compute_points_with(scene, pts, || {})
+}
+
+/// As [`compute_points`], calling `done` once after each point (for a progress bar).
+pub fn compute_points_with<F: Fn() + Sync>(
+    scene: &Scene,
+    pts: &[SamplePoint],
+    done: F,
+) -> Vec<PointResult> {
+    let packed = DirectScene::new(scene);
+    let e_h = scene.sky.horizontal_illuminance();
+    pts.par_iter()
+        .map(|pt| {
+            let direct = direct_illuminance(&packed, pt.p, pt.n);
+            let direct_lux = direct.total();
+            let indirect_lux = 0.0;
+            let total_lux = direct_lux + indirect_lux;
+            let df_percent = if e_h > 0.0 {
+                100.0 * total_lux / e_h
+            } else {
+                0.0
+            };
+            done();
+            PointResult {
+                direct,
+                direct_lux,
+                indirect_lux,
+                total_lux,
+                df_percent,
+            }
+        })
+        .collect()
+}
+
+/// The output CSV: header, then one line per point (`pts` and `results` in the same order).
+pub fn format_results(pts: &[SamplePoint], results: &[PointResult]) -> String {
+    use std::fmt::Write;
+    assert_eq!(pts.len(), results.len(), "one result per point");
+    let mut s = String::with_capacity(64 + 160 * pts.len());
+    s.push_str(OUTPUT_HEADER);
+    s.push('\n');
+    for (pt, r) in pts.iter().zip(results) {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{}",
+            pt.p.x,
+            pt.p.y,
+            pt.p.z,
+            pt.n.x,
+            pt.n.y,
+            pt.n.z,
+            r.direct_lux,
+            r.indirect_lux,
+            r.total_lux,
+            r.df_percent
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err_of(text: &str) -> (String, String) {
+        match parse_points(text, "p.csv") {
+            Err(Error::Input {
+                file,
+                location,
+                message,
+            }) => {
+                assert_eq!(file, "p.csv");
+                (location, message)
+            }
+            other => panic!("expected an input error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn parses_with_spaces_and_blank_lines() {
+        let f = parse_points(
+            "\n x , y,z,nx,ny,nz\n1, 2 ,3,0,0,1\n\n  4,5,6,1e0,0,-0.5 \n",
+            "p.csv",
+        )
+        .unwrap();
+        assert_eq!(f.points.len(), 2);
+        assert_eq!(f.lines, vec![3, 5]);
+        assert_eq!(
+            f.points[1],
+            SamplePoint {
+                p: DVec3::new(4.0, 5.0, 6.0),
+                n: DVec3::new(1.0, 0.0, -0.5)
+            }
+        );
+    }
+
+    #[test]
+    fn header_only_is_empty_and_crlf_is_fine() {
+        assert!(parse_points("x,y,z,nx,ny,nz\r\n", "p.csv")
+            .unwrap()
+            .points
+            .is_empty());
+        assert_eq!(
+            parse_points("x,y,z,nx,ny,nz\r\n1,2,3,0,0,1\r\n", "p.csv")
+                .unwrap()
+                .points
+                .len(),
+            1
+        );
+    }
+
+    #[test]
+    fn bad_rows_name_their_line() {
+        let h = "x,y,z,nx,ny,nz\n";
+        let (l, m) = err_of(&format!("{h}1,2,3,0,0,1\n1,2,3,0,0\n"));
+        assert_eq!(l, "line 3");
+        assert!(m.contains("columns"), "{m}");
+        let (l, m) = err_of(&format!("{h}1,2,abc,0,0,1\n"));
+        assert_eq!(l, "line 2");
+        assert!(m.contains("not a number") && m.contains("column z"), "{m}");
+        let (_, m) = err_of(&format!("{h}1,2,NaN,0,0,1\n"));
+        assert!(m.contains("not finite"), "{m}");
+        let (_, m) = err_of(&format!("{h}1,2,3,0,inf,1\n"));
+        assert!(m.contains("not finite"), "{m}");
+        let (_, m) = err_of(&format!("{h}1,2,3,0,0,0\n"));
+        assert!(m.contains("normal"), "{m}");
+        let (_, m) = err_of(&format!("{h}1,2,3,0,0,1e-300\n"));
+        assert!(m.contains("normal"), "{m}");
+        let (_, m) = err_of(&format!("{h}1,2,3,0,0,\n"));
+        assert!(m.contains("not a number"), "{m}");
+    }
+
+    #[test]
+    fn missing_or_wrong_header() {
+        let (l, m) = err_of("");
+        assert_eq!(l, "line 1");
+        assert!(m.contains("missing header"), "{m}");
+        let (l, m) = err_of("\n1,2,3,0,0,1\n");
+        assert_eq!(l, "line 2");
+        assert!(m.contains("expected the header"), "{m}");
+        let (_, m) = err_of("x,y,z,nz,ny,nx\n");
+        assert!(m.contains("expected the header"), "{m}");
+    }
+
+    #[test]
+    fn output_round_trips() {
+        let pts = [SamplePoint {
+            p: DVec3::new(0.1, 1.0 / 3.0, 2.0),
+            n: DVec3::Z,
+        }];
+        let r = PointResult {
+            direct: Breakdown::default(),
+            direct_lux: std::f64::consts::PI * 1e3,
+            indirect_lux: 0.0,
+            total_lux: std::f64::consts::PI * 1e3,
+            df_percent: 1e-20,
+        };
+        let s = format_results(&pts, &[r]);
+        let mut lines = s.lines();
+        assert_eq!(lines.next(), Some(OUTPUT_HEADER));
+        let vals: Vec<f64> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|f| f.parse().unwrap())
+            .collect();
+        assert_eq!(
+            vals,
+            vec![
+                0.1,
+                1.0 / 3.0,
+                2.0,
+                0.0,
+                0.0,
+                1.0,
+                r.direct_lux,
+                0.0,
+                r.total_lux,
+                1e-20
+            ]
+        );
+    }
+}

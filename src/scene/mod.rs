@@ -1,0 +1,8 @@
+//! Scene files: TOML → validated [`Scene`].
+
+pub mod model;
+mod parse;
+mod validate;
+
+pub use model::*;
+pub use parse::{load, parse_str};

@@ -1,0 +1,193 @@
+//! The validated scene: what every later stage (classification, evaluation, rendering)
+//! reads. Built only by [`crate::scene::load`] / [`crate::scene::parse_str`], so every value
+//! here has passed the rules of `SCENE_FORMAT.md`.
+
+use crate::geometry::{ConvexSolid, Plane};
+use glam::DVec3;
+use std::path::PathBuf;
+
+/// Sky luminance distribution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SkyModel {
+    /// Uniform luminance L0 everywhere above the horizon.
+    Uniform,
+    /// CIE standard overcast sky, L(θ) = Lz (1 + 2 sin θ) / 3.
+    CieOvercast,
+}
+
+/// The sky.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sky {
+    /// Luminance distribution.
+    pub model: SkyModel,
+    /// Uniform: L0; CIE overcast: zenith luminance Lz (cd/m²).
+    pub luminance: f64,
+}
+
+impl Sky {
+    /// Illuminance on an unobstructed horizontal plane under this sky, no ground (lux):
+    /// the denominator of the daylight factor.
+    pub fn horizontal_illuminance(&self) -> f64 {
+        match self.model {
+            SkyModel::Uniform => std::f64::consts::PI * self.luminance,
+            SkyModel::CieOvercast => 7.0 / 9.0 * std::f64::consts::PI * self.luminance,
+        }
+    }
+}
+
+/// Which kind of room face (for the reflectance table).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FaceKind {
+    /// Outward normal points down.
+    Floor,
+    /// Outward normal points up.
+    Ceiling,
+    /// Anything else.
+    Wall,
+}
+
+/// The room: one convex polyhedron seen from inside.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Room {
+    /// The solid; face planes point outward (away from the room's inside).
+    pub solid: ConvexSolid,
+    /// Kind of each face of `solid`.
+    pub face_kind: Vec<FaceKind>,
+    /// Reflectance of each face of `solid`.
+    pub face_reflectance: Vec<f64>,
+}
+
+/// A window: a convex polygon lying in one face of the room.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Window {
+    /// Vertices, re-ordered so that they run anticlockwise seen from inside the room
+    /// (the normal by the right-hand rule points into the room).
+    pub polygon: Vec<DVec3>,
+    /// Plane of the window with its normal pointing *into* the room.
+    pub plane: Plane,
+    /// Transmittance in [0, 1].
+    pub transmittance: f64,
+    /// Index of the room face the window lies in.
+    pub room_face: usize,
+}
+
+/// An interior object: convex, opaque, diffuse.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// Name used in messages (given, or `object[i]`).
+    pub name: String,
+    /// Its shape.
+    pub solid: ConvexSolid,
+    /// Diffuse reflectance in [0, 1].
+    pub reflectance: f64,
+}
+
+/// An exterior object (building, eave, fin) with a given uniform luminance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Exterior {
+    /// Name used in messages (given, or `exterior[i]`).
+    pub name: String,
+    /// Its shape.
+    pub solid: ConvexSolid,
+    /// Luminance seen from the room, cd/m².
+    pub luminance: f64,
+}
+
+/// The camera for `render` and `preview`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub eye: DVec3,
+    /// Point looked at.
+    pub look_at: DVec3,
+    /// Up direction (need not be orthogonal to the view direction).
+    pub up: DVec3,
+    /// Vertical field of view in degrees.
+    pub fov_deg: f64,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+}
+
+/// Number of interreflection bounces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Bounces {
+    /// A fixed number of bounces (0 = direct light only).
+    Fixed(u32),
+    /// Iterate until the residual flux is below 1e-4 of the first bounce.
+    Converge,
+}
+
+/// Interreflection settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Interreflection {
+    /// Bounces.
+    pub bounces: Bounces,
+    /// Maximum patch edge length in metres.
+    pub patch_size: f64,
+}
+
+/// A validated scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The file it came from (for messages); `<string>` when parsed from memory.
+    pub source: PathBuf,
+    /// Optional display name.
+    pub name: Option<String>,
+    /// The sky.
+    pub sky: Sky,
+    /// Ground reflectance, if the scene has a ground.
+    pub ground_reflectance: Option<f64>,
+    /// The room.
+    pub room: Room,
+    /// Windows, in file order.
+    pub windows: Vec<Window>,
+    /// Interior objects, in file order.
+    pub objects: Vec<Object>,
+    /// Exterior objects, in file order.
+    pub exteriors: Vec<Exterior>,
+    /// Camera, if given.
+    pub camera: Option<Camera>,
+    /// Interreflection settings (bounces 0 when absent).
+    pub interreflection: Interreflection,
+}
+
+impl Scene {
+    /// Ground luminance (cd/m²): reflectance × unobstructed horizontal sky illuminance / π;
+    /// 0 without ground.
+    pub fn ground_luminance(&self) -> f64 {
+        match self.ground_reflectance {
+            Some(r) => r * self.sky.horizontal_illuminance() / std::f64::consts::PI,
+            None => 0.0,
+        }
+    }
+
+    /// A length scale of the scene (the room's diameter), for tolerances.
+    pub fn scale(&self) -> f64 {
+        crate::geometry::diameter(&self.room.solid.vertices)
+    }
+
+    /// The same scene moved by `offset` (ground stays at z = 0 only if offset.z = 0).
+    pub fn translated(&self, offset: DVec3) -> Scene {
+        let mut s = self.clone();
+        s.room.solid = s.room.solid.translated(offset);
+        for w in &mut s.windows {
+            for v in &mut w.polygon {
+                *v += offset;
+            }
+            w.plane.offset += w.plane.normal.dot(offset);
+        }
+        for o in &mut s.objects {
+            o.solid = o.solid.translated(offset);
+        }
+        for e in &mut s.exteriors {
+            e.solid = e.solid.translated(offset);
+        }
+        if let Some(c) = &mut s.camera {
+            c.eye += offset;
+            c.look_at += offset;
+        }
+        s
+    }
+}

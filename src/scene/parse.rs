@@ -1,0 +1,888 @@
+//! TOML text → validated [`Scene`].
+//!
+//! The file is first read into raw `serde` structs that mirror it one to one
+//! (`deny_unknown_fields`: an unknown key is an error, nothing is silently dropped), then
+//! converted entry by entry, checking every rule of `SCENE_FORMAT.md`; the geometric rules
+//! live in [`super::validate`]. Every failure is an [`Error::Scene`] naming the file, the
+//! entry (`room`, `window[0]`, `object "desk"`, `exterior[1]`, ...) and the problem.
+//!
+//! Defaults and additions to the format (also listed in `SCENE_FORMAT_ADDITIONS.md`):
+//! - no `[sky]` section: a uniform sky of 1000 cd/m²; with `[sky]`, `luminance` is
+//!   required and `model` defaults to `"uniform"`;
+//! - no `[ground]`: no ground (nothing is seen below the horizon);
+//! - `window.transmittance` defaults to 1;
+//! - no `[interreflection]`: `bounces = 0`, `patch_size = 0.25`; inside the section both
+//!   keys are optional with the same defaults; `bounces` is an integer ≥ 0 or `"converge"`,
+//!   `patch_size` a finite number > 0;
+//! - `[camera]`: `eye` and `look_at` are required; `up` defaults to `[0, 0, 1]`, `fov_deg`
+//!   to 60 (0 < fov < 180), `width`/`height` to 512 (integers 1..=16384); `eye` must be
+//!   strictly inside the room and not inside an interior object, `look_at` must differ
+//!   from `eye` and `up` must not be parallel to the view direction;
+//! - room `reflectance` is a number or a table `{ floor, ceiling, walls }` for box and
+//!   polyhedron rooms alike; a face is a floor when its outward normal has z < -0.7, a
+//!   ceiling when z > 0.7, otherwise a wall;
+//! - with `[ground]`, the room and every object and exterior must lie on or above the
+//!   ground plane z = 0 (within the tolerance);
+//! - windows of one scene must not overlap each other;
+//! - object and exterior names default to `object[i]` / `exterior[i]` (0-based, file order);
+//! - the tolerance of all geometric tests is 1e-6 × max(1 m, room diameter); window
+//!   vertices are projected onto the plane of their room face.
+
+use super::model::*;
+use super::validate::{self, Msg};
+use crate::geometry::{check_convex_polygon, ConvexSolid};
+use crate::{Error, Result};
+use glam::DVec3;
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// Reads and validates a scene file. A file that cannot be read is an [`Error::Io`];
+/// anything wrong with its contents (including invalid UTF-8) is an [`Error::Scene`].
+pub fn load(path: &Path) -> Result<Scene> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    match String::from_utf8(bytes) {
+        Ok(text) => parse_str(&text, path),
+        Err(e) => Err(Error::scene(
+            path.display(),
+            "toml",
+            format!(
+                "the file is not valid UTF-8 text (byte {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )),
+    }
+}
+
+/// Parses and validates a scene from TOML text; `source` names the file in messages and
+/// becomes [`Scene::source`]. Never panics; every problem is an [`Error::Scene`].
+pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
+    let file = source.display().to_string();
+    let err = |entry: &str, msg: String| Error::scene(&file, entry, msg);
+    let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(text, &file, &e))?;
+
+    // The sky: absent = uniform 1000 cd/m².
+    let sky = match raw.sky {
+        None => Sky {
+            model: SkyModel::Uniform,
+            luminance: 1000.0,
+        },
+        Some(s) => convert_sky(s).map_err(|m| err("sky", m))?,
+    };
+    let ground_reflectance = match raw.ground {
+        None => None,
+        Some(g) => Some(convert_ground(g).map_err(|m| err("ground", m))?),
+    };
+
+    let raw_room = raw.room.ok_or_else(|| {
+        err(
+            "room",
+            "the scene has no [room] section; every scene needs one".into(),
+        )
+    })?;
+    let room = convert_room(raw_room).map_err(|m| err("room", m))?;
+    let tol = validate::tolerance(&room.solid);
+
+    let mut windows = Vec::with_capacity(raw.window.len());
+    for (i, w) in raw.window.into_iter().enumerate() {
+        windows.push(convert_window(w, &room, tol).map_err(|m| err(&format!("window[{i}]"), m))?);
+    }
+    if let Some((i, j, area)) = validate::find_window_overlap(&windows, tol) {
+        return Err(err(
+            &format!("window[{j}]"),
+            format!(
+                "overlaps window[{i}] (shared area {} m²); windows must not overlap",
+                fmt_num(area)
+            ),
+        ));
+    }
+
+    let mut objects = Vec::with_capacity(raw.object.len());
+    let mut object_entries = Vec::with_capacity(raw.object.len());
+    for (i, o) in raw.object.into_iter().enumerate() {
+        let (entry, name) = entry_and_name("object", i, o.name.as_deref());
+        let object = convert_object(o, name, &room, tol).map_err(|m| err(&entry, m))?;
+        objects.push(object);
+        object_entries.push(entry);
+    }
+
+    let mut exteriors = Vec::with_capacity(raw.exterior.len());
+    let mut exterior_entries = Vec::with_capacity(raw.exterior.len());
+    for (i, x) in raw.exterior.into_iter().enumerate() {
+        let (entry, name) = entry_and_name("exterior", i, x.name.as_deref());
+        let exterior = convert_exterior(x, name, &room, tol).map_err(|m| err(&entry, m))?;
+        exteriors.push(exterior);
+        exterior_entries.push(entry);
+    }
+
+    // Added rule: with a ground, nothing may reach below z = 0.
+    if ground_reflectance.is_some() {
+        validate::above_ground(&room.solid, tol).map_err(|m| err("room", m))?;
+        for (o, entry) in objects.iter().zip(&object_entries) {
+            validate::above_ground(&o.solid, tol).map_err(|m| err(entry, m))?;
+        }
+        for (x, entry) in exteriors.iter().zip(&exterior_entries) {
+            validate::above_ground(&x.solid, tol).map_err(|m| err(entry, m))?;
+        }
+    }
+
+    let camera = match raw.camera {
+        None => None,
+        Some(c) => Some(convert_camera(c, &room, &objects, tol).map_err(|m| err("camera", m))?),
+    };
+
+    let interreflection = match raw.interreflection {
+        None => Interreflection {
+            bounces: Bounces::Fixed(0),
+            patch_size: 0.25,
+        },
+        Some(r) => convert_interreflection(r).map_err(|m| err("interreflection", m))?,
+    };
+
+    Ok(Scene {
+        source: source.to_path_buf(),
+        name: raw.name,
+        sky,
+        ground_reflectance,
+        room,
+        windows,
+        objects,
+        exteriors,
+        camera,
+        interreflection,
+    })
+}
+
+// ---------------------------------------------------------------------------------------
+// Raw structs: the file as written.
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    name: Option<String>,
+    sky: Option<RawSky>,
+    ground: Option<RawGround>,
+    room: Option<RawRoom>,
+    #[serde(default)]
+    window: Vec<RawWindow>,
+    #[serde(default)]
+    object: Vec<RawObject>,
+    #[serde(default)]
+    exterior: Vec<RawExterior>,
+    camera: Option<RawCamera>,
+    interreflection: Option<RawInterreflection>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSky {
+    model: Option<String>,
+    luminance: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGround {
+    reflectance: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBox {
+    min: Vec<f64>,
+    max: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPolyhedron {
+    vertices: Vec<Vec<f64>>,
+    faces: Vec<Vec<i64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRoom {
+    #[serde(rename = "box")]
+    boxed: Option<RawBox>,
+    polyhedron: Option<RawPolyhedron>,
+    polygon: Option<Vec<Vec<f64>>>,
+    reflectance: Option<toml::Value>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWindow {
+    polygon: Option<Vec<Vec<f64>>>,
+    transmittance: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObject {
+    name: Option<String>,
+    #[serde(rename = "box")]
+    boxed: Option<RawBox>,
+    polyhedron: Option<RawPolyhedron>,
+    polygon: Option<Vec<Vec<f64>>>,
+    reflectance: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawExterior {
+    name: Option<String>,
+    #[serde(rename = "box")]
+    boxed: Option<RawBox>,
+    polyhedron: Option<RawPolyhedron>,
+    polygon: Option<Vec<Vec<f64>>>,
+    luminance: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCamera {
+    eye: Option<Vec<f64>>,
+    look_at: Option<Vec<f64>>,
+    up: Option<Vec<f64>>,
+    fov_deg: Option<f64>,
+    width: Option<i64>,
+    height: Option<i64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInterreflection {
+    bounces: Option<toml::Value>,
+    patch_size: Option<f64>,
+}
+
+// ---------------------------------------------------------------------------------------
+// TOML errors.
+
+/// A TOML syntax or type error as a scene error: the entry is the dotted key path at the
+/// error's position (`room.box.min`, `window[1].polygon`) or `toml`, the message has the
+/// line and column and the toml crate's message.
+fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> Error {
+    let message = e.message().trim().replace('\n', "; ");
+    match e.span() {
+        Some(span) => {
+            let (line, column) = line_column(text, span.start);
+            // A syntax error (the text is not TOML at all) gets the entry `toml`.
+            let entry = if toml::from_str::<toml::Table>(text).is_err() {
+                "toml".to_string()
+            } else {
+                key_path_at(text, span.start)
+            };
+            Error::scene(
+                file,
+                entry,
+                format!("line {line}, column {column}: {message}"),
+            )
+        }
+        None => Error::scene(file, "toml", message),
+    }
+}
+
+/// 1-based line and column (in characters) of byte offset `pos`.
+fn line_column(text: &str, pos: usize) -> (usize, usize) {
+    let bytes = text.as_bytes();
+    let prefix = &bytes[..pos.min(bytes.len())];
+    let line = 1 + prefix.iter().filter(|&&b| b == b'\n').count();
+    let line_start = prefix
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |p| p + 1);
+    let column = 1 + prefix[line_start..]
+        .iter()
+        .filter(|&&b| b & 0xC0 != 0x80)
+        .count();
+    (line, column)
+}
+
+/// Index just past the string starting at `i` (a `"` or `'`, single- or multi-line).
+fn skip_string(b: &[u8], i: usize) -> usize {
+    let q = b[i];
+    let basic = q == b'"';
+    if b.len() >= i + 3 && b[i + 1] == q && b[i + 2] == q {
+        let mut j = i + 3;
+        while j < b.len() {
+            if basic && b[j] == b'\\' {
+                j += 2;
+                continue;
+            }
+            if b.len() >= j + 3 && b[j] == q && b[j + 1] == q && b[j + 2] == q {
+                j += 3;
+                // A closing delimiter may be followed by up to two more quotes of content.
+                while j < b.len() && b[j] == q {
+                    j += 1;
+                }
+                return j;
+            }
+            j += 1;
+        }
+        return b.len();
+    }
+    let mut j = i + 1;
+    while j < b.len() && b[j] != b'\n' {
+        if basic && b[j] == b'\\' {
+            j += 2;
+            continue;
+        }
+        if b[j] == q {
+            return j + 1;
+        }
+        j += 1;
+    }
+    j.min(b.len())
+}
+
+fn is_bare_key_byte(c: u8) -> bool {
+    c.is_ascii_alphanumeric() || c == b'_' || c == b'-'
+}
+
+/// Reads a (possibly dotted, possibly quoted) key starting at `i`; returns the key and the
+/// index after it.
+fn read_key(b: &[u8], mut i: usize) -> (String, usize) {
+    let mut parts: Vec<String> = Vec::new();
+    loop {
+        while i < b.len() && (b[i] == b' ' || b[i] == b'\t') {
+            i += 1;
+        }
+        if i >= b.len() {
+            break;
+        }
+        if b[i] == b'"' || b[i] == b'\'' {
+            let end = skip_string(b, i);
+            let lo = (i + 1).min(end);
+            let hi = if end > lo && b[end - 1] == b[i] {
+                end - 1
+            } else {
+                end
+            };
+            let inner = &b[lo..hi];
+            parts.push(String::from_utf8_lossy(inner).into_owned());
+            i = end;
+        } else if is_bare_key_byte(b[i]) {
+            let start = i;
+            while i < b.len() && is_bare_key_byte(b[i]) {
+                i += 1;
+            }
+            parts.push(String::from_utf8_lossy(&b[start..i]).into_owned());
+        } else {
+            break;
+        }
+        while i < b.len() && (b[i] == b' ' || b[i] == b'\t') {
+            i += 1;
+        }
+        if i < b.len() && b[i] == b'.' {
+            i += 1;
+        } else {
+            break;
+        }
+    }
+    (parts.join("."), i)
+}
+
+/// The dotted key path (with `[i]` for arrays of tables) at byte offset `pos` of a
+/// syntactically valid TOML text, or `toml` at the top level.
+fn key_path_at(text: &str, pos: usize) -> String {
+    let b = text.as_bytes();
+    let mut table: Vec<String> = Vec::new();
+    let mut counts: HashMap<String, usize> = HashMap::new();
+    let mut keys: Vec<String> = Vec::new();
+    let mut stack: Vec<u8> = Vec::new();
+    let mut expect_key = true;
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        let at_header = stack.is_empty() && expect_key && c == b'[';
+        if i >= pos && !at_header {
+            break;
+        }
+        if at_header {
+            let array = b.get(i + 1) == Some(&b'[');
+            let start = i + if array { 2 } else { 1 };
+            let (name, end) = read_key(b, start.min(b.len()));
+            table = if name.is_empty() {
+                Vec::new()
+            } else {
+                vec![name]
+            };
+            if array {
+                let n = counts.entry(table.join(".")).or_insert(0);
+                if let Some(last) = table.last_mut() {
+                    *last = format!("{last}[{n}]");
+                }
+                *n += 1;
+            }
+            keys.clear();
+            i = end;
+            while i < b.len() && b[i] == b']' {
+                i += 1;
+            }
+            expect_key = false;
+            if i > pos {
+                break;
+            }
+            continue;
+        }
+        match c {
+            b'\n' => {
+                if stack.is_empty() {
+                    expect_key = true;
+                    keys.clear();
+                }
+                i += 1;
+            }
+            b' ' | b'\t' | b'\r' => i += 1,
+            b'#' => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            _ if expect_key && (is_bare_key_byte(c) || c == b'"' || c == b'\'') => {
+                let (key, end) = read_key(b, i);
+                i = end.max(i + 1);
+                let depth = stack.iter().filter(|&&s| s == b'{').count();
+                keys.truncate(depth);
+                keys.push(key);
+                expect_key = false;
+            }
+            b'"' | b'\'' => i = skip_string(b, i),
+            b'{' => {
+                stack.push(b'{');
+                expect_key = true;
+                i += 1;
+            }
+            b'}' => {
+                if stack.last() == Some(&b'{') {
+                    stack.pop();
+                }
+                let depth = stack.iter().filter(|&&s| s == b'{').count();
+                keys.truncate(depth + 1);
+                i += 1;
+            }
+            b'[' => {
+                stack.push(b'[');
+                i += 1;
+            }
+            b']' => {
+                if stack.last() == Some(&b'[') {
+                    stack.pop();
+                }
+                i += 1;
+            }
+            b',' => {
+                if stack.last() == Some(&b'{') {
+                    expect_key = true;
+                }
+                i += 1;
+            }
+            _ => i += 1,
+        }
+    }
+    if expect_key {
+        // The error points at a key (an unknown one): it belongs to the enclosing table.
+        keys.truncate(stack.iter().filter(|&&s| s == b'{').count());
+    }
+    let path: Vec<String> = table
+        .into_iter()
+        .chain(keys)
+        .filter(|k| !k.is_empty())
+        .collect();
+    if path.is_empty() {
+        "toml".to_string()
+    } else {
+        path.join(".")
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Values.
+
+/// A number for messages: up to 6 decimals, trailing zeros dropped.
+pub(super) fn fmt_num(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    if x != 0.0 && (x.abs() < 1e-4 || x.abs() >= 1e9) {
+        return format!("{x:.3e}");
+    }
+    let s = format!("{x:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// A point for messages.
+pub(super) fn fmt_point(p: DVec3) -> String {
+    format!("({}, {}, {})", fmt_num(p.x), fmt_num(p.y), fmt_num(p.z))
+}
+
+fn required<T>(key: &str, v: Option<T>) -> Msg<T> {
+    v.ok_or_else(|| format!("`{key}` is required"))
+}
+
+fn finite(key: &str, v: f64) -> Msg<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("`{key}` must be a finite number, found {v}"))
+    }
+}
+
+fn in_unit(key: &str, v: f64) -> Msg<f64> {
+    let v = finite(key, v)?;
+    if (0.0..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("`{key}` must be in [0, 1], found {}", fmt_num(v)))
+    }
+}
+
+fn non_negative(key: &str, v: f64) -> Msg<f64> {
+    let v = finite(key, v)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("`{key}` must be ≥ 0, found {}", fmt_num(v)))
+    }
+}
+
+fn point(key: &str, v: &[f64]) -> Msg<DVec3> {
+    if v.len() != 3 {
+        return Err(format!(
+            "`{key}` must be a point [x, y, z] with 3 numbers, found {}",
+            v.len()
+        ));
+    }
+    for (c, x) in ["x", "y", "z"].iter().zip(v) {
+        if !x.is_finite() {
+            return Err(format!("`{key}` must be finite, found {c} = {x}"));
+        }
+    }
+    Ok(DVec3::new(v[0], v[1], v[2]))
+}
+
+fn points(key: &str, v: &[Vec<f64>]) -> Msg<Vec<DVec3>> {
+    v.iter()
+        .enumerate()
+        .map(|(i, p)| point(&format!("{key}[{i}]"), p))
+        .collect()
+}
+
+/// A number given as a TOML value (integer or float).
+fn value_number(key: &str, v: &toml::Value) -> Msg<f64> {
+    match v {
+        toml::Value::Integer(i) => Ok(*i as f64),
+        toml::Value::Float(x) => Ok(*x),
+        other => Err(format!(
+            "`{key}` must be a number, found a {}",
+            other.type_str()
+        )),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Entries.
+
+/// The entry used in messages and the model name of the `i`-th object or exterior.
+fn entry_and_name(kind: &str, i: usize, name: Option<&str>) -> (String, String) {
+    match name {
+        Some(n) => (format!("{kind} {n:?}"), n.to_string()),
+        None => (format!("{kind}[{i}]"), format!("{kind}[{i}]")),
+    }
+}
+
+fn convert_sky(s: RawSky) -> Msg<Sky> {
+    let model = match s.model.as_deref() {
+        None | Some("uniform") => SkyModel::Uniform,
+        Some("cie-overcast") => SkyModel::CieOvercast,
+        Some(other) => {
+            return Err(format!(
+                "`model` must be \"uniform\" or \"cie-overcast\", found {other:?}"
+            ))
+        }
+    };
+    let luminance = s
+        .luminance
+        .ok_or_else(|| "`luminance` is required when [sky] is given".to_string())?;
+    let luminance = non_negative("luminance", luminance)?;
+    Ok(Sky { model, luminance })
+}
+
+fn convert_ground(g: RawGround) -> Msg<f64> {
+    in_unit("reflectance", required("reflectance", g.reflectance)?)
+}
+
+/// Builds the one shape of an entry: exactly one of `box`, `polyhedron`, `polygon`.
+fn build_solid(
+    boxed: Option<RawBox>,
+    polyhedron: Option<RawPolyhedron>,
+    polygon: Option<Vec<Vec<f64>>>,
+    allow_polygon: bool,
+) -> Msg<ConvexSolid> {
+    let given = [boxed.is_some(), polyhedron.is_some(), polygon.is_some()]
+        .iter()
+        .filter(|&&g| g)
+        .count();
+    let choices = if allow_polygon {
+        "`box`, `polyhedron` or `polygon`"
+    } else {
+        "`box` or `polyhedron`"
+    };
+    if given == 0 {
+        return Err(format!("needs a shape: one of {choices}"));
+    }
+    if given > 1 {
+        return Err(format!(
+            "has more than one shape; give exactly one of {choices}"
+        ));
+    }
+    if let Some(b) = boxed {
+        let min = point("box.min", &b.min)?;
+        let max = point("box.max", &b.max)?;
+        return ConvexSolid::from_box(min, max).map_err(|e| format!("box: {e}"));
+    }
+    if let Some(p) = polyhedron {
+        let vertices = points("polyhedron.vertices", &p.vertices)?;
+        let mut faces = Vec::with_capacity(p.faces.len());
+        for (fi, f) in p.faces.iter().enumerate() {
+            let mut face = Vec::with_capacity(f.len());
+            for &k in f {
+                if k < 0 || k as u64 >= vertices.len() as u64 {
+                    return Err(format!(
+                        "`polyhedron.faces[{fi}]` names vertex {k}, which does not exist (there are {} vertices, numbered from 0)",
+                        vertices.len()
+                    ));
+                }
+                face.push(k as u32);
+            }
+            faces.push(face);
+        }
+        return ConvexSolid::from_faces(vertices, faces).map_err(|e| format!("polyhedron: {e}"));
+    }
+    let pts = points("polygon", &polygon.unwrap_or_default())?;
+    if !allow_polygon {
+        return Err(
+            "the room must be a `box` or a `polyhedron`; a polygon encloses no space".into(),
+        );
+    }
+    ConvexSolid::from_polygon(pts).map_err(|e| format!("polygon: {e}"))
+}
+
+fn face_kind(normal: DVec3) -> FaceKind {
+    if normal.z < -0.7 {
+        FaceKind::Floor
+    } else if normal.z > 0.7 {
+        FaceKind::Ceiling
+    } else {
+        FaceKind::Wall
+    }
+}
+
+fn convert_room(r: RawRoom) -> Msg<Room> {
+    if r.polygon.is_some() && r.boxed.is_none() && r.polyhedron.is_none() {
+        return Err(
+            "the room must be a `box` or a `polyhedron`; a polygon encloses no space".into(),
+        );
+    }
+    let solid = build_solid(r.boxed, r.polyhedron, r.polygon, false)?;
+    let face_kind: Vec<FaceKind> = solid
+        .faces
+        .iter()
+        .map(|f| face_kind(f.plane.normal))
+        .collect();
+    let face_reflectance = match required("reflectance", r.reflectance)? {
+        toml::Value::Table(t) => {
+            for k in t.keys() {
+                if !["floor", "ceiling", "walls"].contains(&k.as_str()) {
+                    return Err(format!(
+                        "unknown key `reflectance.{k}`; the table has `floor`, `ceiling` and `walls`"
+                    ));
+                }
+            }
+            let get = |k: &str| -> Msg<f64> {
+                let key = format!("reflectance.{k}");
+                let v = t.get(k).ok_or_else(|| {
+                    format!("`{key}` is required (a reflectance table needs `floor`, `ceiling` and `walls`)")
+                })?;
+                in_unit(&key, value_number(&key, v)?)
+            };
+            let (floor, ceiling, walls) = (get("floor")?, get("ceiling")?, get("walls")?);
+            face_kind
+                .iter()
+                .map(|k| match k {
+                    FaceKind::Floor => floor,
+                    FaceKind::Ceiling => ceiling,
+                    FaceKind::Wall => walls,
+                })
+                .collect()
+        }
+        v @ (toml::Value::Integer(_) | toml::Value::Float(_)) => {
+            let r = in_unit("reflectance", value_number("reflectance", &v)?)?;
+            vec![r; face_kind.len()]
+        }
+        other => {
+            return Err(format!(
+                "`reflectance` must be a number or a table {{ floor, ceiling, walls }}, found a {}",
+                other.type_str()
+            ))
+        }
+    };
+    Ok(Room {
+        solid,
+        face_kind,
+        face_reflectance,
+    })
+}
+
+fn convert_window(w: RawWindow, room: &Room, tol: f64) -> Msg<Window> {
+    let pts = points("polygon", &required("polygon", w.polygon)?)?;
+    check_convex_polygon(&pts).map_err(|p| format!("polygon: {p}"))?;
+    let transmittance = in_unit("transmittance", w.transmittance.unwrap_or(1.0))?;
+    let (polygon, plane, room_face) = validate::place_window(&room.solid, &pts, tol)?;
+    Ok(Window {
+        polygon,
+        plane,
+        transmittance,
+        room_face,
+    })
+}
+
+fn convert_object(o: RawObject, name: String, room: &Room, tol: f64) -> Msg<Object> {
+    let solid = build_solid(o.boxed, o.polyhedron, o.polygon, true)?;
+    let reflectance = in_unit("reflectance", required("reflectance", o.reflectance)?)?;
+    validate::inside_room(&room.solid, &solid, tol)?;
+    Ok(Object {
+        name,
+        solid,
+        reflectance,
+    })
+}
+
+fn convert_exterior(x: RawExterior, name: String, room: &Room, tol: f64) -> Msg<Exterior> {
+    let solid = build_solid(x.boxed, x.polyhedron, x.polygon, true)?;
+    let luminance = non_negative("luminance", required("luminance", x.luminance)?)?;
+    validate::outside_room(&room.solid, &solid, tol)?;
+    Ok(Exterior {
+        name,
+        solid,
+        luminance,
+    })
+}
+
+fn image_size(key: &str, v: Option<i64>) -> Msg<u32> {
+    match v {
+        None => Ok(512),
+        Some(n) if (1..=16384).contains(&n) => Ok(n as u32),
+        Some(n) => Err(format!(
+            "`{key}` must be an integer from 1 to 16384, found {n}"
+        )),
+    }
+}
+
+fn convert_camera(c: RawCamera, room: &Room, objects: &[Object], tol: f64) -> Msg<Camera> {
+    let eye = point("eye", &required("eye", c.eye)?)?;
+    let look_at = point("look_at", &required("look_at", c.look_at)?)?;
+    let up = match c.up {
+        Some(u) => point("up", &u)?,
+        None => DVec3::Z,
+    };
+    let fov_deg = finite("fov_deg", c.fov_deg.unwrap_or(60.0))?;
+    if !(fov_deg > 0.0 && fov_deg < 180.0) {
+        return Err(format!(
+            "`fov_deg` must be between 0 and 180 degrees (both excluded), found {}",
+            fmt_num(fov_deg)
+        ));
+    }
+    let width = image_size("width", c.width)?;
+    let height = image_size("height", c.height)?;
+    let view = look_at - eye;
+    let view_len = view.length();
+    if view_len.is_nan() || view_len <= tol {
+        return Err("`look_at` must differ from `eye`".into());
+    }
+    let up_len = up.length();
+    let sine = view.normalize().cross(up / up_len).length();
+    if up_len == 0.0 || sine.is_nan() || sine < 1e-6 {
+        return Err(format!(
+            "`up` {} is zero or parallel to the view direction look_at − eye",
+            fmt_point(up)
+        ));
+    }
+    validate::camera_eye(&room.solid, objects, eye, tol)?;
+    Ok(Camera {
+        eye,
+        look_at,
+        up,
+        fov_deg,
+        width,
+        height,
+    })
+}
+
+fn convert_interreflection(r: RawInterreflection) -> Msg<Interreflection> {
+    let bounces = match r.bounces {
+        None => Bounces::Fixed(0),
+        Some(toml::Value::Integer(n)) if (0..=u32::MAX as i64).contains(&n) => {
+            Bounces::Fixed(n as u32)
+        }
+        Some(toml::Value::String(s)) if s == "converge" => Bounces::Converge,
+        Some(other) => {
+            return Err(format!(
+                "`bounces` must be an integer ≥ 0 or \"converge\", found {other}"
+            ))
+        }
+    };
+    let patch_size = finite("patch_size", r.patch_size.unwrap_or(0.25))?;
+    if patch_size <= 0.0 {
+        return Err(format!(
+            "`patch_size` must be > 0, found {}",
+            fmt_num(patch_size)
+        ));
+    }
+    Ok(Interreflection {
+        bounces,
+        patch_size,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn key_paths() {
+        let t = "name = \"x\"\n[sky]\nluminance = 3\n[[window]]\npolygon = [[0, 0]]\n[[window]]\n# c\npolygon = [\n [1, 2, \"a\"],\n]\n[room]\nbox = { min = [0, 0, 0], max = [1, 1] }\n";
+        assert_eq!(key_path_at(t, t.find("\"x\"").unwrap()), "name");
+        assert_eq!(key_path_at(t, t.find("3").unwrap()), "sky.luminance");
+        assert_eq!(
+            key_path_at(t, t.find("[[0, 0]]").unwrap()),
+            "window[0].polygon"
+        );
+        assert_eq!(
+            key_path_at(t, t.find("\"a\"").unwrap()),
+            "window[1].polygon"
+        );
+        assert_eq!(key_path_at(t, t.find("[1, 1]").unwrap()), "room.box.max");
+        assert_eq!(key_path_at(t, t.find("[room]").unwrap()), "room");
+        assert_eq!(key_path_at(t, 0), "toml");
+        let u = "[room]\nbox = { min = [0, 0, 0], max = [1, 1, 1], mid = 3 }\n";
+        assert_eq!(key_path_at(u, u.find("mid").unwrap()), "room.box");
+    }
+
+    #[test]
+    fn numbers_for_messages() {
+        assert_eq!(fmt_num(0.30000000000000004), "0.3");
+        assert_eq!(fmt_num(-2.0), "-2");
+        assert_eq!(fmt_num(1.5e-7), "1.500e-7");
+    }
+}

@@ -1,0 +1,390 @@
+//! The exact direct illuminance against the independent brute-force ray caster
+//! (`tests/common/brute.rs`) at well over 100 points in four scenes: desks, boxes and
+//! polygons indoors; an eave flush with the window head, a fin, a building and ground
+//! outdoors; several windows on different walls, a roof light and a tilted polyhedron; and
+//! a polyhedral room with a pitched roof and a window in the sloped face.
+//!
+//! Every point must agree within 4 standard errors (+1e-9 lux) in total, and each source
+//! (sky, ground, exterior objects) within 5.
+
+mod common;
+
+use common::*;
+use glam::DVec3;
+use skylight::direct::{direct_illuminance, DirectScene};
+use std::time::Instant;
+
+const RAYS: usize = 1_000_000;
+
+/// Desks (boxes), a computer on a desk, a tilted screen and a shelf (polygons); one window.
+fn office() -> String {
+    r#"
+name = "office"
+[sky]
+luminance = 1000.0
+
+[room]
+box = { min = [0, 0, 0], max = [6, 4, 3] }
+reflectance = { floor = 0.2, ceiling = 0.7, walls = 0.5 }
+
+[[window]]
+polygon = [[1.5, 0, 0.9], [4.5, 0, 0.9], [4.5, 0, 2.4], [1.5, 0, 2.4]]
+
+[[object]]
+name = "desk A"
+box = { min = [0.8, 1.0, 0], max = [2.3, 1.8, 0.75] }
+reflectance = 0.4
+
+[[object]]
+name = "desk B"
+box = { min = [3.6, 1.2, 0], max = [5.2, 2.0, 0.75] }
+reflectance = 0.4
+
+[[object]]
+name = "computer"
+box = { min = [1.2, 1.4, 0.75], max = [1.7, 1.7, 1.15] }
+reflectance = 0.3
+
+[[object]]
+name = "screen"
+polygon = [[2.6, 1.5, 0.9], [3.4, 1.5, 0.9], [3.4, 1.3, 1.6], [2.6, 1.3, 1.6]]
+reflectance = 0.3
+
+[[object]]
+name = "shelf"
+polygon = [[5.2, 0.5, 2.0], [5.9, 0.5, 2.0], [5.9, 3.0, 2.0]]
+reflectance = 0.5
+"#
+    .to_string()
+}
+
+/// The paper's fig. 5(b) kind of scene: an eave touching the facade and flush with the
+/// window head, a fin, a building opposite, ground reflectance 0.25, desks.
+fn eave() -> String {
+    r#"
+name = "eave"
+[sky]
+luminance = 1000.0
+
+[ground]
+reflectance = 0.25
+
+[room]
+box = { min = [0, 0, 0], max = [6, 4, 3] }
+reflectance = { floor = 0.2, ceiling = 0.7, walls = 0.5 }
+
+[[window]]
+polygon = [[1, 0, 0.8], [5, 0, 0.8], [5, 0, 2.2], [1, 0, 2.2]]
+
+[[object]]
+name = "desk A"
+box = { min = [1, 1, 0], max = [2.5, 2, 0.75] }
+reflectance = 0.4
+
+[[object]]
+name = "desk B"
+box = { min = [3.5, 1, 0], max = [5, 2, 0.75] }
+reflectance = 0.4
+
+[[object]]
+name = "cooler"
+box = { min = [5.3, 3.2, 0], max = [5.9, 3.9, 1.6] }
+reflectance = 0.6
+
+[[exterior]]
+name = "eave"
+box = { min = [0.5, -1.2, 2.2], max = [5.5, 0, 2.35] }
+luminance = 40.0
+
+[[exterior]]
+name = "fin"
+polygon = [[5.6, -0.8, 0.5], [5.6, -0.05, 0.5], [5.6, -0.05, 2.2], [5.6, -0.8, 2.2]]
+luminance = 300.0
+
+[[exterior]]
+name = "building"
+box = { min = [-10, -30, 0], max = [20, -20, 12] }
+luminance = 150.0
+"#
+    .to_string()
+}
+
+/// Windows on three walls (one a pentagon, one with transmittance 0.8), a roof light, a
+/// tilted box, a tetrahedron hanging in the air, a desk; ground 0.4 and a building.
+fn multi() -> String {
+    let (tv_, tf) = rotated_box(v3(5.0, 3.5, 1.0), v3(0.6, 0.4, 0.3), v3(1.0, 2.0, 0.5), 0.7);
+    let tilted = tpolyhedron(&tv_, &tf);
+    let tet = tpolyhedron(
+        &[v3(3.0, 1.0, 2.5), v3(4.0, 1.0, 2.5), v3(3.5, 2.0, 2.5), v3(3.5, 1.4, 3.2)],
+        &[vec![0, 1, 2], vec![0, 1, 3], vec![1, 2, 3], vec![0, 2, 3]],
+    );
+    format!(
+        r#"
+name = "multi"
+[sky]
+luminance = 2500.0
+
+[ground]
+reflectance = 0.4
+
+[room]
+box = {{ min = [0, 0, 0], max = [8, 6, 3.5] }}
+reflectance = {{ floor = 0.2, ceiling = 0.7, walls = 0.5 }}
+
+[[window]]
+polygon = [[1, 0, 1], [3, 0, 1], [3, 0, 2.2], [1, 0, 2.2]]
+transmittance = 0.8
+
+[[window]]
+polygon = [[0, 2, 0.8], [0, 4.5, 0.8], [0, 4.5, 2.6], [0, 2, 2.6]]
+
+[[window]]
+polygon = [[8, 1, 1], [8, 2.5, 1], [8, 3, 1.8], [8, 1.75, 2.8], [8, 0.5, 1.8]]
+
+[[window]]
+polygon = [[3, 2, 3.5], [5, 2, 3.5], [5, 4, 3.5], [3, 4, 3.5]]
+transmittance = 0.9
+
+[[object]]
+name = "tilted"
+polyhedron = {tilted}
+reflectance = 0.5
+
+[[object]]
+name = "tetrahedron"
+polyhedron = {tet}
+reflectance = 0.5
+
+[[object]]
+name = "desk"
+box = {{ min = [1, 3.5, 0], max = [2.5, 4.5, 0.72] }}
+reflectance = 0.4
+
+[[exterior]]
+name = "building"
+box = {{ min = [-25, -5, 0], max = [-15, 15, 8] }}
+luminance = 120.0
+"#
+    )
+}
+
+/// A polyhedral room with a mono-pitch roof: a window in the sloped roof, a clerestory in
+/// the high wall, a window in the low wall facing a building; ground 0.2.
+fn pitched() -> String {
+    // Roof plane through (y = 0, z = 2.5) and (y = 5, z = 4): z = 2.5 + 0.3 y.
+    let roof_z = |y: f64| 2.5 + 0.3 * y;
+    let skylight = tpoly(&[
+        v3(2.0, 1.5, roof_z(1.5)),
+        v3(4.0, 1.5, roof_z(1.5)),
+        v3(4.0, 3.5, roof_z(3.5)),
+        v3(2.0, 3.5, roof_z(3.5)),
+    ]);
+    let panel = tpoly(&[v3(4.2, 2.0, 1.2), v3(5.4, 2.0, 1.2), v3(5.4, 2.6, 2.0), v3(4.2, 2.6, 2.0)]);
+    format!(
+        r#"
+name = "pitched"
+[sky]
+luminance = 800.0
+
+[ground]
+reflectance = 0.2
+
+[room]
+polyhedron = {{ vertices = [[0, 0, 0], [6, 0, 0], [6, 5, 0], [0, 5, 0], [0, 0, 2.5], [6, 0, 2.5], [6, 5, 4], [0, 5, 4]], faces = [[0, 1, 2, 3], [0, 1, 5, 4], [3, 2, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [4, 5, 6, 7]] }}
+reflectance = 0.5
+
+[[window]]
+polygon = {skylight}
+
+[[window]]
+polygon = [[1, 5, 2.6], [5, 5, 2.6], [5, 5, 3.6], [1, 5, 3.6]]
+
+[[window]]
+polygon = [[2, 0, 0.8], [4, 0, 0.8], [4, 0, 2.0], [2, 0, 2.0]]
+
+[[object]]
+name = "desk"
+box = {{ min = [1.5, 1.0, 0], max = [3.0, 1.8, 0.75] }}
+reflectance = 0.4
+
+[[object]]
+name = "panel"
+polygon = {panel}
+reflectance = 0.4
+
+[[exterior]]
+name = "building"
+box = {{ min = [-5, -20, 0], max = [12, -14, 9] }}
+luminance = 200.0
+"#
+    )
+}
+
+struct Row {
+    scene: &'static str,
+    s: Sample,
+    exact: [f64; 3],
+    mc: Estimate,
+    /// Largest luminance per source (sky, ground, exterior) and overall.
+    lmax: [f64; 4],
+}
+
+impl Row {
+    /// Standard error of source `k` (3 = total) for the test: the larger of the sample
+    /// standard error and the bound under the hypothesis that the exact value is right,
+    /// sqrt(E · π L_max / N) (Var X ≤ E[X²] ≤ π L_max E[X] for X = π L ∈ [0, π L_max]).
+    /// The bound matters only for rare sources (a few hits in N rays), where the sample
+    /// error is useless (0 with no hit at all).
+    fn se(&self, k: usize) -> f64 {
+        let (exact, sample) = if k == 3 {
+            (self.exact.iter().sum::<f64>(), self.mc.total_se)
+        } else {
+            (self.exact[k], self.mc.parts_se[k])
+        };
+        let bound = (exact.max(0.0) * std::f64::consts::PI * self.lmax[k] / RAYS as f64).sqrt();
+        sample.max(bound)
+    }
+}
+
+#[test]
+fn exact_matches_brute_force() {
+    let start = Instant::now();
+    let scenes: [(&'static str, String, Counts); 4] = [
+        ("office", office(), Counts { floor: 10, walls: 8, ceiling: 4, tops: 8, interior: 10 }),
+        ("eave", eave(), Counts { floor: 10, walls: 8, ceiling: 4, tops: 8, interior: 10 }),
+        ("multi", multi(), Counts { floor: 10, walls: 8, ceiling: 6, tops: 8, interior: 10 }),
+        ("pitched", pitched(), Counts { floor: 8, walls: 8, ceiling: 6, tops: 4, interior: 8 }),
+    ];
+    let mut rows = Vec::new();
+    for (si, (name, toml, counts)) in scenes.iter().enumerate() {
+        let sc = scene(name, toml);
+        let ds = DirectScene::new(&sc);
+        let bs = BruteScene::new(&sc);
+        let lum_ext = sc.exteriors.iter().map(|e| e.luminance).fold(0.0, f64::max);
+        let lmax3 = [sc.sky.luminance, sc.ground_luminance(), lum_ext];
+        let lmax = [lmax3[0], lmax3[1], lmax3[2], lmax3[0].max(lmax3[1]).max(lmax3[2])];
+        let samples = sample_points(&sc, &bs, 1000 + si as u64, *counts);
+        let pts: Vec<(DVec3, DVec3)> = samples.iter().map(|s| (s.p, s.n)).collect();
+        let mc = bs.estimate_all(&pts, RAYS, 77 + si as u64);
+        for (s, m) in samples.iter().zip(mc) {
+            let b = direct_illuminance(&ds, s.p, s.n);
+            rows.push(Row { scene: name, s: *s, exact: [b.sky, b.ground, b.exterior], mc: m, lmax });
+        }
+    }
+    let mut worst = (0.0f64, 0usize);
+    let mut failures = Vec::new();
+    for (i, r) in rows.iter().enumerate() {
+        let exact: f64 = r.exact.iter().sum();
+        let diff = (exact - r.mc.total).abs();
+        let z = if r.se(3) > 0.0 { diff / r.se(3) } else if diff > 1e-9 { f64::INFINITY } else { 0.0 };
+        if z > worst.0 {
+            worst = (z, i);
+        }
+        let mut bad = diff > 4.0 * r.se(3) + 1e-9;
+        for k in 0..3 {
+            if (r.exact[k] - r.mc.parts[k]).abs() > 5.0 * r.se(k) + 1e-9 {
+                bad = true;
+            }
+        }
+        if bad {
+            failures.push(i);
+        }
+    }
+    let show = |r: &Row| {
+        format!(
+            "{} {} p = {:?} n = {:?}: exact {:?} (total {:.9}) vs mc {:?} ± {:?} (total {:.9} ± {:.3e})",
+            r.scene,
+            r.s.kind,
+            r.s.p,
+            r.s.n,
+            r.exact,
+            r.exact.iter().sum::<f64>(),
+            r.mc.parts,
+            r.mc.parts_se,
+            r.mc.total,
+            r.mc.total_se
+        )
+    };
+    println!(
+        "{} points, {} rays each, {:.1} s; worst z-score {:.2} at {}",
+        rows.len(),
+        RAYS,
+        start.elapsed().as_secs_f64(),
+        worst.0,
+        show(&rows[worst.1])
+    );
+    let mut hist = [0usize; 5];
+    for r in &rows {
+        let exact: f64 = r.exact.iter().sum();
+        let z = (exact - r.mc.total).abs() / r.se(3).max(1e-300);
+        hist[(z as usize).min(4)] += 1;
+    }
+    println!("|z| histogram [0,1) [1,2) [2,3) [3,4) [4,∞): {hist:?}");
+    for &i in &failures {
+        println!("DISAGREEMENT {}", show(&rows[i]));
+    }
+    assert!(rows.len() >= 100);
+    assert!(failures.is_empty(), "{} of {} points disagree with the brute force", failures.len(), rows.len());
+}
+
+/// Hand-picked degenerate points: object faces edge-on from P, window edges on P's
+/// horizon, the eave's underside at P's height, points touching objects.
+#[test]
+fn degenerate_points_match_brute_force() {
+    let cases: Vec<(&str, String, Vec<(DVec3, DVec3)>)> = vec![
+        (
+            "eave",
+            eave(),
+            vec![
+                (v3(3.0, 2.0, 2.2), -DVec3::Y),             // eave underside and window head on the horizon
+                (v3(3.0, 2.0, 2.2), DVec3::Z),              // same, facing up
+                (v3(3.0, 2.0, 0.8), -DVec3::Y),             // sill on the horizon, ground below
+                (v3(2.6, 1.5, 0.75), DVec3::Z),             // beside desk A, its top edge-on
+                (v3(2.5, 2.5, 0.0), DVec3::Z),              // on the floor, on the plane of desk A's side
+                (v3(3.0, 0.5, 0.0), DVec3::Z),              // floor, in front of the desks
+                (v3(2.5, 2.0, 0.75), DVec3::Z),             // on desk A's top corner
+                (v3(1.5, 1.0, 0.4), -DVec3::Y),             // on desk A's front face
+                (v3(5.5, 0.0, 1.5), DVec3::Y),              // on the window wall, beside the window
+                (v3(3.0, 0.0, 2.6), DVec3::Y),              // on the window wall above the head
+                (v3(3.0, 3.0, 2.35), unit(0.0, -1.0, 0.2)), // at the eave top's height
+                (v3(1.75, 1.5, 0.0), DVec3::Z),             // PROBE: floor under desk A
+                (v3(1.0, 1.5, 0.0), DVec3::Z),              // PROBE: floor at desk A's edge
+            ],
+        ),
+        (
+            "office",
+            office(),
+            vec![
+                (v3(3.0, 1.6, 0.9), DVec3::Z),        // at the screen's lower edge level
+                (v3(3.0, 2.0, 1.6), -DVec3::Y),       // at the screen's upper edge level
+                (v3(5.5, 2.0, 2.0), unit(0.0, -1.0, 0.0)), // in the shelf's plane
+                (v3(1.45, 1.55, 1.15), DVec3::Z),     // on the computer's top
+                (v3(2.3, 1.4, 0.3), DVec3::X),        // on desk A's side face
+            ],
+        ),
+    ];
+    let mut failures = 0;
+    for (name, toml, pts) in &cases {
+        let sc = scene(name, toml);
+        let ds = DirectScene::new(&sc);
+        let bs = BruteScene::new(&sc);
+        let mc = bs.estimate_all(pts, RAYS, 4242);
+        let lmax = sc.sky.luminance.max(sc.ground_luminance()).max(sc.exteriors.iter().map(|e| e.luminance).fold(0.0, f64::max));
+        for ((p, n), m) in pts.iter().zip(mc) {
+            let b = direct_illuminance(&ds, *p, *n);
+            let exact = b.total();
+            let se = m.total_se.max((exact.max(0.0) * std::f64::consts::PI * lmax / RAYS as f64).sqrt());
+            let z = (exact - m.total).abs() / se.max(1e-300);
+            let bad = (exact - m.total).abs() > 4.0 * se + 1e-9;
+            println!(
+                "{}{name} p = {p:?} n = {n:?}: exact {:?} total {exact:.9} vs mc {:.9} ± {:.3e} (z {z:.2})",
+                if bad { "DISAGREEMENT " } else { "" },
+                [b.sky, b.ground, b.exterior],
+                m.total,
+                m.total_se
+            );
+            failures += bad as usize;
+        }
+    }
+    assert_eq!(failures, 0, "{failures} degenerate points disagree");
+}

@@ -1,0 +1,317 @@
+//! The command line as users and outside checks see it: headers, row counts, exit codes
+//! and messages (contract in docs/SCENE_FORMAT.md).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_skylight");
+const HEADER: &str = "x,y,z,nx,ny,nz,direct_lux,indirect_lux,total_lux,df_percent";
+
+fn repo(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(BIN).args(args).output().expect("run skylight")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn points(scene: &Path, pts: &Path, extra: &[&str]) -> Output {
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        "points".as_ref(),
+        scene.as_os_str(),
+        "--points".as_ref(),
+        pts.as_os_str(),
+    ];
+    args.extend(extra.iter().map(|s| std::ffi::OsStr::new(*s)));
+    run(&args)
+}
+
+#[test]
+fn points_to_stdout_has_header_and_one_row_per_point() {
+    let pts = repo("scenes/computer-room-points.csv");
+    let n_in = std::fs::read_to_string(&pts)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .count();
+    let o = points(
+        &repo("scenes/computer-room.toml"),
+        &pts,
+        &["--backend", "cpu"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let mut lines = out.lines();
+    assert_eq!(lines.next(), Some(HEADER));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), n_in);
+    for r in rows {
+        let v: Vec<f64> = r.split(',').map(|f| f.parse().unwrap()).collect();
+        assert_eq!(v.len(), 10);
+        assert!(v.iter().all(|x| x.is_finite()));
+        assert!(v[6] >= 0.0 && v[7] == 0.0 && v[8] == v[6] + v[7], "{r}");
+        let df = 100.0 * v[8] / (std::f64::consts::PI * 1000.0);
+        assert!((v[9] - df).abs() <= 1e-12 * df.max(1.0), "{r}");
+    }
+}
+
+#[test]
+fn points_to_file_with_default_backend() {
+    let d = scratch("to-file");
+    let out = d.join("out.csv");
+    let o = points(
+        &repo("scenes/simple-room.toml"),
+        &repo("scenes/computer-room-points.csv"),
+        &[],
+    );
+    // The computer-room points include some outside the 6 × 4 × 3 room: rejected.
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let pts = d.join("in.csv");
+    std::fs::write(
+        &pts,
+        "x,y,z,nx,ny,nz\n3,2,0.85,0,0,1\n3, 0, 1.5, 0, 1, 0\n\n0,2,1.5,1,0,0\n",
+    )
+    .unwrap();
+    let o = points(
+        &repo("scenes/simple-room.toml"),
+        &pts,
+        &["-o", out.to_str().unwrap()],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+    let text = std::fs::read_to_string(&out).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], HEADER);
+    assert_eq!(lines.len(), 4);
+    assert!(lines[1].starts_with("3,2,0.85,0,0,1,"), "{}", lines[1]);
+    // Nothing but the output is left in the directory (no temporary files).
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 2);
+}
+
+#[test]
+fn bad_points_rows_exit_2_naming_file_and_line() {
+    let d = scratch("bad-rows");
+    let scene = repo("scenes/simple-room.toml");
+    let cases = [
+        (
+            "bad-number",
+            "1,2,1,0,0,1\n1,2,x1,0,0,1\n",
+            "line 3",
+            "not a number",
+        ),
+        ("nan", "1,2,NaN,0,0,1\n", "line 2", "not finite"),
+        ("inf", "1,2,1,0,-inf,1\n", "line 2", "not finite"),
+        (
+            "zero-normal",
+            "1,2,1,0,0,1\n\n1,2,1,0,0,0\n",
+            "line 4",
+            "normal",
+        ),
+        ("columns", "1,2,1,0,0\n", "line 2", "columns"),
+        ("too-many", "1,2,1,0,0,1,7\n", "line 2", "columns"),
+        (
+            "outside",
+            "1,2,1,0,0,1\n7,2,1,0,0,1\n",
+            "line 3",
+            "outside the room",
+        ),
+        (
+            "below-floor",
+            "1,2,-0.01,0,0,1\n",
+            "line 2",
+            "outside the room",
+        ),
+    ];
+    for (name, rows, line, what) in cases {
+        let f = d.join(format!("{name}.csv"));
+        std::fs::write(&f, format!("x,y,z,nx,ny,nz\n{rows}")).unwrap();
+        let out = d.join(format!("{name}-out.csv"));
+        let o = points(
+            &scene,
+            &f,
+            &["--backend", "cpu", "-o", out.to_str().unwrap()],
+        );
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+        assert!(e.starts_with("skylight: "), "{name}: {e}");
+        assert!(
+            e.contains(f.to_str().unwrap()),
+            "{name}: file not named: {e}"
+        );
+        assert!(e.contains(line), "{name}: {line} not named: {e}");
+        assert!(e.contains(what), "{name}: {e}");
+        assert!(!out.exists(), "{name}: output written despite the error");
+    }
+    // Header problems.
+    for (name, text) in [
+        ("no-header", "1,2,1,0,0,1\n"),
+        ("empty", ""),
+        ("wrong-order", "x,y,z,nz,ny,nx\n"),
+    ] {
+        let f = d.join(format!("{name}.csv"));
+        std::fs::write(&f, text).unwrap();
+        let o = points(&scene, &f, &["--backend", "cpu"]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains("header"), "{name}: {}", stderr(&o));
+    }
+    // A points file that does not exist.
+    let o = points(&scene, &d.join("absent.csv"), &["--backend", "cpu"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("absent.csv"), "{}", stderr(&o));
+}
+
+#[test]
+fn missing_output_directory_exits_2_and_writes_nothing() {
+    let d = scratch("missing-dir");
+    let out = d.join("no-such-dir").join("out.csv");
+    let o = points(
+        &repo("scenes/computer-room.toml"),
+        &repo("scenes/computer-room-points.csv"),
+        &["--backend", "cpu", "-o", out.to_str().unwrap()],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+    assert!(!d.join("no-such-dir").exists());
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+}
+
+#[test]
+fn gpu_backend_succeeds_or_exits_1() {
+    let o = points(
+        &repo("scenes/simple-room.toml"),
+        &repo("scenes/computer-room-points.csv"),
+        &["--backend", "gpu"],
+    );
+    // Bad input is reported first: these points lie outside the simple room.
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let d = scratch("gpu");
+    let pts = d.join("in.csv");
+    std::fs::write(&pts, "x,y,z,nx,ny,nz\n3,2,0.85,0,0,1\n").unwrap();
+    let o = points(
+        &repo("scenes/simple-room.toml"),
+        &pts,
+        &["--backend", "gpu"],
+    );
+    // A build with a GPU backend may succeed here; one without it must fail with status 1.
+    match o.status.code() {
+        Some(0) => assert!(String::from_utf8_lossy(&o.stdout).starts_with(HEADER)),
+        Some(1) => assert!(stderr(&o).contains("GPU"), "{}", stderr(&o)),
+        c => panic!("unexpected status {c:?}: {}", stderr(&o)),
+    }
+}
+
+#[test]
+fn check_accepts_every_example_scene() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(repo("scenes")).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        n += 1;
+        let o = run(&["check".as_ref(), p.as_os_str()]);
+        assert_eq!(o.status.code(), Some(0), "{}: {}", p.display(), stderr(&o));
+        let out = String::from_utf8(o.stdout).unwrap();
+        for key in [
+            "scene:",
+            "room:",
+            "windows:",
+            "objects:",
+            "exteriors:",
+            "sky:",
+            "ground:",
+            "E_h",
+            "interreflection:",
+        ] {
+            assert!(out.contains(key), "{}: no `{key}` in\n{out}", p.display());
+        }
+        for key in ["ground horizon split:", "exterior layers:", "occluders:"] {
+            assert!(out.contains(key), "{}: no `{key}` in\n{out}", p.display());
+        }
+    }
+    assert!(n >= 3, "expected the example scenes, found {n}");
+}
+
+#[test]
+fn check_reports_the_plan() {
+    let o = run(&[
+        "check".as_ref(),
+        repo("scenes/simple-room.toml").as_os_str(),
+    ]);
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        out.contains("ground: none: below-horizon parts of windows show luminance 0"),
+        "{out}"
+    );
+    assert!(out.contains("ground horizon split: no"), "{out}");
+    assert!(out.contains("exterior layers: no"), "{out}");
+    assert!(out.contains("interreflection: off"), "{out}");
+    let o = run(&[
+        "check".as_ref(),
+        repo("scenes/computer-room.toml").as_os_str(),
+    ]);
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.contains("ground horizon split: yes"), "{out}");
+    assert!(out.contains("exterior layers: yes, 2"), "{out}");
+    assert!(out.contains("occluders: 13"), "{out}");
+    assert!(out.contains("E_h (unobstructed horizontal sky illuminance, the daylight-factor denominator): 3141.593 lux"), "{out}");
+}
+
+#[test]
+fn missing_scene_file_exits_2() {
+    let d = scratch("missing-scene");
+    let scene = d.join("nope.toml");
+    let o = run(&["check".as_ref(), scene.as_os_str()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("nope.toml"), "{}", stderr(&o));
+    let o = points(&scene, &repo("scenes/computer-room-points.csv"), &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_scene_exits_2_and_bad_arguments_exit_2() {
+    let d = scratch("bad-scene");
+    let scene = d.join("bad.toml");
+    std::fs::write(
+        &scene,
+        "[room]\nbox = { min = [0, 0, 0], max = [1, 1, 1] }\nreflectance = 2.0\n",
+    )
+    .unwrap();
+    let o = run(&["check".as_ref(), scene.as_os_str()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("bad.toml"), "{}", stderr(&o));
+    assert_eq!(run(&[]).status.code(), Some(2));
+    assert_eq!(run(&["frobnicate".as_ref()]).status.code(), Some(2));
+    assert_eq!(
+        run(&[
+            "points".as_ref(),
+            repo("scenes/simple-room.toml").as_os_str()
+        ])
+        .status
+        .code(),
+        Some(2)
+    );
+    let o = run(&[
+        "points".as_ref(),
+        repo("scenes/simple-room.toml").as_os_str(),
+        "--points".as_ref(),
+        repo("scenes/computer-room-points.csv").as_os_str(),
+        "--backend".as_ref(),
+        "quantum".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}

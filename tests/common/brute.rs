@@ -1,0 +1,412 @@
+//! An independent Monte Carlo oracle for the direct illuminance: cosine-weighted ray
+//! casting against the scene, E = π · mean(L of what each ray sees).
+//!
+//! It shares no code with `skylight::direct` or `skylight::geometry`: it reads only the raw
+//! vertex lists and face index lists of the validated [`Scene`] (plus the window
+//! transmittances, the luminances and `Scene::ground_luminance`), recomputes every plane
+//! itself from the vertices, and does its own ray–plane, ray–convex-polygon and
+//! ray–convex-polyhedron intersections.
+//!
+//! What a ray from P sees: if it hits an interior object first, 0 (interior objects are
+//! black in the direct computation); otherwise it leaves the (convex) room through exactly
+//! one face; if the exit point lies in a window, it continues outside and sees the nearest
+//! exterior object (its luminance), else the ground if it points downward (0 without
+//! ground), else the sky — times the window's transmittance. A wall gives 0.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use skylight::scene::Scene;
+use std::f64::consts::PI;
+
+/// SplitMix64: a small, fast, deterministic generator, good enough for Monte Carlo.
+#[derive(Clone, Debug)]
+pub struct SplitMix64(u64);
+
+impl SplitMix64 {
+    /// A generator from a seed.
+    pub fn new(seed: u64) -> Self {
+        SplitMix64(seed ^ 0x9E37_79B9_7F4A_7C15)
+    }
+
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+
+    /// A uniformly distributed unit vector.
+    pub fn unit_vector(&mut self) -> DVec3 {
+        let z = self.range(-1.0, 1.0);
+        let phi = self.range(0.0, 2.0 * PI);
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        DVec3::new(r * phi.cos(), r * phi.sin(), z)
+    }
+}
+
+/// A plane `n · x = d` with unit normal.
+#[derive(Clone, Copy, Debug)]
+struct BPlane {
+    n: DVec3,
+    d: f64,
+}
+
+/// A convex polygon: its plane (normal by the right-hand rule of the vertex order) and its
+/// edges as inward half-planes `m · x ≥ c` inside the plane.
+#[derive(Clone, Debug)]
+struct BPolygon {
+    plane: BPlane,
+    edges: Vec<BPlane>,
+}
+
+#[derive(Clone, Debug)]
+enum Shape {
+    /// A closed convex polyhedron: outward face planes.
+    Solid(Vec<BPlane>),
+    /// A two-sided convex polygon.
+    Flat(BPolygon),
+}
+
+#[derive(Clone, Debug)]
+struct BWindow {
+    poly: BPolygon,
+    transmittance: f64,
+}
+
+/// The scene in the estimator's own representation.
+#[derive(Clone, Debug)]
+pub struct BruteScene {
+    room: Vec<BPlane>,
+    windows: Vec<BWindow>,
+    objects: Vec<Shape>,
+    exteriors: Vec<(Shape, f64)>,
+    sky: f64,
+    ground: f64,
+    /// Length tolerance (scale × 1e-10).
+    eps: f64,
+}
+
+pub fn mean(pts: &[DVec3]) -> DVec3 {
+    let mut c = DVec3::ZERO;
+    for p in pts {
+        c += *p;
+    }
+    c / pts.len() as f64
+}
+
+/// Newell's normal, unit length, right-handed with the vertex order.
+pub fn polygon_normal(pts: &[DVec3]) -> DVec3 {
+    let c = mean(pts);
+    let mut n = DVec3::ZERO;
+    for i in 0..pts.len() {
+        let a = pts[i] - c;
+        let b = pts[(i + 1) % pts.len()] - c;
+        n += a.cross(b);
+    }
+    n.normalize()
+}
+
+fn make_polygon(pts: &[DVec3]) -> BPolygon {
+    let n = polygon_normal(pts);
+    let c = mean(pts);
+    let plane = BPlane { n, d: n.dot(c) };
+    let mut edges = Vec::with_capacity(pts.len());
+    for i in 0..pts.len() {
+        let a = pts[i];
+        let b = pts[(i + 1) % pts.len()];
+        let m = n.cross(b - a).normalize();
+        edges.push(BPlane { n: m, d: m.dot(a) });
+    }
+    // Inward half-planes: the centroid must be inside every one (flip if the winding ran
+    // the other way round the computed normal, which Newell's normal excludes, but cheap).
+    for e in &mut edges {
+        if e.n.dot(c) < e.d {
+            e.n = -e.n;
+            e.d = -e.d;
+        }
+    }
+    BPolygon { plane, edges }
+}
+
+/// Outward face planes of a convex polyhedron from raw vertices and face index lists.
+fn solid_planes(vertices: &[DVec3], faces: &[Vec<u32>]) -> Vec<BPlane> {
+    let inner = mean(vertices);
+    faces
+        .iter()
+        .map(|f| {
+            let pts: Vec<DVec3> = f.iter().map(|&i| vertices[i as usize]).collect();
+            let n = polygon_normal(&pts);
+            let d = n.dot(mean(&pts));
+            if n.dot(inner) > d {
+                BPlane { n: -n, d: -d }
+            } else {
+                BPlane { n, d }
+            }
+        })
+        .collect()
+}
+
+fn shape_of(solid: &skylight::geometry::ConvexSolid) -> Shape {
+    // Only the public raw data: vertex positions and face index lists.
+    let faces: Vec<Vec<u32>> = solid.faces.iter().map(|f| f.vertices.clone()).collect();
+    if solid.flat {
+        let pts: Vec<DVec3> = faces[0].iter().map(|&i| solid.vertices[i as usize]).collect();
+        Shape::Flat(make_polygon(&pts))
+    } else {
+        Shape::Solid(solid_planes(&solid.vertices, &faces))
+    }
+}
+
+impl BruteScene {
+    /// Builds the estimator's representation of a validated scene.
+    pub fn new(scene: &Scene) -> Self {
+        let rv = &scene.room.solid.vertices;
+        let rf: Vec<Vec<u32>> = scene.room.solid.faces.iter().map(|f| f.vertices.clone()).collect();
+        let mut diam: f64 = 0.0;
+        for a in rv {
+            for b in rv {
+                diam = diam.max((*a - *b).length());
+            }
+        }
+        BruteScene {
+            room: solid_planes(rv, &rf),
+            windows: scene
+                .windows
+                .iter()
+                .map(|w| BWindow { poly: make_polygon(&w.polygon), transmittance: w.transmittance })
+                .collect(),
+            objects: scene.objects.iter().map(|o| shape_of(&o.solid)).collect(),
+            exteriors: scene.exteriors.iter().map(|e| (shape_of(&e.solid), e.luminance)).collect(),
+            sky: scene.sky.luminance,
+            ground: scene.ground_luminance(),
+            eps: 1e-10 * diam.max(1.0),
+        }
+    }
+
+    /// Entry distance of the ray o + t·d into a shape, if it hits at t > 0.
+    fn hit(&self, s: &Shape, o: DVec3, d: DVec3) -> Option<f64> {
+        match s {
+            Shape::Solid(planes) => {
+                let mut t_in = 0.0f64;
+                let mut t_out = f64::INFINITY;
+                for pl in planes {
+                    let denom = pl.n.dot(d);
+                    let dist = pl.d - pl.n.dot(o); // ≥ 0 on the inner side
+                    if denom == 0.0 {
+                        if dist < 0.0 {
+                            return None;
+                        }
+                        continue;
+                    }
+                    let t = dist / denom;
+                    if denom < 0.0 {
+                        t_in = t_in.max(t);
+                    } else {
+                        t_out = t_out.min(t);
+                    }
+                    if t_out <= t_in + self.eps {
+                        return None;
+                    }
+                }
+                Some(t_in)
+            }
+            Shape::Flat(poly) => {
+                let denom = poly.plane.n.dot(d);
+                if denom == 0.0 {
+                    return None;
+                }
+                let t = (poly.plane.d - poly.plane.n.dot(o)) / denom;
+                if t <= self.eps {
+                    return None;
+                }
+                let x = o + d * t;
+                if poly.edges.iter().all(|e| e.n.dot(x) >= e.d) {
+                    Some(t)
+                } else {
+                    None
+                }
+            }
+        }
+    }
+
+    /// What the unit direction `d` from `p` sees: (source, luminance × transmittance),
+    /// source 0 = sky, 1 = ground, 2 = exterior object (the value is 0 for walls and
+    /// interior objects, whatever the source index).
+    pub fn radiance(&self, p: DVec3, d: DVec3) -> (usize, f64) {
+        for s in &self.objects {
+            if self.hit(s, p, d).is_some() {
+                return (0, 0.0);
+            }
+        }
+        // Leave the room: nearest face plane ahead.
+        let mut t_exit = f64::INFINITY;
+        for pl in &self.room {
+            let denom = pl.n.dot(d);
+            if denom > 0.0 {
+                let t = (pl.d - pl.n.dot(p)).max(0.0) / denom;
+                t_exit = t_exit.min(t);
+            }
+        }
+        if !t_exit.is_finite() {
+            return (0, 0.0);
+        }
+        let x = p + d * t_exit;
+        let Some(win) = self.window_at(x) else {
+            return (0, 0.0);
+        };
+        let mut best = f64::INFINITY;
+        let mut lum = 0.0;
+        for (s, l) in &self.exteriors {
+            if let Some(t) = self.hit(s, p, d) {
+                if t < best {
+                    best = t;
+                    lum = *l;
+                }
+            }
+        }
+        if best.is_finite() {
+            return (2, win.transmittance * lum);
+        }
+        if d.z < 0.0 {
+            (1, win.transmittance * self.ground)
+        } else {
+            (0, win.transmittance * self.sky)
+        }
+    }
+
+    fn window_at(&self, x: DVec3) -> Option<&BWindow> {
+        let tol = 1e3 * self.eps;
+        self.windows.iter().find(|w| {
+            (w.poly.plane.n.dot(x) - w.poly.plane.d).abs() <= tol
+                && w.poly.edges.iter().all(|e| e.n.dot(x) >= e.d)
+        })
+    }
+
+    /// True when `x` lies in (the closed polygon of) some window.
+    pub fn in_window(&self, x: DVec3) -> bool {
+        self.window_at(x).is_some()
+    }
+
+    /// Monte Carlo estimate of the direct illuminance at `p` with normal `n` from `rays`
+    /// cosine-weighted rays.
+    pub fn estimate(&self, p: DVec3, n: DVec3, rays: usize, seed: u64) -> Estimate {
+        let n = n.normalize();
+        // Orthonormal basis (Duff et al. 2017).
+        let s = if n.z >= 0.0 { 1.0 } else { -1.0 };
+        let a = -1.0 / (s + n.z);
+        let b = n.x * n.y * a;
+        let t1 = DVec3::new(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+        let t2 = DVec3::new(b, s + n.y * n.y * a, -n.y);
+        let mut rng = SplitMix64::new(seed);
+        let mut sum = [0.0f64; 3];
+        let mut sum2 = [0.0f64; 3];
+        let mut tot2 = 0.0f64;
+        for _ in 0..rays {
+            let r1 = rng.uniform();
+            let r2 = rng.uniform();
+            let phi = 2.0 * PI * r1;
+            let r = r2.sqrt();
+            let z = (1.0 - r2).max(0.0).sqrt();
+            let d = t1 * (r * phi.cos()) + t2 * (r * phi.sin()) + n * z;
+            let (k, l) = self.radiance(p, d);
+            sum[k] += l;
+            sum2[k] += l * l;
+            tot2 += l * l;
+        }
+        let m = rays as f64;
+        let stats = |s: f64, s2: f64| {
+            let mu = s / m;
+            let var = ((s2 / m - mu * mu) * m / (m - 1.0)).max(0.0);
+            (PI * mu, PI * (var / m).sqrt())
+        };
+        let mut e = [0.0; 3];
+        let mut se = [0.0; 3];
+        for k in 0..3 {
+            (e[k], se[k]) = stats(sum[k], sum2[k]);
+        }
+        let (total, total_se) = stats(sum[0] + sum[1] + sum[2], tot2);
+        Estimate { parts: e, parts_se: se, total, total_se }
+    }
+
+    /// [`BruteScene::estimate`] over many points in parallel; seeds derive from `seed` and
+    /// the point's index.
+    pub fn estimate_all(&self, pts: &[(DVec3, DVec3)], rays: usize, seed: u64) -> Vec<Estimate> {
+        pts.par_iter()
+            .enumerate()
+            .map(|(i, (p, n))| {
+                self.estimate(*p, *n, rays, seed.wrapping_mul(0x1000_0000_01B3).wrapping_add(i as u64))
+            })
+            .collect()
+    }
+
+    /// Room face `f`: its vertices and its outward unit normal (computed here).
+    pub fn room_face(&self, scene: &Scene, f: usize) -> (Vec<DVec3>, DVec3) {
+        let pts: Vec<DVec3> =
+            scene.room.solid.faces[f].vertices.iter().map(|&i| scene.room.solid.vertices[i as usize]).collect();
+        let n = polygon_normal(&pts);
+        let c = mean(&scene.room.solid.vertices);
+        let n = if n.dot(c - mean(&pts)) > 0.0 { -n } else { n };
+        (pts, n)
+    }
+
+    /// Faces of interior object `k` (non-flat): vertices and outward unit normal; for a flat
+    /// polygon its one polygon with the right-handed normal.
+    pub fn object_faces(&self, scene: &Scene, k: usize) -> Vec<(Vec<DVec3>, DVec3)> {
+        let s = &scene.objects[k].solid;
+        let c = mean(&s.vertices);
+        let nf = if s.flat { 1 } else { s.faces.len() };
+        (0..nf)
+            .map(|f| {
+                let pts: Vec<DVec3> = s.faces[f].vertices.iter().map(|&i| s.vertices[i as usize]).collect();
+                let n = polygon_normal(&pts);
+                let n = if !s.flat && n.dot(c - mean(&pts)) > 0.0 { -n } else { n };
+                (pts, n)
+            })
+            .collect()
+    }
+
+    /// True when `p` is inside or on interior object `k` (closed, within `margin`); flat
+    /// polygons never contain points.
+    pub fn in_object(&self, k: usize, p: DVec3, margin: f64) -> bool {
+        match &self.objects[k] {
+            Shape::Solid(planes) => planes.iter().all(|pl| pl.n.dot(p) - pl.d < margin),
+            Shape::Flat(_) => false,
+        }
+    }
+
+    /// Number of interior objects.
+    pub fn object_count(&self) -> usize {
+        self.objects.len()
+    }
+
+    /// True when `p` is inside the room by at least `margin`.
+    pub fn in_room(&self, p: DVec3, margin: f64) -> bool {
+        self.room.iter().all(|pl| pl.n.dot(p) - pl.d <= -margin)
+    }
+}
+
+/// A Monte Carlo estimate: E per source (sky, ground, exterior) and in total, with the
+/// standard errors.
+#[derive(Clone, Copy, Debug)]
+pub struct Estimate {
+    /// E from sky, ground, exterior objects (lux).
+    pub parts: [f64; 3],
+    /// Their standard errors.
+    pub parts_se: [f64; 3],
+    /// Total E.
+    pub total: f64,
+    /// Its standard error.
+    pub total_se: f64,
+}

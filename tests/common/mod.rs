@@ -1,0 +1,231 @@
+//! Shared helpers for the integration tests: scene building from TOML text, small
+//! formatting helpers for generated geometry, comparisons, and the brute-force oracle.
+#![allow(dead_code)]
+
+mod brute;
+
+pub use brute::*;
+
+use glam::DVec3;
+use skylight::scene::Scene;
+use std::path::Path;
+
+/// Parses a scene from TOML text, panicking with the error message on failure.
+pub fn scene(name: &str, toml: &str) -> Scene {
+    match skylight::scene::parse_str(toml, Path::new(&format!("{name}.toml"))) {
+        Ok(s) => s,
+        Err(e) => panic!("scene {name} rejected: {e}\n--- scene ---\n{toml}"),
+    }
+}
+
+/// Shorthand for a vector.
+pub fn v3(x: f64, y: f64, z: f64) -> DVec3 {
+    DVec3::new(x, y, z)
+}
+
+/// A TOML array for a point, with round-trip precision.
+pub fn tv(p: DVec3) -> String {
+    format!("[{:?}, {:?}, {:?}]", p.x, p.y, p.z)
+}
+
+/// A TOML array of points.
+pub fn tpoly(pts: &[DVec3]) -> String {
+    let inner: Vec<String> = pts.iter().map(|p| tv(*p)).collect();
+    format!("[{}]", inner.join(", "))
+}
+
+/// A TOML inline table `{ vertices = [...], faces = [...] }`.
+pub fn tpolyhedron(vertices: &[DVec3], faces: &[Vec<u32>]) -> String {
+    let fs: Vec<String> = faces
+        .iter()
+        .map(|f| format!("[{}]", f.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", ")))
+        .collect();
+    format!("{{ vertices = {}, faces = [{}] }}", tpoly(vertices), fs.join(", "))
+}
+
+/// A TOML inline table for an axis-aligned box.
+pub fn tbox(min: DVec3, max: DVec3) -> String {
+    format!("{{ min = {}, max = {} }}", tv(min), tv(max))
+}
+
+/// An axis-aligned rectangle in the plane `axis = value`, spanning [a0, a1] × [b0, b1] in the
+/// other two axes (in x, y, z order), as a polygon.
+pub fn rect(axis: usize, value: f64, a: (f64, f64), b: (f64, f64)) -> Vec<DVec3> {
+    let mk = |s: f64, t: f64| match axis {
+        0 => v3(value, s, t),
+        1 => v3(s, value, t),
+        _ => v3(s, t, value),
+    };
+    vec![mk(a.0, b.0), mk(a.1, b.0), mk(a.1, b.1), mk(a.0, b.1)]
+}
+
+/// Rodrigues rotation of `p` about the unit axis `k` through `c` by `angle`.
+pub fn rotate(p: DVec3, c: DVec3, k: DVec3, angle: f64) -> DVec3 {
+    let k = k.normalize();
+    let v = p - c;
+    let (s, co) = angle.sin_cos();
+    c + v * co + k.cross(v) * s + k * (k.dot(v) * (1.0 - co))
+}
+
+/// A box of half-sizes `h` centred at `c`, rotated about axis `k` by `angle`: vertices and
+/// faces (any winding; the scene loader orients them).
+pub fn rotated_box(c: DVec3, h: DVec3, k: DVec3, angle: f64) -> (Vec<DVec3>, Vec<Vec<u32>>) {
+    let mut vs = Vec::new();
+    for i in 0..8u32 {
+        let local = v3(
+            if i & 1 == 0 { -h.x } else { h.x },
+            if i & 2 == 0 { -h.y } else { h.y },
+            if i & 4 == 0 { -h.z } else { h.z },
+        );
+        vs.push(rotate(c + local, c, k, angle));
+    }
+    let faces = vec![
+        vec![0, 2, 3, 1],
+        vec![4, 5, 7, 6],
+        vec![0, 1, 5, 4],
+        vec![2, 6, 7, 3],
+        vec![0, 4, 6, 2],
+        vec![1, 3, 7, 5],
+    ];
+    (vs, faces)
+}
+
+/// |a − b| / max(|a|, |b|, floor).
+pub fn rel(a: f64, b: f64, floor: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(floor)
+}
+
+/// The unit vector of (x, y, z).
+pub fn unit(x: f64, y: f64, z: f64) -> DVec3 {
+    v3(x, y, z).normalize()
+}
+
+/// A sample point: position, unit normal of the receiving surface, and what it is on.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    /// Position.
+    pub p: DVec3,
+    /// Unit normal.
+    pub n: DVec3,
+    /// "floor", "wall", "ceiling", "top" (an object's upward face) or "interior".
+    pub kind: &'static str,
+}
+
+/// How many sample points of each kind to draw.
+#[derive(Clone, Copy, Debug)]
+pub struct Counts {
+    /// On the floor, normal up.
+    pub floor: usize,
+    /// On walls (not in windows), normal into the room.
+    pub walls: usize,
+    /// On the ceiling (not in roof lights), normal down.
+    pub ceiling: usize,
+    /// On upward faces of interior objects, the face normal.
+    pub tops: usize,
+    /// Anywhere inside the room, away from objects, with a random normal.
+    pub interior: usize,
+}
+
+/// A uniformly distributed point in a convex polygon, pulled 2 % towards its centroid.
+pub fn point_in_polygon(pts: &[DVec3], rng: &mut SplitMix64) -> DVec3 {
+    let c = mean(pts);
+    let n = pts.len();
+    let areas: Vec<f64> = (1..n - 1).map(|i| (pts[i] - pts[0]).cross(pts[i + 1] - pts[0]).length()).collect();
+    let total: f64 = areas.iter().sum();
+    let mut r = rng.uniform() * total;
+    let mut k = 0;
+    while k + 1 < areas.len() && r > areas[k] {
+        r -= areas[k];
+        k += 1;
+    }
+    let (mut u, mut v) = (rng.uniform(), rng.uniform());
+    if u + v > 1.0 {
+        u = 1.0 - u;
+        v = 1.0 - v;
+    }
+    let p = pts[0] + (pts[k + 1] - pts[0]) * u + (pts[k + 2] - pts[0]) * v;
+    c + (p - c) * 0.98
+}
+
+/// Draws sample points in a scene, deterministically from `seed`. Points on surfaces lie
+/// on them (not in windows, not inside or on any interior object other than the one they
+/// are on top of); interior points are 5 cm inside the room and 2 cm away from objects.
+pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) -> Vec<Sample> {
+    let mut rng = SplitMix64::new(seed);
+    let mut out = Vec::new();
+    let nobj = bs.object_count();
+    let free = |p: DVec3, skip: Option<usize>| (0..nobj).all(|k| Some(k) == skip || !bs.in_object(k, p, 1e-9));
+    // Room faces by kind.
+    let faces: Vec<(Vec<DVec3>, DVec3)> = (0..scene.room.solid.faces.len()).map(|f| bs.room_face(scene, f)).collect();
+    let of_kind = |kind: &str| -> Vec<usize> {
+        (0..faces.len())
+            .filter(|&f| {
+                let nz = faces[f].1.z;
+                match kind {
+                    "floor" => nz < -0.9,
+                    "ceiling" => nz > 0.5,
+                    _ => (-0.9..=0.5).contains(&nz),
+                }
+            })
+            .collect()
+    };
+    for (kind, count) in [("floor", counts.floor), ("wall", counts.walls), ("ceiling", counts.ceiling)] {
+        let list = of_kind(kind);
+        assert!(!list.is_empty() || count == 0, "no {kind} faces");
+        let mut got = 0;
+        let mut tries = 0;
+        while got < count {
+            tries += 1;
+            assert!(tries < 100_000, "cannot place {kind} points");
+            let f = list[(rng.next_u64() % list.len() as u64) as usize];
+            let p = point_in_polygon(&faces[f].0, &mut rng);
+            if bs.in_window(p) || !free(p, None) {
+                continue;
+            }
+            out.push(Sample { p, n: -faces[f].1, kind });
+            got += 1;
+        }
+    }
+    // Upward faces of objects.
+    let mut tops = Vec::new();
+    for k in 0..nobj {
+        for (pts, n) in bs.object_faces(scene, k) {
+            let n = if scene.objects[k].solid.flat && n.z < 0.0 { -n } else { n };
+            if n.z > 0.3 {
+                tops.push((k, pts, n));
+            }
+        }
+    }
+    let mut got = 0;
+    let mut tries = 0;
+    while got < counts.tops {
+        tries += 1;
+        assert!(tries < 100_000, "cannot place points on object tops");
+        let (k, pts, n) = &tops[(rng.next_u64() % tops.len() as u64) as usize];
+        let p = point_in_polygon(pts, &mut rng);
+        if !free(p, Some(*k)) || !bs.in_room(p, 1e-6) {
+            continue;
+        }
+        out.push(Sample { p, n: *n, kind: "top" });
+        got += 1;
+    }
+    // Interior points with arbitrary normals.
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for v in &scene.room.solid.vertices {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    let mut got = 0;
+    let mut tries = 0;
+    while got < counts.interior {
+        tries += 1;
+        assert!(tries < 100_000, "cannot place interior points");
+        let p = DVec3::new(rng.range(lo.x, hi.x), rng.range(lo.y, hi.y), rng.range(lo.z, hi.z));
+        if !bs.in_room(p, 0.05) || (0..nobj).any(|k| bs.in_object(k, p, 0.02)) {
+            continue;
+        }
+        out.push(Sample { p, n: rng.unit_vector(), kind: "interior" });
+        got += 1;
+    }
+    out
+}
