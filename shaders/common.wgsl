@@ -69,6 +69,10 @@ struct Params {
     ground_luminance: f32,
     scale: f32,             // length scale for tolerances (room diameter)
     sample_offset: u32,     // first sample of this dispatch (tiling)
+    sky_model: u32,         // 0 uniform, 1 CIE standard overcast
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 const NO_LIST: u32 = 0xffffffffu;

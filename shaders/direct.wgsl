@@ -18,15 +18,15 @@
 // Fixed per-invocation capacities; a sample that exceeds one is flagged and recomputed on
 // the CPU (never silently wrong).
 const MAX_V: u32 = 12u;          // vertices per convex piece
-const MAX_PIECES: u32 = 24u;     // convex pieces per window
+const MAX_PIECES: u32 = 48u;     // convex pieces per window
 const MAX_HP: u32 = 16u;         // silhouette half-planes per solid
 const PI: f32 = 3.14159265358979;
 
 alias Poly = array<vec2<f32>, 12>;
 
-var<private> piece_v: array<Poly, 24>;
-var<private> piece_n: array<u32, 24>;
-var<private> piece_owner: array<i32, 24>;
+var<private> piece_v: array<Poly, 48>;
+var<private> piece_n: array<u32, 48>;
+var<private> piece_owner: array<i32, 48>;
 var<private> piece_count: u32;
 var<private> hp: array<vec3<f32>, 16>;
 var<private> hp_count: u32;
@@ -309,6 +309,63 @@ fn configuration_factor(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: 
     return -sum / (2.0 * PI);
 }
 
+// atan2 for any sign of y, from edge_angle.
+fn atan2_accurate(y: f32, x: f32) -> f32 {
+    if (y < 0.0) { return -edge_angle(-y, x); }
+    return edge_angle(y, x);
+}
+
+// Unit directions of the piece in poly_a, reversed (positive orientation for the moments).
+var<private> dirs: array<vec3<f32>, 12>;
+
+// Solid angle of the spherical polygon in `dirs` by a triangle fan.
+fn solid_angle(m: u32) -> f32 {
+    let a = dirs[0];
+    var omega = 0.0;
+    for (var k = 1u; k + 1u < m; k++) {
+        let b = dirs[k];
+        let c = dirs[k + 1u];
+        omega += 2.0 * atan2_accurate(dot(a, cross(b, c)), 1.0 + dot(a, b) + dot(b, c) + dot(c, a));
+    }
+    return omega;
+}
+
+// M2(w) = integral of (w.u)^2 over the spherical polygon in `dirs` (Arvo 1995).
+fn second_moment(m: u32, omega: f32, w: vec3<f32>) -> f32 {
+    var s = omega * dot(w, w);
+    for (var i = 0u; i < m; i++) {
+        let a = dirs[i];
+        let b = dirs[(i + 1u) % m];
+        let cr = cross(a, b);
+        let sin_t = length(cr);
+        if (sin_t <= 0.0) { continue; }
+        let cos_t = dot(a, b);
+        var one_minus_cos = 1.0 - cos_t;
+        if (cos_t > 0.0) { one_minus_cos = sin_t * sin_t / (1.0 + cos_t); }
+        let ni = cr / sin_t;
+        let ti = cross(ni, a);
+        s += dot(w, ni) * (dot(w, a) * sin_t + dot(w, ti) * one_minus_cos);
+    }
+    return s / 3.0;
+}
+
+// Integral of (n.u)(z.u) over the polygon `poly` (count m) seen from P.
+fn zenith_moment(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: vec3<f32>, n: vec3<f32>) -> f32 {
+    for (var i = 0u; i < m; i++) {
+        dirs[i] = normalize(lift(w, (*poly)[m - 1u - i], o_minus_p));
+    }
+    let omega = solid_angle(m);
+    let z = vec3<f32>(0.0, 0.0, 1.0);
+    return 0.25 * (second_moment(m, omega, n + z) - second_moment(m, omega, n - z));
+}
+
+// Sky part of a piece per unit sky luminance, divided by pi (see sky_factor in Rust).
+fn sky_factor(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: vec3<f32>, n: vec3<f32>) -> f32 {
+    let c = configuration_factor(poly, m, w, o_minus_p, n);
+    if (params.sky_model == 0u) { return c; }
+    return (c + 2.0 / PI * zenith_moment(poly, m, w, o_minus_p, n)) / 3.0;
+}
+
 fn horizon_halfplane(w: Window, o_minus_p: vec3<f32>) -> vec3<f32> {
     return through_p(vec3<f32>(0.0, 0.0, 1.0), w, o_minus_p);
 }
@@ -320,10 +377,10 @@ fn horizon_split(n: u32, w: Window, o_minus_p: vec3<f32>, nrm: vec3<f32>, with_g
     for (var i = 0u; i < n; i++) {
         if (hp_eval(h, poly_a[i]) < 0.0) { above = false; break; }
     }
-    if (above) { return vec2<f32>(configuration_factor(&poly_a, n, w, o_minus_p, nrm), 0.0); }
+    if (above) { return vec2<f32>(sky_factor(&poly_a, n, w, o_minus_p, nrm), 0.0); }
     var c_sky = 0.0;
     let ms = clip_halfplane(&poly_a, n, h, 1.0, &poly_b);
-    if (ms > 0u) { c_sky = configuration_factor(&poly_b, ms, w, o_minus_p, nrm); }
+    if (ms > 0u) { c_sky = sky_factor(&poly_b, ms, w, o_minus_p, nrm); }
     var c_ground = 0.0;
     if (with_ground) {
         let mg = clip_halfplane(&poly_a, n, h, -1.0, &poly_c);

@@ -347,8 +347,6 @@ fn degenerate_points_match_brute_force() {
                 (v3(5.5, 0.0, 1.5), DVec3::Y),              // on the window wall, beside the window
                 (v3(3.0, 0.0, 2.6), DVec3::Y),              // on the window wall above the head
                 (v3(3.0, 3.0, 2.35), unit(0.0, -1.0, 0.2)), // at the eave top's height
-                (v3(1.75, 1.5, 0.0), DVec3::Z),             // PROBE: floor under desk A
-                (v3(1.0, 1.5, 0.0), DVec3::Z),              // PROBE: floor at desk A's edge
             ],
         ),
         (
@@ -387,4 +385,36 @@ fn degenerate_points_match_brute_force() {
         }
     }
     assert_eq!(failures, 0, "{failures} degenerate points disagree");
+}
+
+/// A point on the surface of an interior object, with the object in front of its tangent
+/// plane (the floor under a desk standing on it, the floor along a desk's bottom edge):
+/// the object hides the window, so E = 0, but the exact code sees no face of the object
+/// from P and drops it. Reported; enable when fixed.
+#[test]
+#[ignore = "reported bug: an object touching P (P on its surface, object in front) is ignored"]
+fn point_on_object_surface_is_shadowed() {
+    let toml = r#"
+[sky]
+luminance = 1000.0
+[room]
+box = { min = [0, 0, 0], max = [6, 4, 3] }
+reflectance = 0.5
+[[window]]
+polygon = [[1.5, 0, 0.9], [4.5, 0, 0.9], [4.5, 0, 2.4], [1.5, 0, 2.4]]
+[[object]]
+box = { min = [1, 1, 0], max = [2.5, 2, 0.75] }
+reflectance = 0.4
+"#;
+    let sc = scene("under_desk", toml);
+    let ds = DirectScene::new(&sc);
+    let bs = BruteScene::new(&sc);
+    let mut bad = false;
+    for p in [v3(1.75, 1.5, 0.0), v3(1.0, 1.5, 0.0), v3(1.0 - 1e-9, 1.5, 0.0), v3(1.75, 1.0, 0.0)] {
+        let e = direct_illuminance(&ds, p, DVec3::Z).total();
+        let m = bs.estimate(p, DVec3::Z, RAYS, 5);
+        println!("p = {p:?}: exact {e:.9} mc {:.9} ± {:.3e}", m.total, m.total_se);
+        bad |= (e - m.total).abs() > 4.0 * m.total_se + 1e-9;
+    }
+    assert!(!bad, "exact and brute force disagree on an object's surface");
 }

@@ -509,7 +509,8 @@ bad_scene!(
 
 #[test]
 fn every_bad_scene_has_a_test() {
-    let this = include_str!("validation.rs");
+    // This file without whitespace, so that rustfmt's line breaks do not matter.
+    let this: String = include_str!("validation.rs").split_whitespace().collect();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_scenes");
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();

@@ -301,22 +301,84 @@ pub fn horizon_halfplane(win: &PackedWindow, o_minus_p: DVec3) -> HalfPlane {
     HalfPlane::through_p(DVec3::Z, win, o_minus_p)
 }
 
+/// The solid angle of a spherical polygon given by unit directions in positive
+/// orientation (anticlockwise seen from outside the sphere), by a triangle fan of
+/// 2·atan2(a·(b×c), 1 + a·b + b·c + c·a) (Van Oosterom & Strackee).
+pub fn solid_angle(dirs: &[DVec3]) -> f64 {
+    let a = dirs[0];
+    let mut omega = 0.0;
+    for k in 1..dirs.len() - 1 {
+        let b = dirs[k];
+        let c = dirs[k + 1];
+        omega += 2.0 * a.dot(b.cross(c)).atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a));
+    }
+    omega
+}
+
+/// The second moment M2(w) = ∫ (w·u)² dω over a spherical polygon (unit directions,
+/// positive orientation) with solid angle `omega` (Arvo 1995, irradiance tensors):
+/// ⅓ [Ω|w|² + Σ_i (w·n_i)((w·u_i) sin Θ_i + (w·t_i)(1 − cos Θ_i))].
+pub fn second_moment(dirs: &[DVec3], omega: f64, w: DVec3) -> f64 {
+    let m = dirs.len();
+    let mut s = omega * w.length_squared();
+    for i in 0..m {
+        let a = dirs[i];
+        let b = dirs[(i + 1) % m];
+        let cr = a.cross(b);
+        let sin_t = cr.length();
+        if sin_t == 0.0 {
+            continue;
+        }
+        let cos_t = a.dot(b);
+        // 1 − cos Θ without cancellation at small angles.
+        let one_minus_cos = if cos_t > 0.0 { sin_t * sin_t / (1.0 + cos_t) } else { 1.0 - cos_t };
+        let ni = cr / sin_t;
+        let ti = ni.cross(a);
+        s += w.dot(ni) * (w.dot(a) * sin_t + w.dot(ti) * one_minus_cos);
+    }
+    s / 3.0
+}
+
+/// ∫ (n·u)(z·u) dω over a polygon on window `w`'s plane seen from P: the first moment
+/// about the zenith that the CIE overcast sky adds to Lambert's integral,
+/// ¼ [M2(n + z) − M2(n − z)].
+pub fn zenith_moment(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3, n: DVec3) -> f64 {
+    // Pieces run anticlockwise seen from P; the moment formulas want the opposite.
+    let dirs: Vec<DVec3> =
+        poly.iter().rev().map(|q| win.lift(*q, o_minus_p).normalize()).collect();
+    let omega = solid_angle(&dirs);
+    0.25 * (second_moment(&dirs, omega, n + DVec3::Z) - second_moment(&dirs, omega, n - DVec3::Z))
+}
+
+/// The sky's part of a piece above the horizon, per unit sky luminance and divided by π:
+/// C for the uniform sky; (C + 2/π ∫(n·u)(z·u)dω)/3 for the CIE overcast sky,
+/// L(θ) = Lz (1 + 2 sin θ)/3 with sin θ = z·u.
+pub fn sky_factor(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3, n: DVec3, cie: bool) -> f64 {
+    let c = configuration_factor(poly, win, o_minus_p, n);
+    if !cie {
+        return c;
+    }
+    (c + 2.0 / PI * zenith_moment(poly, win, o_minus_p, n)) / 3.0
+}
+
 /// Splits a piece that shows no exterior object into its sky part (above the horizon) and
-/// ground part; returns (C_sky, C_ground). The ground part is skipped without ground.
+/// ground part; returns (sky factor (see [`sky_factor`]), C_ground). The ground part is
+/// skipped without ground.
 pub fn horizon_split(
     poly: &[DVec2],
     win: &PackedWindow,
     o_minus_p: DVec3,
     n: DVec3,
     with_ground: bool,
+    cie: bool,
 ) -> (f64, f64) {
     let h = horizon_halfplane(win, o_minus_p);
-    let above = h.eval(poly[0]) >= 0.0 && poly.iter().all(|q| h.eval(*q) >= 0.0);
+    let above = poly.iter().all(|q| h.eval(*q) >= 0.0);
     if above {
-        return (configuration_factor(poly, win, o_minus_p, n), 0.0);
+        return (sky_factor(poly, win, o_minus_p, n, cie), 0.0);
     }
     let sky = clip_halfplane(poly, h, true);
-    let c_sky = if sky.is_empty() { 0.0 } else { configuration_factor(&sky, win, o_minus_p, n) };
+    let s_sky = if sky.is_empty() { 0.0 } else { sky_factor(&sky, win, o_minus_p, n, cie) };
     let c_ground = if with_ground {
         let ground = clip_halfplane(poly, h, false);
         if ground.is_empty() {
@@ -327,7 +389,7 @@ pub fn horizon_split(
     } else {
         0.0
     };
-    (c_sky, c_ground)
+    (s_sky, c_ground)
 }
 
 /// Exact direct illuminance at P with normal `n` from all windows, with the given
@@ -394,7 +456,7 @@ pub fn evaluate_window(
                     * configuration_factor(&piece.poly, win, o_minus_p, n)
             }
             None => {
-                let (c_sky, c_ground) = horizon_split(&piece.poly, win, o_minus_p, n, with_ground);
+                let (c_sky, c_ground) = horizon_split(&piece.poly, win, o_minus_p, n, with_ground, scene.cie_overcast);
                 out.sky += scene.sky_luminance * c_sky;
                 out.ground += scene.ground_luminance * c_ground;
             }
@@ -407,4 +469,96 @@ pub fn evaluate_window(
 /// Direct illuminance at P with every interior and exterior object considered.
 pub fn direct_illuminance(scene: &DirectScene, p: DVec3, n: DVec3) -> Breakdown {
     evaluate_sample(scene, p, n, &scene.all_interior(), &scene.all_exterior())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The upper hemisphere as four spherical triangles (zenith and two horizon points).
+    fn quarter_triangles(azimuths: &[(f64, f64)]) -> Vec<Vec<DVec3>> {
+        azimuths
+            .iter()
+            .map(|(a0, a1)| {
+                vec![DVec3::Z, DVec3::new(a0.cos(), a0.sin(), 0.0), DVec3::new(a1.cos(), a1.sin(), 0.0)]
+            })
+            .collect()
+    }
+
+    /// CIE sky integral ∫ (n·u)(1 + 2 z·u)/3 dω over spherical triangles (positive orientation).
+    fn cie_integral(tris: &[Vec<DVec3>], n: DVec3) -> f64 {
+        let mut e = 0.0;
+        for t in tris {
+            let omega = solid_angle(t);
+            // Lambert: ∫ (n·u) dω = ½ Σ Θ_i (n·n_i).
+            let mut lambert = 0.0;
+            for i in 0..3 {
+                let a = t[i];
+                let b = t[(i + 1) % 3];
+                let cr = a.cross(b);
+                lambert += 0.5 * cr.length().atan2(a.dot(b)) * n.dot(cr.normalize());
+            }
+            let z = 0.25 * (second_moment(t, omega, n + DVec3::Z) - second_moment(t, omega, n - DVec3::Z));
+            e += (lambert + 2.0 * z) / 3.0;
+        }
+        e
+    }
+
+    #[test]
+    fn unobstructed_horizontal_cie_is_seven_ninths_pi() {
+        use std::f64::consts::FRAC_PI_2 as Q;
+        let tris = quarter_triangles(&[(0.0, Q), (Q, 2.0 * Q), (2.0 * Q, 3.0 * Q), (3.0 * Q, 4.0 * Q)]);
+        let e = cie_integral(&tris, DVec3::Z);
+        assert!((e - 7.0 * PI / 9.0).abs() < 1e-12, "{e}");
+        let omega: f64 = tris.iter().map(|t| solid_angle(t)).sum();
+        assert!((omega - 2.0 * PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn vertical_unobstructed_cie_ratio() {
+        use std::f64::consts::FRAC_PI_2 as Q;
+        // Facing +x: the sky quarter-sphere from azimuth -90° to +90°.
+        let tris = quarter_triangles(&[(-Q, 0.0), (0.0, Q)]);
+        let ratio = cie_integral(&tris, DVec3::X) / (7.0 * PI / 9.0);
+        let expected = (PI / 6.0 + 4.0 / 9.0) / (7.0 * PI / 9.0);
+        assert!((ratio - expected).abs() < 1e-12, "{ratio}");
+        assert!((ratio - 0.3961).abs() < 1e-4);
+    }
+
+    #[test]
+    fn second_moment_matches_quadrature_on_a_triangle() {
+        let t = vec![
+            DVec3::new(0.3, 0.1, 1.0).normalize(),
+            DVec3::new(1.0, 0.4, 0.6).normalize(),
+            DVec3::new(0.2, 1.0, 0.5).normalize(),
+        ];
+        let omega = solid_angle(&t);
+        assert!(omega > 0.0);
+        let w = DVec3::new(0.3, -0.5, 0.8);
+        // Quadrature over the triangle by barycentric subdivision of its gnomonic image.
+        let k = 600;
+        let mut q = 0.0;
+        let (a, b, c) = (t[0], t[1], t[2]);
+        for i in 0..k {
+            for j in 0..k - i {
+                for up in [true, false] {
+                    if !up && j == k - i - 1 {
+                        continue;
+                    }
+                    let f = |ii: f64, jj: f64| a + (b - a) * (ii / k as f64) + (c - a) * (jj / k as f64);
+                    let (p0, p1, p2) = if up {
+                        (f(i as f64, j as f64), f(i as f64 + 1.0, j as f64), f(i as f64, j as f64 + 1.0))
+                    } else {
+                        (f(i as f64 + 1.0, j as f64), f(i as f64 + 1.0, j as f64 + 1.0), f(i as f64, j as f64 + 1.0))
+                    };
+                    let tri = [p0.normalize(), p1.normalize(), p2.normalize()];
+                    let dom = solid_angle(&tri);
+                    let u = (p0 + p1 + p2).normalize();
+                    q += w.dot(u).powi(2) * dom;
+                }
+            }
+        }
+        let exact = second_moment(&t, omega, w);
+        assert!((q - exact).abs() < 1e-6 * exact.abs(), "quadrature {q} exact {exact}");
+    }
 }

@@ -93,6 +93,8 @@ pub struct DirectScene {
     pub interior_count: u32,
     /// Sky luminance L0 (uniform) or Lz (CIE overcast).
     pub sky_luminance: f64,
+    /// True for the CIE standard overcast sky, false for the uniform sky.
+    pub cie_overcast: bool,
     /// Ground luminance (0 without ground).
     pub ground_luminance: f64,
     /// Length scale (room diameter) for tolerances.
@@ -132,6 +134,7 @@ impl DirectScene {
             edges: Vec::new(),
             interior_count: scene.objects.len() as u32,
             sky_luminance: scene.sky.luminance,
+            cie_overcast: scene.sky.model == crate::scene::SkyModel::CieOvercast,
             ground_luminance: scene.ground_luminance(),
             scale: scene.scale().max(1e-9),
         };

@@ -117,6 +117,10 @@ pub struct GpuParams {
     pub scale: f32,
     /// First sample of this dispatch.
     pub sample_offset: u32,
+    /// 0 uniform sky, 1 CIE standard overcast.
+    pub sky_model: u32,
+    /// Padding.
+    pub _pad: [u32; 3],
 }
 
 /// `list_base` meaning "no list: all objects".
@@ -202,6 +206,8 @@ impl GpuScene {
             ground_luminance: ds.ground_luminance as f32,
             scale: ds.scale as f32,
             sample_offset: 0,
+            sky_model: ds.cie_overcast as u32,
+            _pad: [0; 3],
         };
         GpuScene { origin, windows, window_uv, solids, planes, edges, params }
     }
@@ -261,6 +267,6 @@ mod tests {
         check_layout!(GpuEdge, "Edge", [(a, "a"), (b, "b"), (face_left, "face_left"), (face_right, "face_right")]);
         check_layout!(GpuSample, "Sample", [(p, "p"), (n, "n"), (list_base, "list_base"), (skip, "skip")]);
         check_layout!(GpuList, "List", [(occ_first, "occ_first"), (occ_count, "occ_count"), (ext_first, "ext_first"), (ext_count, "ext_count"), (unlit, "unlit")]);
-        check_layout!(GpuParams, "Params", [(sample_count, "sample_count"), (window_count, "window_count"), (interior_count, "interior_count"), (solid_count, "solid_count"), (sky_luminance, "sky_luminance"), (ground_luminance, "ground_luminance"), (scale, "scale"), (sample_offset, "sample_offset")]);
+        check_layout!(GpuParams, "Params", [(sample_count, "sample_count"), (window_count, "window_count"), (interior_count, "interior_count"), (solid_count, "solid_count"), (sky_luminance, "sky_luminance"), (ground_luminance, "ground_luminance"), (scale, "scale"), (sample_offset, "sample_offset"), (sky_model, "sky_model")]);
     }
 }

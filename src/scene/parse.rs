@@ -59,6 +59,9 @@ pub fn load(path: &Path) -> Result<Scene> {
 
 /// Parses and validates a scene from TOML text; `source` names the file in messages and
 /// becomes [`Scene::source`]. Never panics; every problem is an [`Error::Scene`].
+///
+/// Without a `[sky]` section the sky is uniform with L0 = 1000 cd/m²; the other defaults
+/// and the rules added to the format are listed in this module's documentation.
 pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
     let file = source.display().to_string();
     let err = |entry: &str, msg: String| Error::scene(&file, entry, msg);
