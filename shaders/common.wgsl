@@ -22,9 +22,9 @@ struct Solid {
     first_edge: u32,
     edge_count: u32,
     flat: u32,              // 1 for a two-sided polygon
+    face_base: u32,         // receiving-face id of its first face (interior objects)
     _pad0: u32,
     _pad1: u32,
-    _pad2: u32,
 }
 
 // An edge with the planes of its two faces (indices relative to the solid's first plane).
@@ -76,3 +76,36 @@ struct Params {
 }
 
 const NO_LIST: u32 = 0xffffffffu;
+
+// The camera and what primary visibility needs besides the scene buffers.
+struct Camera {
+    eye: vec4<f32>,         // xyz: eye (room-local)
+    forward: vec4<f32>,     // xyz: unit view direction; w: tan(fov/2)
+    right: vec4<f32>,       // xyz: unit right; w: aspect (width / height)
+    up: vec4<f32>,          // xyz: unit up
+    width: u32,
+    height: u32,
+    room_plane_count: u32,
+    window_count: u32,
+    interior_count: u32,
+    solid_count: u32,
+    sky_luminance: f32,
+    ground_luminance: f32,
+    sky_model: u32,         // 0 uniform, 1 CIE overcast
+    has_ground: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// What a pixel shows.
+struct PixelInfo {
+    kind: u32,              // 0 room face, 1 interior object face, 2 through a window, 3 nothing
+    face: u32,              // receiving-face id (kinds 0, 1)
+    luminance: f32,         // kind 2: the luminance seen through the window (x transmittance)
+    depth: f32,             // distance from the eye
+}
+
+const KIND_ROOM: u32 = 0u;
+const KIND_OBJECT: u32 = 1u;
+const KIND_WINDOW: u32 = 2u;
+const KIND_NONE: u32 = 3u;

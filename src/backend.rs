@@ -1,9 +1,7 @@
 //! Choosing where the evaluation runs (`--backend auto|gpu|cpu`).
-//!
-//! This build has only the CPU f64 reference; the GPU backend plugs in here: `select`
-//! keeps its signature and gains a `Resolved::Gpu` arm.
 
-use crate::{Error, Result};
+use crate::gpu::GpuContext;
+use crate::Result;
 
 /// The backend the user asked for.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -18,15 +16,15 @@ pub enum Backend {
 }
 
 /// The backend that will actually run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Resolved {
     /// The CPU f64 reference ([`crate::direct`]).
     Cpu,
+    /// The WGSL kernels on this device.
+    Gpu(Box<GpuContext>),
 }
 
-/// The outcome of [`select`]: what runs, and a note for standard error when the choice was
-/// not the one asked for literally (e.g. `auto` falling back to the CPU).
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// The outcome of [`select`]: what runs, and a line for standard error saying which
+/// adapter was used or why `auto` fell back to the CPU.
 pub struct Selection {
     /// What runs.
     pub resolved: Resolved,
@@ -34,24 +32,26 @@ pub struct Selection {
     pub note: Option<String>,
 }
 
-/// Resolves the requested backend. `gpu` without a GPU backend is an [`Error::Gpu`]
+/// Resolves the requested backend. `gpu` without an adapter is an [`crate::Error::Gpu`]
 /// (exit status 1: a runtime failure, not a bad argument).
 pub fn select(requested: Backend) -> Result<Selection> {
     match requested {
-        Backend::Cpu => Ok(Selection {
-            resolved: Resolved::Cpu,
-            note: None,
-        }),
-        Backend::Auto => Ok(Selection {
-            resolved: Resolved::Cpu,
-            note: Some(
-                "backend auto: no GPU backend in this build, using the CPU f64 reference".into(),
-            ),
-        }),
-        Backend::Gpu => Err(Error::Gpu(
-            "no GPU backend in this build; use --backend cpu (or auto) for the CPU f64 reference"
-                .into(),
-        )),
+        Backend::Cpu => Ok(Selection { resolved: Resolved::Cpu, note: None }),
+        Backend::Gpu => {
+            let ctx = GpuContext::new()?;
+            let note = format!("backend gpu: {}", ctx.describe());
+            Ok(Selection { resolved: Resolved::Gpu(Box::new(ctx)), note: Some(note) })
+        }
+        Backend::Auto => match GpuContext::new() {
+            Ok(ctx) => {
+                let note = format!("backend auto: using GPU adapter {}", ctx.describe());
+                Ok(Selection { resolved: Resolved::Gpu(Box::new(ctx)), note: Some(note) })
+            }
+            Err(e) => Ok(Selection {
+                resolved: Resolved::Cpu,
+                note: Some(format!("backend auto: {e}; using the CPU f64 reference")),
+            }),
+        },
     }
 }
 
@@ -60,18 +60,19 @@ mod tests {
     use super::*;
 
     #[test]
-    fn selection() {
-        assert_eq!(
-            select(Backend::Cpu).unwrap(),
-            Selection {
-                resolved: Resolved::Cpu,
-                note: None
-            }
-        );
-        let auto = select(Backend::Auto).unwrap();
-        assert_eq!(auto.resolved, Resolved::Cpu);
-        assert!(auto.note.unwrap().contains("CPU"));
-        let e = select(Backend::Gpu).unwrap_err();
-        assert_eq!(e.exit_code(), 1);
+    fn cpu_is_always_available_and_silent() {
+        let s = select(Backend::Cpu).unwrap();
+        assert!(matches!(s.resolved, Resolved::Cpu));
+        assert!(s.note.is_none());
+    }
+
+    #[test]
+    fn auto_always_resolves_and_says_what_it_chose() {
+        let s = select(Backend::Auto).unwrap();
+        let note = s.note.unwrap();
+        match s.resolved {
+            Resolved::Cpu => assert!(note.contains("CPU"), "{note}"),
+            Resolved::Gpu(_) => assert!(note.contains("GPU adapter"), "{note}"),
+        }
     }
 }

@@ -256,7 +256,7 @@ pub struct ConvexSet {
 /// Appends unit `d` to `list` unless it is (anti)parallel to an entry, or zero.
 fn push_direction(list: &mut Vec<DVec3>, d: DVec3) {
     let len = d.length();
-    if !(len > 0.0) || !len.is_finite() {
+    if !len.is_finite() || len <= 0.0 {
         return;
     }
     let u = d / len;
@@ -271,7 +271,10 @@ impl ConvexSet {
     pub fn solid(s: &ConvexSolid) -> Self {
         let mut edges = Vec::new();
         for e in &s.edges {
-            push_direction(&mut edges, s.vertices[e.b as usize] - s.vertices[e.a as usize]);
+            push_direction(
+                &mut edges,
+                s.vertices[e.b as usize] - s.vertices[e.a as usize],
+            );
         }
         ConvexSet {
             points: s.vertices.clone(),
@@ -289,7 +292,13 @@ impl ConvexSet {
         for i in 0..poly.len() {
             push_direction(&mut edges, poly[(i + 1) % poly.len()] - poly[i]);
         }
-        ConvexSet { points: poly.to_vec(), rays: Vec::new(), edges, normals: vec![normal], facets_known: false }
+        ConvexSet {
+            points: poly.to_vec(),
+            rays: Vec::new(),
+            edges,
+            normals: vec![normal],
+            facets_known: false,
+        }
     }
 
     /// conv(self ∪ other) for bounded sets. Its edges are edges of either set or segments
@@ -308,7 +317,13 @@ impl ConvexSet {
         normals.extend_from_slice(&other.normals);
         let mut points = self.points.clone();
         points.extend_from_slice(&other.points);
-        ConvexSet { points, rays: Vec::new(), edges, normals, facets_known: false }
+        ConvexSet {
+            points,
+            rays: Vec::new(),
+            edges,
+            normals,
+            facets_known: false,
+        }
     }
 
     /// `self + cone{rays}`: every point of `self` moved along any non-negative combination
@@ -361,7 +376,7 @@ impl ConvexSet {
     pub fn separated(&self, other: &ConvexSet, gap: f64) -> bool {
         let apart = |axis: DVec3| -> bool {
             let len = axis.length();
-            if !(len > 1e-12) || !len.is_finite() {
+            if !len.is_finite() || len <= 1e-12 {
                 return false;
             }
             let a = axis / len;
@@ -461,16 +476,31 @@ pub fn classify(scene: &Scene) -> Classification {
         .iter()
         .map(|o| &o.solid)
         .chain(scene.exteriors.iter().map(|e| &e.solid))
-        .map(|s| SolidData { solid: s, set: ConvexSet::solid(s) })
+        .map(|s| SolidData {
+            solid: s,
+            set: ConvexSet::solid(s),
+        })
         .collect();
-    let ctx = Context { scale, windows: &windows, solids: &solids, interior_count: scene.objects.len() };
-    let face_sets: Vec<ConvexSet> = faces.iter().map(|f| ConvexSet::polygon(&f.polygon, f.normal)).collect();
+    let ctx = Context {
+        scale,
+        windows: &windows,
+        solids: &solids,
+        interior_count: scene.objects.len(),
+    };
+    let face_sets: Vec<ConvexSet> = faces
+        .iter()
+        .map(|f| ConvexSet::polygon(&f.polygon, f.normal))
+        .collect();
     let wc = windows.len();
     let entries = (0..faces.len() * wc)
         .into_par_iter()
         .map(|i| ctx.classify_pair(&faces[i / wc], &face_sets[i / wc], i % wc))
         .collect();
-    Classification { window_count: wc, faces, entries }
+    Classification {
+        window_count: wc,
+        faces,
+        entries,
+    }
 }
 
 struct Context<'a> {
@@ -491,7 +521,11 @@ enum Beyond {
 
 impl Context<'_> {
     fn classify_pair(&self, face: &ReceivingFace, face_set: &ConvexSet, w: usize) -> FaceWindow {
-        let unlit = FaceWindow { class: FaceClass::Unlit, occluders: Vec::new(), exteriors: Vec::new() };
+        let unlit = FaceWindow {
+            class: FaceClass::Unlit,
+            occluders: Vec::new(),
+            exteriors: Vec::new(),
+        };
         let win = &self.windows[w];
         let own = match face.owner {
             FaceOwner::Object(k) => Some(k as usize),
@@ -501,8 +535,11 @@ impl Context<'_> {
         //    over face × window is at a vertex pair. The kernel clips the window to
         //    n·(x − P) ≥ 0, which leaves nothing of positive area.
         let horizon = HORIZON_TOL * self.scale;
-        let faces_away =
-            face.polygon.iter().all(|f| win.polygon.iter().all(|x| face.normal.dot(*x - *f) <= horizon));
+        let faces_away = face.polygon.iter().all(|f| {
+            win.polygon
+                .iter()
+                .all(|x| face.normal.dot(*x - *f) <= horizon)
+        });
         if faces_away {
             return unlit;
         }
@@ -510,7 +547,11 @@ impl Context<'_> {
         //    point of the face is at most as high as its highest vertex, and the kernel
         //    returns 0 for every P within its (larger) tolerance of the plane.
         let plane_tol = WINDOW_PLANE_TOL * self.scale;
-        if face.polygon.iter().all(|f| win.normal.dot(*f - win.origin) <= plane_tol) {
+        if face
+            .polygon
+            .iter()
+            .all(|f| win.normal.dot(*f - win.origin) <= plane_tol)
+        {
             return unlit;
         }
         // 3. Umbra of one interior object O (not the face's own): for a fixed window
@@ -525,10 +566,11 @@ impl Context<'_> {
             if Some(k) == own || sd.solid.flat {
                 continue;
             }
-            let hides = face
-                .polygon
-                .iter()
-                .all(|f| win.polygon.iter().all(|x| segment_penetrates(sd.solid, *f, *x, margin)));
+            let hides = face.polygon.iter().all(|f| {
+                win.polygon
+                    .iter()
+                    .all(|x| segment_penetrates(sd.solid, *f, *x, margin))
+            });
             if hides && face_set.separated(&sd.set, UMBRA_CLEARANCE * self.scale) {
                 return unlit;
             }
@@ -560,7 +602,11 @@ impl Context<'_> {
             // Interior objects lie inside the room, so beyond the window (strictly outside
             // its plane) there is nothing of them to meet — unless validation's tolerance
             // let one poke through the window's plane; then test that part too.
-            let pokes_out = sd.solid.vertices.iter().any(|v| win.normal.dot(*v - win.origin) < -plane_tol);
+            let pokes_out = sd
+                .solid
+                .vertices
+                .iter()
+                .any(|v| win.normal.dot(*v - win.origin) < -plane_tol);
             if !hull.separated(&sd.set, gap) || (pokes_out && meets_beyond(sd)) {
                 occluders.push(k as u32);
             }
@@ -571,7 +617,15 @@ impl Context<'_> {
                 exteriors.push(j as u32);
             }
         }
-        let class = if occluders.is_empty() { FaceClass::Lit } else { FaceClass::PartlyLit };
-        FaceWindow { class, occluders, exteriors }
+        let class = if occluders.is_empty() {
+            FaceClass::Lit
+        } else {
+            FaceClass::PartlyLit
+        };
+        FaceWindow {
+            class,
+            occluders,
+            exteriors,
+        }
     }
 }

@@ -12,6 +12,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod output;
 pub mod points;
+pub mod render;
 pub mod scene;
 
 pub use error::{Error, Result};

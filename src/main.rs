@@ -33,6 +33,27 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Backend::Auto)]
         backend: Backend,
     },
+    /// Offscreen image of the scene's camera.
+    Render {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output PNG.
+        #[arg(short = 'o', long = "output", value_name = "OUT.png")]
+        output: PathBuf,
+        /// Also write the illuminance (lux) as a Radiance RGBE picture.
+        #[arg(long, value_name = "OUT.hdr")]
+        hdr: Option<PathBuf>,
+        /// Where to compute.
+        #[arg(long, value_enum, default_value_t = Backend::Auto)]
+        backend: Backend,
+        /// Luminance (cd/m²) shown as white; default: automatic (99th percentile of the
+        /// surfaces in view).
+        #[arg(long, value_name = "CD_PER_M2")]
+        exposure: Option<f64>,
+        /// Print timings and counts on standard error.
+        #[arg(long)]
+        stats: bool,
+    },
     /// Validate a scene and print what it contains and what the computation needs and skips.
     Check {
         /// The scene file (TOML).
@@ -60,6 +81,9 @@ fn run(cli: Cli) -> Result<()> {
             backend,
         } => cmd_points(&scene, &points, output.as_deref(), backend),
         Command::Check { scene } => cmd_check(&scene),
+        Command::Render { scene, output, hdr, backend, exposure, stats } => {
+            cmd_render(&scene, &output, hdr.as_deref(), backend, exposure, stats)
+        }
     }
 }
 
@@ -117,21 +141,93 @@ fn cmd_points(
     if let Some(note) = &selection.note {
         eprintln!("skylight: {note}");
     }
-    let results = match selection.resolved {
+    let (results, single) = match selection.resolved {
         Resolved::Cpu => {
             let bar = progress(pts.points.len() as u64, "points");
             let r = points::compute_points_with(&scene, &pts.points, || bar.inc(1));
             bar.finish_and_clear();
-            r
+            (r, false)
+        }
+        Resolved::Gpu(ctx) => {
+            let eval = skylight::gpu::GpuEvaluator::new(&ctx, &scene);
+            let pairs: Vec<_> = pts.points.iter().map(|p| (p.p, p.n)).collect();
+            let (direct, stats) = eval.evaluate_points(&pairs)?;
+            if stats.overflowed > 0 {
+                eprintln!(
+                    "skylight: {} of {} points exceeded the kernel's capacities and were computed on the CPU",
+                    stats.overflowed,
+                    pairs.len()
+                );
+            }
+            let e_h = scene.sky.horizontal_illuminance();
+            (direct.into_iter().map(|d| points::PointResult::new(d, 0.0, e_h)).collect(), true)
         }
     };
-    write_output(
-        out,
-        points::format_results(&pts.points, &results).as_bytes(),
-    )
+    write_output(out, points::format_results(&pts.points, &results, single).as_bytes())
 }
 
 fn cmd_check(scene_path: &Path) -> Result<()> {
     let scene = load_scene(scene_path)?;
     write_output(None, output::scene_summary(&scene).as_bytes())
+}
+
+fn cmd_render(
+    scene_path: &Path,
+    out: &Path,
+    hdr: Option<&Path>,
+    backend: Backend,
+    exposure: Option<f64>,
+    stats: bool,
+) -> Result<()> {
+    output::check_output_path(out)?;
+    if let Some(h) = hdr {
+        output::check_output_path(h)?;
+    }
+    let exposure = match exposure {
+        None => skylight::render::tonemap::Exposure::Auto,
+        Some(w) if w.is_finite() && w > 0.0 => skylight::render::tonemap::Exposure::White(w),
+        Some(w) => return Err(Error::Usage(format!("--exposure must be a positive luminance, found {w}"))),
+    };
+    let scene = load_scene(scene_path)?;
+    if scene.camera.is_none() {
+        return Err(Error::scene(scene_path.display(), "camera", "render needs a [camera] section"));
+    }
+    let selection = backend::select(backend)?;
+    if let Some(note) = &selection.note {
+        eprintln!("skylight: {note}");
+    }
+    let t0 = std::time::Instant::now();
+    let classification = skylight::classify::classify(&scene);
+    let classify_time = t0.elapsed();
+    let mut frame = match selection.resolved {
+        Resolved::Cpu => {
+            let height = scene.camera.map(|c| c.height).unwrap_or(0);
+            let bar = progress(height as u64, "render (cpu)");
+            let f = skylight::render::render_cpu(&scene, &classification, || bar.inc(1))?;
+            bar.finish_and_clear();
+            f
+        }
+        Resolved::Gpu(ctx) => skylight::render::render_gpu(&ctx, &scene, &classification)?,
+    };
+    frame.stats.classify_time = classify_time;
+    let rgb = skylight::render::tonemap::tonemap(&frame, exposure);
+    skylight::render::tonemap::write_png(out, frame.width, frame.height, &rgb)?;
+    if let Some(h) = hdr {
+        let lux = skylight::render::tonemap::illuminance(&frame);
+        skylight::render::tonemap::write_hdr(h, frame.width, frame.height, &lux)?;
+    }
+    if stats {
+        let s = &frame.stats;
+        eprintln!(
+            "skylight: {}x{} on {}: classification {:.3} s, kernels {:.3} s, total {:.3} s, {} samples recomputed on the CPU",
+            frame.width,
+            frame.height,
+            s.backend,
+            s.classify_time.as_secs_f64(),
+            s.kernel_time.as_secs_f64(),
+            s.total_time.as_secs_f64() + s.classify_time.as_secs_f64(),
+            s.overflowed
+        );
+    }
+    Ok(())
 }

@@ -62,6 +62,16 @@ pub struct PointResult {
     pub df_percent: f64,
 }
 
+impl PointResult {
+    /// The result from a direct breakdown, an indirect value and E_h (the DF denominator).
+    pub fn new(direct: Breakdown, indirect_lux: f64, e_h: f64) -> Self {
+        let direct_lux = direct.total();
+        let total_lux = direct_lux + indirect_lux;
+        let df_percent = if e_h > 0.0 { 100.0 * total_lux / e_h } else { 0.0 };
+        PointResult { direct, direct_lux, indirect_lux, total_lux, df_percent }
+    }
+}
+
 fn input_error(file: &str, line: usize, message: impl Into<String>) -> Error {
     Error::Input {
         file: file.to_string(),
@@ -193,29 +203,17 @@ pub fn compute_points_with<F: Fn() + Sync>(
     let e_h = scene.sky.horizontal_illuminance();
     pts.par_iter()
         .map(|pt| {
-            let direct = direct_illuminance(&packed, pt.p, pt.n);
-            let direct_lux = direct.total();
-            let indirect_lux = 0.0;
-            let total_lux = direct_lux + indirect_lux;
-            let df_percent = if e_h > 0.0 {
-                100.0 * total_lux / e_h
-            } else {
-                0.0
-            };
+            let r = PointResult::new(direct_illuminance(&packed, pt.p, pt.n), 0.0, e_h);
             done();
-            PointResult {
-                direct,
-                direct_lux,
-                indirect_lux,
-                total_lux,
-                df_percent,
-            }
+            r
         })
         .collect()
 }
 
 /// The output CSV: header, then one line per point (`pts` and `results` in the same order).
-pub fn format_results(pts: &[SamplePoint], results: &[PointResult]) -> String {
+/// Results print with enough digits to round-trip an f64 (CPU), or an f32 when `single`
+/// (GPU results carry f32 precision; more digits would pretend otherwise).
+pub fn format_results(pts: &[SamplePoint], results: &[PointResult], single: bool) -> String {
     use std::fmt::Write;
     assert_eq!(pts.len(), results.len(), "one result per point");
     let mut s = String::with_capacity(64 + 160 * pts.len());
@@ -231,10 +229,10 @@ pub fn format_results(pts: &[SamplePoint], results: &[PointResult]) -> String {
             pt.n.x,
             pt.n.y,
             pt.n.z,
-            r.direct_lux,
-            r.indirect_lux,
-            r.total_lux,
-            r.df_percent
+            Num(r.direct_lux, single),
+            Num(r.indirect_lux, single),
+            Num(r.total_lux, single),
+            Num(r.df_percent, single)
         );
     }
     s
@@ -337,7 +335,7 @@ mod tests {
             total_lux: std::f64::consts::PI * 1e3,
             df_percent: 1e-20,
         };
-        let s = format_results(&pts, &[r]);
+        let s = format_results(&pts, &[r], false);
         let mut lines = s.lines();
         assert_eq!(lines.next(), Some(OUTPUT_HEADER));
         let vals: Vec<f64> = lines
@@ -361,5 +359,18 @@ mod tests {
                 1e-20
             ]
         );
+    }
+}
+
+/// A number printed with the shortest digits that round-trip at its precision.
+struct Num(f64, bool);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.1 {
+            write!(f, "{}", self.0 as f32)
+        } else {
+            write!(f, "{}", self.0)
+        }
     }
 }

@@ -11,7 +11,7 @@ mod common;
 
 use common::*;
 use glam::DVec3;
-use skylight::direct::{direct_illuminance, DirectScene};
+use skylight::direct::{direct_illuminance, evaluate_sample, DirectScene};
 use std::time::Instant;
 
 const RAYS: usize = 1_000_000;
@@ -249,11 +249,16 @@ impl Row {
 #[test]
 fn exact_matches_brute_force() {
     let start = Instant::now();
-    let scenes: [(&'static str, String, Counts); 4] = [
+    let scenes: [(&'static str, String, Counts); 5] = [
         ("office", office(), Counts { floor: 10, walls: 8, ceiling: 4, tops: 8, interior: 10 }),
         ("eave", eave(), Counts { floor: 10, walls: 8, ceiling: 4, tops: 8, interior: 10 }),
         ("multi", multi(), Counts { floor: 10, walls: 8, ceiling: 6, tops: 8, interior: 10 }),
         ("pitched", pitched(), Counts { floor: 8, walls: 8, ceiling: 6, tops: 4, interior: 8 }),
+        (
+            "multi-cie",
+            multi().replace("[sky]\n", "[sky]\nmodel = \"cie-overcast\"\n"),
+            Counts { floor: 6, walls: 6, ceiling: 4, tops: 4, interior: 6 },
+        ),
     ];
     let mut rows = Vec::new();
     for (si, (name, toml, counts)) in scenes.iter().enumerate() {
@@ -417,4 +422,208 @@ reflectance = 0.4
         bad |= (e - m.total).abs() > 4.0 * m.total_se + 1e-9;
     }
     assert!(!bad, "exact and brute force disagree on an object's surface");
+}
+
+/// A random box room with 1–3 wall windows (and sometimes a roof light), random desks and
+/// tilted boxes inside, random eaves, fins and buildings in front of the south facade
+/// (disjoint from one another), sometimes ground.
+fn random_scene(seed: u64) -> String {
+    let mut r = SplitMix64::new(seed);
+    let (w, d, h) = (r.range(3.0, 9.0), r.range(3.0, 7.0), r.range(2.4, 4.0));
+    let mut s = format!(
+        "[sky]\nmodel = \"{}\"\nluminance = {:?}\n\n[room]\nbox = {}\nreflectance = 0.5\n",
+        if r.uniform() < 0.3 { "cie-overcast" } else { "uniform" },
+        r.range(500.0, 5000.0),
+        tbox(v3(0.0, 0.0, 0.0), v3(w, d, h))
+    );
+    if r.uniform() < 0.7 {
+        s += &format!("\n[ground]\nreflectance = {:?}\n", r.range(0.05, 0.6));
+    }
+    // South window (always), maybe east, maybe north, maybe a roof light.
+    let sx0 = r.range(0.1, w / 2.0);
+    let sx1 = r.range(sx0 + 0.5, w - 0.1);
+    let sz0 = if r.uniform() < 0.2 { 0.0 } else { r.range(0.1, h / 2.0) };
+    let sz1 = r.range(sz0 + 0.4, h - 0.05);
+    let tau = if r.uniform() < 0.5 { 1.0 } else { r.range(0.3, 1.0) };
+    s += &format!("\n[[window]]\npolygon = {}\ntransmittance = {tau:?}\n", tpoly(&rect(1, 0.0, (sx0, sx1), (sz0, sz1))));
+    if r.uniform() < 0.5 {
+        let y0 = r.range(0.1, d / 2.0);
+        let y1 = r.range(y0 + 0.5, d - 0.1);
+        let z0 = r.range(0.3, h / 2.0);
+        let z1 = r.range(z0 + 0.4, h - 0.1);
+        s += &format!("\n[[window]]\npolygon = {}\n", tpoly(&rect(0, w, (y0, y1), (z0, z1))));
+    }
+    if r.uniform() < 0.3 {
+        let x0 = r.range(0.1, w / 2.0);
+        let x1 = r.range(x0 + 0.5, w - 0.1);
+        s += &format!("\n[[window]]\npolygon = {}\n", tpoly(&rect(1, d, (x0, x1), (h * 0.4, h * 0.8))));
+    }
+    if r.uniform() < 0.4 {
+        let x0 = r.range(0.5, w / 2.0);
+        let y0 = r.range(0.5, d / 2.0);
+        s += &format!(
+            "\n[[window]]\npolygon = {}\n",
+            tpoly(&rect(2, h, (x0, x0 + r.range(0.4, w / 2.0 - 0.2)), (y0, y0 + r.range(0.4, d / 2.0 - 0.2))))
+        );
+    }
+    // Interior: desks on the floor, floating tilted boxes, a polygon.
+    for _ in 0..(r.next_u64() % 4) {
+        let x0 = r.range(0.1, w - 1.5);
+        let y0 = r.range(0.3, d - 1.0);
+        let top = r.range(0.6, 1.1);
+        s += &format!(
+            "\n[[object]]\nbox = {}\nreflectance = 0.4\n",
+            tbox(v3(x0, y0, 0.0), v3(x0 + r.range(0.4, 1.4), y0 + r.range(0.3, 0.9), top))
+        );
+    }
+    for _ in 0..(r.next_u64() % 3) {
+        let c = v3(r.range(1.0, w - 1.0), r.range(1.0, d - 1.0), r.range(0.8, h - 0.8));
+        let half = v3(r.range(0.1, 0.4), r.range(0.1, 0.4), r.range(0.05, 0.3));
+        let (vs, fs) = rotated_box(c, half, r.unit_vector(), r.range(0.0, 3.0));
+        s += &format!("\n[[object]]\npolyhedron = {}\nreflectance = 0.4\n", tpolyhedron(&vs, &fs));
+    }
+    if r.uniform() < 0.5 {
+        let c = v3(r.range(1.0, w - 1.0), r.range(1.0, d - 1.0), r.range(0.8, h - 0.8));
+        let k = r.unit_vector();
+        let a = if k.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+        let e1 = k.cross(a).normalize() * r.range(0.2, 0.6);
+        let e2 = k.cross(e1).normalize() * r.range(0.2, 0.6);
+        s += &format!(
+            "\n[[object]]\npolygon = {}\nreflectance = 0.4\n",
+            tpoly(&[c - e1 - e2, c + e1 - e2, c + e1 + e2, c - e1 + e2])
+        );
+    }
+    // Exterior, in disjoint bands south of the facade: an eave touching it, a fin, a building.
+    if r.uniform() < 0.6 {
+        let z0 = if r.uniform() < 0.4 { sz1 } else { r.range(sz1, h) };
+        s += &format!(
+            "\n[[exterior]]\nbox = {}\nluminance = {:?}\n",
+            tbox(v3(sx0 - r.range(0.0, 0.5), -r.range(0.3, 1.5), z0), v3(sx1 + r.range(0.0, 0.5), 0.0, z0 + 0.15)),
+            r.range(0.0, 100.0)
+        );
+    }
+    if r.uniform() < 0.5 {
+        let x = if r.uniform() < 0.5 { sx0 - 0.2 } else { sx1 + 0.2 };
+        s += &format!(
+            "\n[[exterior]]\npolygon = {}\nluminance = {:?}\n",
+            tpoly(&rect(0, x, (-1.4, -0.1), (sz0.max(0.1), sz1))),
+            r.range(0.0, 500.0)
+        );
+    }
+    if r.uniform() < 0.8 {
+        let y1 = -r.range(2.0, 20.0);
+        let x0 = r.range(-20.0, w / 2.0);
+        s += &format!(
+            "\n[[exterior]]\nbox = {}\nluminance = {:?}\n",
+            tbox(v3(x0, y1 - r.range(1.0, 15.0), 0.0), v3(x0 + r.range(2.0, 40.0), y1, r.range(2.0, 30.0))),
+            r.range(0.0, 400.0)
+        );
+    }
+    s
+}
+
+#[test]
+fn random_scenes_match_brute_force() {
+    let rays = RAYS / 4;
+    let mut worst: f64 = 0.0;
+    let mut failures = 0;
+    let mut total = 0;
+    // More scenes on request, for exploration: SKYLIGHT_RANDOM_SCENES=500.
+    let scenes: u64 = std::env::var("SKYLIGHT_RANDOM_SCENES").ok().and_then(|v| v.parse().ok()).unwrap_or(16);
+    for seed in 0..scenes {
+        let toml = random_scene(seed);
+        let sc = scene(&format!("random{seed}"), &toml);
+        let ds = DirectScene::new(&sc);
+        let bs = BruteScene::new(&sc);
+        let lmax = sc.sky.luminance.max(sc.ground_luminance()).max(sc.exteriors.iter().map(|e| e.luminance).fold(0.0, f64::max));
+        let samples =
+            sample_points(&sc, &bs, seed, Counts { floor: 3, walls: 2, ceiling: 1, tops: usize::from(!sc.objects.is_empty()) * 2, interior: 3 });
+        let pts: Vec<(DVec3, DVec3)> = samples.iter().map(|s| (s.p, s.n)).collect();
+        let mc = bs.estimate_all(&pts, rays, seed + 99);
+        for (s, m) in samples.iter().zip(mc) {
+            let b = direct_illuminance(&ds, s.p, s.n);
+            let exact = b.total();
+            let se = m.total_se.max((exact.max(0.0) * std::f64::consts::PI * lmax / rays as f64).sqrt());
+            let z = (exact - m.total).abs() / se.max(1e-300);
+            let bad = (exact - m.total).abs() > 4.0 * se + 1e-9;
+            if bad {
+                failures += 1;
+                println!(
+                    "DISAGREEMENT random{seed} {} p = {:?} n = {:?}: exact {:?} vs mc {:?} ± {:?}\n{toml}",
+                    s.kind, s.p, s.n, [b.sky, b.ground, b.exterior], m.parts, m.parts_se
+                );
+            } else {
+                worst = worst.max(z);
+            }
+            total += 1;
+        }
+    }
+    println!("random scenes: {total} points, worst z-score {worst:.2}");
+    assert_eq!(failures, 0, "{failures} of {total} points disagree");
+}
+
+/// Interpenetrating exterior objects (a ramp piercing a wall, luminances 300 and 100):
+/// their depth order flips inside the overlap of their cones, which the exact code's
+/// pairwise "nearer at the centroid" rule assumes never happens. The scene loader accepts
+/// such scenes. Either rejecting the scene or computing it right makes this test pass.
+/// Reported; enable when fixed.
+#[test]
+#[ignore = "reported bug: interpenetrating exterior objects are accepted and computed wrong"]
+fn interpenetrating_exteriors_are_rejected_or_right() {
+    let toml = r#"
+[sky]
+luminance = 1000.0
+[room]
+box = { min = [0, 0, 0], max = [6, 4, 3] }
+reflectance = 0.5
+[[window]]
+polygon = [[1, 0, 0.8], [5, 0, 0.8], [5, 0, 2.2], [1, 0, 2.2]]
+[[exterior]]
+name = "wall"
+box = { min = [-3, -6, 0], max = [9, -5, 3] }
+luminance = 100.0
+[[exterior]]
+name = "ramp"
+polyhedron = { vertices = [[-3, -2, 0], [9, -2, 0], [9, -10, 6], [-3, -10, 6], [-3, -2, 0.2], [9, -2, 0.2], [9, -10, 6.2], [-3, -10, 6.2]], faces = [[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [3, 2, 6, 7], [0, 3, 7, 4], [1, 2, 6, 5]] }
+luminance = 300.0
+"#;
+    let Ok(sc) = skylight::scene::parse_str(toml, std::path::Path::new("overlap.toml")) else {
+        return;
+    };
+    let ds = DirectScene::new(&sc);
+    let bs = BruteScene::new(&sc);
+    let mut bad = false;
+    for (p, n) in [(v3(3.0, 2.0, 1.0), -DVec3::Y), (v3(3.0, 0.5, 2.0), -DVec3::Y), (v3(1.0, 1.0, 0.5), DVec3::Z)] {
+        let b = direct_illuminance(&ds, p, n);
+        let m = bs.estimate(p, n, RAYS, 5);
+        println!("p = {p:?} n = {n:?}: exact {:?} mc {:?} ± {:?}", [b.sky, b.ground, b.exterior], m.parts, m.parts_se);
+        bad |= (b.total() - m.total).abs() > 4.0 * m.total_se + 1e-9;
+    }
+    assert!(!bad, "interpenetrating exterior objects computed wrong");
+}
+
+/// The oracle has teeth: leaving out the interior occluders, or the exterior objects, or
+/// making the result 3 % too large, is caught at many points.
+#[test]
+fn brute_force_detects_wrong_answers() {
+    let rays = RAYS / 2;
+    let sc = scene("eave", &eave());
+    let ds = DirectScene::new(&sc);
+    let bs = BruteScene::new(&sc);
+    let samples = sample_points(&sc, &bs, 5, Counts { floor: 10, walls: 0, ceiling: 0, tops: 4, interior: 10 });
+    let pts: Vec<(DVec3, DVec3)> = samples.iter().map(|s| (s.p, s.n)).collect();
+    let mc = bs.estimate_all(&pts, rays, 6);
+    let caught = |f: &dyn Fn(DVec3, DVec3) -> f64| {
+        pts.iter().zip(&mc).filter(|((p, n), m)| (f(*p, *n) - m.total).abs() > 4.0 * m.total_se + 1e-9).count()
+    };
+    let no_occluders = caught(&|p, n| evaluate_sample(&ds, p, n, &[], &ds.all_exterior()).total());
+    let no_exteriors = caught(&|p, n| evaluate_sample(&ds, p, n, &ds.all_interior(), &[]).total());
+    let too_large = caught(&|p, n| 1.03 * direct_illuminance(&ds, p, n).total());
+    let right = caught(&|p, n| direct_illuminance(&ds, p, n).total());
+    println!(
+        "{} points: caught without occluders {no_occluders}, without exteriors {no_exteriors}, 3 % high {too_large}, exact {right}",
+        pts.len()
+    );
+    assert_eq!(right, 0);
+    assert!(no_occluders >= 3 && no_exteriors >= 10 && too_large >= 10);
 }

@@ -29,7 +29,10 @@ struct Motion {
 }
 
 impl Motion {
-    const IDENTITY: Motion = Motion { angle: 0.0, offset: DVec3::ZERO };
+    const IDENTITY: Motion = Motion {
+        angle: 0.0,
+        offset: DVec3::ZERO,
+    };
 
     fn apply(&self, p: DVec3) -> DVec3 {
         let (s, c) = self.angle.sin_cos();
@@ -75,8 +78,18 @@ fn office(m: Motion) -> String {
         m.boxed(v3(0.0, 0.0, 0.0), v3(6.0, 4.0, 3.0))
     );
     let windows = [
-        vec![v3(2.0, 0.0, 0.9), v3(4.0, 0.0, 0.9), v3(4.0, 0.0, 2.4), v3(2.0, 0.0, 2.4)],
-        vec![v3(6.0, 1.0, 0.0), v3(6.0, 3.0, 0.0), v3(6.0, 3.0, 2.2), v3(6.0, 1.0, 2.2)],
+        vec![
+            v3(2.0, 0.0, 0.9),
+            v3(4.0, 0.0, 0.9),
+            v3(4.0, 0.0, 2.4),
+            v3(2.0, 0.0, 2.4),
+        ],
+        vec![
+            v3(6.0, 1.0, 0.0),
+            v3(6.0, 3.0, 0.0),
+            v3(6.0, 3.0, 2.2),
+            v3(6.0, 1.0, 2.2),
+        ],
     ];
     for w in &windows {
         s += &format!("[[window]]\npolygon = {}\n", m.polygon(w));
@@ -89,26 +102,56 @@ fn office(m: Motion) -> String {
         ("cabinet", v3(0.1, 3.4, 0.0), v3(1.2, 3.95, 2.0)),
     ];
     for (name, lo, hi) in boxes {
-        s += &format!("[[object]]\nname = \"{name}\"\npolyhedron = {}\nreflectance = 0.4\n", m.boxed(lo, hi));
+        s += &format!(
+            "[[object]]\nname = \"{name}\"\npolyhedron = {}\nreflectance = 0.4\n",
+            m.boxed(lo, hi)
+        );
     }
-    let partition = [v3(5.0, 2.0, 0.0), v3(5.0, 3.5, 0.0), v3(5.0, 3.5, 1.6), v3(5.0, 2.0, 1.6)];
-    s += &format!("[[object]]\nname = \"partition\"\npolygon = {}\nreflectance = 0.5\n", m.polygon(&partition));
+    let partition = [
+        v3(5.0, 2.0, 0.0),
+        v3(5.0, 3.5, 0.0),
+        v3(5.0, 3.5, 1.6),
+        v3(5.0, 2.0, 1.6),
+    ];
+    s += &format!(
+        "[[object]]\nname = \"partition\"\npolygon = {}\nreflectance = 0.5\n",
+        m.polygon(&partition)
+    );
     let exteriors = [
         ("eave", v3(1.5, -0.8, 2.4), v3(4.5, 0.0, 2.55), 80.0),
-        ("building", v3(-10.0, -25.0, 0.0), v3(20.0, -15.0, 12.0), 150.0),
+        (
+            "building",
+            v3(-10.0, -25.0, 0.0),
+            v3(20.0, -15.0, 12.0),
+            150.0,
+        ),
         ("behind", v3(-20.0, 2.0, 0.0), v3(-10.0, 20.0, 15.0), 120.0),
     ];
     for (name, lo, hi, lum) in exteriors {
-        s += &format!("[[exterior]]\nname = \"{name}\"\npolyhedron = {}\nluminance = {lum}\n", m.boxed(lo, hi));
+        s += &format!(
+            "[[exterior]]\nname = \"{name}\"\npolyhedron = {}\nluminance = {lum}\n",
+            m.boxed(lo, hi)
+        );
     }
-    let fin = [v3(6.0, 0.5, 0.0), v3(7.0, 0.5, 0.0), v3(7.0, 0.5, 2.6), v3(6.0, 0.5, 2.6)];
-    s += &format!("[[exterior]]\nname = \"fin\"\npolygon = {}\nluminance = 60.0\n", m.polygon(&fin));
+    let fin = [
+        v3(6.0, 0.5, 0.0),
+        v3(7.0, 0.5, 0.0),
+        v3(7.0, 0.5, 2.6),
+        v3(6.0, 0.5, 2.6),
+    ];
+    s += &format!(
+        "[[exterior]]\nname = \"fin\"\npolygon = {}\nluminance = 60.0\n",
+        m.polygon(&fin)
+    );
     s
 }
 
 /// A random point of a convex polygon (a random convex combination of its vertices).
 fn sample(rng: &mut Pcg64, poly: &[DVec3]) -> DVec3 {
-    let w: Vec<f64> = poly.iter().map(|_| -(1.0 - rng.gen::<f64>()).ln()).collect();
+    let w: Vec<f64> = poly
+        .iter()
+        .map(|_| -(1.0 - rng.gen::<f64>()).ln())
+        .collect();
     let sum: f64 = w.iter().sum();
     poly.iter().zip(&w).map(|(p, wi)| *p * (wi / sum)).sum()
 }
@@ -123,7 +166,12 @@ fn same(a: &Breakdown, b: &Breakdown) -> bool {
 
 /// Checks every entry of the classification on `samples` random points per face; returns
 /// (number of evaluated points that received light, number of points checked).
-fn check_conservative(scene: &Scene, c: &Classification, samples: usize, seed: u64) -> (usize, usize) {
+fn check_conservative(
+    scene: &Scene,
+    c: &Classification,
+    samples: usize,
+    seed: u64,
+) -> (usize, usize) {
     let ds = DirectScene::new(scene);
     let all_int = ds.all_interior();
     let all_ext = ds.all_exterior();
@@ -134,7 +182,11 @@ fn check_conservative(scene: &Scene, c: &Classification, samples: usize, seed: u
         for w in 0..c.window_count {
             let e = c.entry(fi, w);
             for s in 0..samples {
-                let p = if s == 0 { skylight::geometry::centroid(&face.polygon) } else { sample(&mut rng, &face.polygon) };
+                let p = if s == 0 {
+                    skylight::geometry::centroid(&face.polygon)
+                } else {
+                    sample(&mut rng, &face.polygon)
+                };
                 let full = evaluate_window(&ds, w, p, face.normal, &all_int, &all_ext);
                 checked += 1;
                 match e.class {
@@ -145,7 +197,8 @@ fn check_conservative(scene: &Scene, c: &Classification, samples: usize, seed: u
                         face.face
                     ),
                     FaceClass::Lit | FaceClass::PartlyLit => {
-                        let listed = evaluate_window(&ds, w, p, face.normal, &e.occluders, &e.exteriors);
+                        let listed =
+                            evaluate_window(&ds, w, p, face.normal, &e.occluders, &e.exteriors);
                         assert!(
                             same(&listed, &full),
                             "face {fi} ({:?} face {}) window {w} at {p}: lists {:?}/{:?} give {listed:?}, \
@@ -175,8 +228,14 @@ fn check_conservative(scene: &Scene, c: &Classification, samples: usize, seed: u
 fn lists_are_conservative_in_an_office() {
     let motions = [
         Motion::IDENTITY,
-        Motion { angle: 0.5235987755982988, offset: v3(100.0, -40.0, 0.0) },
-        Motion { angle: -1.1, offset: v3(-3.0, 7.0, 2.0) },
+        Motion {
+            angle: 0.5235987755982988,
+            offset: v3(100.0, -40.0, 0.0),
+        },
+        Motion {
+            angle: -1.1,
+            offset: v3(-3.0, 7.0, 2.0),
+        },
     ];
     for (i, m) in motions.iter().enumerate() {
         let scene = parse(&format!("office{i}"), &office(*m));
@@ -186,7 +245,10 @@ fn lists_are_conservative_in_an_office() {
         assert_eq!(c.entries.len(), c.faces.len() * scene.windows.len());
         assert!(sum.lit > 0 && sum.partly_lit > 0 && sum.unlit > 0, "{sum}");
         let (lit_points, checked) = check_conservative(&scene, &c, 24, 7 + i as u64);
-        assert!(lit_points > checked / 4, "{lit_points} of {checked} points received light");
+        assert!(
+            lit_points > checked / 4,
+            "{lit_points} of {checked} points received light"
+        );
     }
 }
 
@@ -196,37 +258,89 @@ fn lists_are_conservative_in_an_office() {
 fn lists_are_conservative_in_random_rooms() {
     for seed in 0..6u64 {
         let mut rng = Pcg64::seed_from_u64(1000 + seed);
-        let m = Motion { angle: rng.gen_range(-3.0..3.0), offset: v3(rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0), 0.0) };
+        let m = Motion {
+            angle: rng.gen_range(-3.0..3.0),
+            offset: v3(rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0), 0.0),
+        };
         let mut s = String::from("[sky]\nluminance = 1000.0\n[ground]\nreflectance = 0.3\n");
-        s += &format!("[room]\npolyhedron = {}\nreflectance = 0.5\n", m.boxed(v3(0.0, 0.0, 0.0), v3(7.0, 5.0, 3.0)));
+        s += &format!(
+            "[room]\npolyhedron = {}\nreflectance = 0.5\n",
+            m.boxed(v3(0.0, 0.0, 0.0), v3(7.0, 5.0, 3.0))
+        );
         let sill = rng.gen_range(0.0..1.0);
         s += &format!(
             "[[window]]\npolygon = {}\n",
-            m.polygon(&[v3(1.0, 0.0, sill), v3(5.5, 0.0, sill), v3(5.5, 0.0, 2.6), v3(1.0, 0.0, 2.6)])
+            m.polygon(&[
+                v3(1.0, 0.0, sill),
+                v3(5.5, 0.0, sill),
+                v3(5.5, 0.0, 2.6),
+                v3(1.0, 0.0, 2.6)
+            ])
         );
         s += &format!(
             "[[window]]\npolygon = {}\ntransmittance = 0.8\n",
-            m.polygon(&[v3(0.0, 3.0, 1.0), v3(0.0, 1.0, 1.0), v3(0.0, 1.5, 2.5), v3(0.0, 3.5, 2.5)])
+            m.polygon(&[
+                v3(0.0, 3.0, 1.0),
+                v3(0.0, 1.0, 1.0),
+                v3(0.0, 1.5, 2.5),
+                v3(0.0, 3.5, 2.5)
+            ])
         );
         for k in 0..8 {
-            let lo = v3(rng.gen_range(0.0..6.0), rng.gen_range(0.0..4.0), rng.gen_range(0.0..2.0));
-            let size = v3(rng.gen_range(0.1..1.5), rng.gen_range(0.1..1.5), rng.gen_range(0.05..1.2));
+            let lo = v3(
+                rng.gen_range(0.0..6.0),
+                rng.gen_range(0.0..4.0),
+                rng.gen_range(0.0..2.0),
+            );
+            let size = v3(
+                rng.gen_range(0.1..1.5),
+                rng.gen_range(0.1..1.5),
+                rng.gen_range(0.05..1.2),
+            );
             let hi = (lo + size).min(v3(7.0, 5.0, 3.0));
-            s += &format!("[[object]]\nname = \"box {k}\"\npolyhedron = {}\nreflectance = 0.4\n", m.boxed(lo, hi));
+            s += &format!(
+                "[[object]]\nname = \"box {k}\"\npolyhedron = {}\nreflectance = 0.4\n",
+                m.boxed(lo, hi)
+            );
         }
         for k in 0..2 {
             let x = rng.gen_range(0.5..6.5);
             let y0 = rng.gen_range(0.2..3.0);
             let z0 = rng.gen_range(0.0..1.5);
-            let p = [v3(x, y0, z0), v3(x, y0 + 1.2, z0), v3(x + 0.3, y0 + 1.2, z0 + 1.0), v3(x + 0.3, y0, z0 + 1.0)];
-            s += &format!("[[object]]\nname = \"panel {k}\"\npolygon = {}\nreflectance = 0.6\n", m.polygon(&p));
+            let p = [
+                v3(x, y0, z0),
+                v3(x, y0 + 1.2, z0),
+                v3(x + 0.3, y0 + 1.2, z0 + 1.0),
+                v3(x + 0.3, y0, z0 + 1.0),
+            ];
+            s += &format!(
+                "[[object]]\nname = \"panel {k}\"\npolygon = {}\nreflectance = 0.6\n",
+                m.polygon(&p)
+            );
         }
+        // Disjoint blocks (the kernel's depth rule assumes exteriors do not overlap): one
+        // per 7.5 m slot along x, all farther out than the eave.
         for k in 0..4 {
-            let lo = v3(rng.gen_range(-15.0..15.0), rng.gen_range(-20.0..-1.0), 0.0);
-            let size = v3(rng.gen_range(1.0..10.0), rng.gen_range(1.0..10.0), rng.gen_range(1.0..15.0));
+            let lo = v3(
+                -15.0 + 7.5 * k as f64 + rng.gen_range(0.0..1.0),
+                rng.gen_range(-20.0..-2.0),
+                0.0,
+            );
+            let size = v3(
+                rng.gen_range(1.0..6.5),
+                rng.gen_range(1.0..10.0),
+                rng.gen_range(1.0..15.0),
+            );
             let hi = lo + size;
-            let hi = v3(hi.x, hi.y.min(-0.001), hi.z);
-            s += &format!("[[exterior]]\nname = \"block {k}\"\npolyhedron = {}\nluminance = 100.0\n", m.boxed(lo, hi));
+            let hi = v3(
+                hi.x.min(-15.0 + 7.5 * (k + 1) as f64 - 0.01),
+                hi.y.min(-1.5),
+                hi.z,
+            );
+            s += &format!(
+                "[[exterior]]\nname = \"block {k}\"\npolyhedron = {}\nluminance = 100.0\n",
+                m.boxed(lo, hi)
+            );
         }
         s += &format!(
             "[[exterior]]\nname = \"eave\"\npolyhedron = {}\nluminance = 50.0\n",
@@ -314,7 +428,11 @@ fn empty_room_ceiling_and_floor_are_lit() {
     for normal in [-DVec3::Z, DVec3::Z, DVec3::X, -DVec3::X, -DVec3::Y] {
         let f = find_face(&c, FaceOwner::Room, normal);
         let e = c.entry(f, 0);
-        assert_eq!(e.class, FaceClass::Lit, "room face receiving along {normal}");
+        assert_eq!(
+            e.class,
+            FaceClass::Lit,
+            "room face receiving along {normal}"
+        );
         assert!(e.occluders.is_empty() && e.exteriors.is_empty());
     }
     check_conservative(&scene, &c, 20, 1);
@@ -393,13 +511,20 @@ luminance = 150
     let ceiling = find_face(&c, FaceOwner::Room, -DVec3::Z);
     let e = c.entry(ceiling, 0);
     assert_eq!(e.class, FaceClass::PartlyLit);
-    assert_eq!(e.occluders, vec![1], "the cabinet shadows the ceiling, the low box cannot");
+    assert_eq!(
+        e.occluders,
+        vec![1],
+        "the cabinet shadows the ceiling, the low box cannot"
+    );
     // Solid indices: objects 0, 1; exteriors 2 (across), 3 (behind), 4 (side).
     assert_eq!(e.exteriors, vec![2]);
     let floor = find_face(&c, FaceOwner::Room, DVec3::Z);
     assert_eq!(c.entry(floor, 0).exteriors, vec![2]);
     for e in &c.entries {
-        assert!(!e.exteriors.contains(&3), "a building behind the room is never seen");
+        assert!(
+            !e.exteriors.contains(&3),
+            "a building behind the room is never seen"
+        );
     }
     // The far wall (y = 4, receiving -y) sees the street, and the side block at a grazing
     // angle is out of its reach too.
@@ -415,7 +540,10 @@ fn separating_axis_basics() {
     };
     let a = unit(DVec3::ZERO);
     assert!(a.separated(&unit(v3(1.1, 0.0, 0.0)), 1e-9));
-    assert!(!a.separated(&unit(v3(1.0, 0.5, 0.5)), 1e-9), "touching counts as intersecting");
+    assert!(
+        !a.separated(&unit(v3(1.0, 0.5, 0.5)), 1e-9),
+        "touching counts as intersecting"
+    );
     // Diagonal neighbours that only an edge-cross axis separates: two boxes rotated 45°
     // would need it; here a thin slanted polygon beside a box edge.
     let tri = [v3(1.05, 1.05, -1.0), v3(1.05, 1.05, 2.0), v3(2.0, 0.5, 0.5)];
@@ -423,7 +551,14 @@ fn separating_axis_basics() {
     let t = ConvexSet::polygon(&tri, n);
     assert!(a.separated(&t, 1e-9));
     // A cone set (a point with rays) reaches far.
-    let cone = ConvexSet::polygon(&[v3(-1.0, -1.0, 5.0), v3(-0.9, -1.0, 5.0), v3(-1.0, -0.9, 5.0)], DVec3::Z);
+    let cone = ConvexSet::polygon(
+        &[
+            v3(-1.0, -1.0, 5.0),
+            v3(-0.9, -1.0, 5.0),
+            v3(-1.0, -0.9, 5.0),
+        ],
+        DVec3::Z,
+    );
     assert!(a.separated(&cone, 1e-9));
     let cone = cone.with_rays(vec![v3(0.0, 0.0, -1.0), v3(0.3, 0.3, -1.0)]);
     assert!(!a.separated(&cone, 1e-9));

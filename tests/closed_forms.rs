@@ -206,6 +206,12 @@ fn facing_wall_window_matches_parallel_closed_form_above_horizon() {
         (DVec3::new(3.0, 2.0, 1.2), (2.0, 4.0), (0.9, 2.4)),
         (DVec3::new(1.0, 3.5, 0.5), (2.0, 4.5), (0.9, 2.4)),
         (DVec3::new(5.0, 1.0, 2.6), (0.5, 3.5), (0.3, 2.5)),
+        // Very close to the window: its edges subtend nearly π.
+        (DVec3::new(3.0, 1e-3, 1.5), (2.0, 4.0), (0.9, 2.4)),
+        (DVec3::new(3.0, 1e-6, 1.5), (2.0, 4.0), (0.9, 2.4)),
+        (DVec3::new(2.0 + 1e-7, 1e-7, 0.9 + 1e-7), (2.0, 4.0), (0.9, 2.4)),
+        // Far away: a small solid angle.
+        (DVec3::new(3.0, 3.99, 2.9), (2.9, 3.1), (2.7, 2.95)),
     ];
     for (i, (p, x, z)) in cases.iter().enumerate() {
         let win = rect(1, 0.0, *x, *z);

@@ -158,7 +158,7 @@ fn b_an_occluder_covering_the_window_leaves_nothing() {
                 "{name}: covered window but E = {b:?} at {p:?} n = {n:?}"
             );
             if count < 3 {
-                let m = bs.estimate(p, n, 20_000, count);
+                let m = bs.estimate(p, n, 20_000, count as u64);
                 assert_eq!(m.total, 0.0, "{name}: brute force sees light at {p:?}");
             }
             count += 1;

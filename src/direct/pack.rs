@@ -65,6 +65,9 @@ pub struct PackedSolid {
     pub luminance: f64,
     /// A two-sided polygon (two opposite planes).
     pub flat: bool,
+    /// Receiving-face id of the solid's first face: room faces come first, then each
+    /// interior object's faces in order (the order of `classify::receiving_faces`).
+    pub face_base: u32,
 }
 
 /// A face plane `normal · x = offset`, outward normal.
@@ -89,6 +92,8 @@ pub struct DirectScene {
     pub planes: Vec<PackedPlane>,
     /// Edges of all solids.
     pub edges: Vec<PackedEdge>,
+    /// The room's face planes (outward normals), for primary visibility.
+    pub room_planes: Vec<PackedPlane>,
     /// Number of interior objects (solids `0..interior_count`).
     pub interior_count: u32,
     /// Sky luminance L0 (uniform) or Lz (CIE overcast).
@@ -132,22 +137,31 @@ impl DirectScene {
             solids: Vec::new(),
             planes: Vec::new(),
             edges: Vec::new(),
+            room_planes: scene
+                .room
+                .solid
+                .faces
+                .iter()
+                .map(|f| PackedPlane { normal: f.plane.normal, offset: f.plane.offset })
+                .collect(),
             interior_count: scene.objects.len() as u32,
             sky_luminance: scene.sky.luminance,
             cie_overcast: scene.sky.model == crate::scene::SkyModel::CieOvercast,
             ground_luminance: scene.ground_luminance(),
             scale: scene.scale().max(1e-9),
         };
+        let mut face_base = scene.room.solid.faces.len() as u32;
         for o in &scene.objects {
-            out.push_solid(&o.solid, 0.0);
+            out.push_solid(&o.solid, 0.0, face_base);
+            face_base += o.solid.faces.len() as u32;
         }
         for e in &scene.exteriors {
-            out.push_solid(&e.solid, e.luminance);
+            out.push_solid(&e.solid, e.luminance, u32::MAX);
         }
         out
     }
 
-    fn push_solid(&mut self, s: &crate::geometry::ConvexSolid, luminance: f64) {
+    fn push_solid(&mut self, s: &crate::geometry::ConvexSolid, luminance: f64, face_base: u32) {
         let first_plane = self.planes.len() as u32;
         let first_edge = self.edges.len() as u32;
         for f in &s.faces {
@@ -169,6 +183,7 @@ impl DirectScene {
             inner_point: s.inner_point,
             luminance,
             flat: s.flat,
+            face_base,
         });
     }
 

@@ -1,9 +1,10 @@
-//! Dispatch of `shaders/direct.wgsl`: upload the scene once, evaluate any number of
-//! samples (tiled into dispatches that fit the device's limits), read the results back.
+//! Dispatch of `shaders/direct.wgsl`: upload the scene once ([`SceneBuffers`]), evaluate
+//! any number of samples (tiled into dispatches that stay short), read the results back.
 
 use super::context::GpuContext;
 use super::pack::{GpuList, GpuParams, GpuSample, GpuScene};
 use crate::{Error, Result};
+use bytemuck::Pod;
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
 
@@ -13,21 +14,9 @@ const WORKGROUP: u32 = 64;
 /// GPU that runs one command for seconds) and within the workgroup-count limit.
 const TILE: u32 = 65_536;
 
-/// The compiled direct kernel.
-pub struct DirectKernel {
-    pipeline: wgpu::ComputePipeline,
-}
-
-/// Per-sample output of the kernel and how long it took.
-pub struct GpuRun {
-    /// (sky, ground, exterior, status) per sample; status 1 = capacity overflow.
-    pub results: Vec<[f32; 4]>,
-    /// Wall time from the first submit until the results were mapped (kernel + readback).
-    pub kernel_time: Duration,
-}
-
-fn storage(device: &wgpu::Device, label: &str, bytes: &[u8]) -> wgpu::Buffer {
-    // wgpu rejects zero-sized bindings: give empty arrays one zeroed element.
+/// A storage buffer with the given contents (one zeroed element when empty: wgpu rejects
+/// zero-sized bindings).
+pub fn storage(device: &wgpu::Device, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
     let padded;
     let contents = if bytes.is_empty() {
         padded = vec![0u8; 64];
@@ -38,8 +27,113 @@ fn storage(device: &wgpu::Device, label: &str, bytes: &[u8]) -> wgpu::Buffer {
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(label),
         contents,
-        usage: wgpu::BufferUsages::STORAGE,
+        usage: wgpu::BufferUsages::STORAGE | extra,
     })
+}
+
+/// An empty storage buffer of `size` bytes that can be copied out.
+pub fn output_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(64),
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    })
+}
+
+/// Copies `len` elements of a GPU buffer back to the CPU (waits for the GPU).
+pub fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer, len: usize) -> Result<Vec<T>> {
+    let bytes = (len.max(1) * std::mem::size_of::<T>()) as u64;
+    let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(buffer, 0, &readback, 0, bytes);
+    ctx.queue.submit([encoder.finish()]);
+    let slice = readback.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| Error::Gpu(format!("device lost or timed out: {e}")))?;
+    rx.recv()
+        .map_err(|_| Error::Gpu("readback callback never ran".into()))?
+        .map_err(|e| Error::Gpu(format!("readback failed: {e}")))?;
+    let view = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("readback failed: {e}")))?;
+    let mut out: Vec<T> = bytemuck::cast_slice(&view).to_vec();
+    drop(view);
+    readback.unmap();
+    out.truncate(len);
+    Ok(out)
+}
+
+/// The scene's static buffers on the device.
+pub struct SceneBuffers {
+    /// Windows.
+    pub windows: wgpu::Buffer,
+    /// Window vertices (u, v).
+    pub window_uv: wgpu::Buffer,
+    /// Solids.
+    pub solids: wgpu::Buffer,
+    /// Solid face planes.
+    pub planes: wgpu::Buffer,
+    /// Solid edges.
+    pub edges: wgpu::Buffer,
+    /// Room face planes (outward).
+    pub room_planes: wgpu::Buffer,
+}
+
+impl SceneBuffers {
+    /// Uploads a packed scene.
+    pub fn upload(ctx: &GpuContext, scene: &GpuScene) -> Self {
+        let d = &ctx.device;
+        let none = wgpu::BufferUsages::empty();
+        SceneBuffers {
+            windows: storage(d, "windows", bytemuck::cast_slice(&scene.windows), none),
+            window_uv: storage(d, "window_uv", bytemuck::cast_slice(&scene.window_uv), none),
+            solids: storage(d, "solids", bytemuck::cast_slice(&scene.solids), none),
+            planes: storage(d, "planes", bytemuck::cast_slice(&scene.planes), none),
+            edges: storage(d, "edges", bytemuck::cast_slice(&scene.edges), none),
+            room_planes: storage(d, "room_planes", bytemuck::cast_slice(&scene.room_planes), none),
+        }
+    }
+}
+
+/// Occluder lists on the device.
+pub struct ListBuffers {
+    /// Lists, one per (receiving face, window).
+    pub lists: wgpu::Buffer,
+    /// Solid indices.
+    pub items: wgpu::Buffer,
+}
+
+impl ListBuffers {
+    /// Uploads lists.
+    pub fn upload(ctx: &GpuContext, lists: &[GpuList], items: &[u32]) -> Self {
+        let none = wgpu::BufferUsages::empty();
+        ListBuffers {
+            lists: storage(&ctx.device, "lists", bytemuck::cast_slice(lists), none),
+            items: storage(&ctx.device, "list_items", bytemuck::cast_slice(items), none),
+        }
+    }
+}
+
+/// The compiled direct kernel.
+pub struct DirectKernel {
+    pipeline: wgpu::ComputePipeline,
+}
+
+/// Per-sample output of the kernel and how long it took.
+pub struct GpuRun {
+    /// (sky, ground, exterior, status) per sample; status 1 = capacity overflow.
+    pub results: Vec<[f32; 4]>,
+    /// Wall time from the first submit until the results were read back.
+    pub kernel_time: Duration,
 }
 
 impl DirectKernel {
@@ -61,7 +155,62 @@ impl DirectKernel {
         DirectKernel { pipeline }
     }
 
-    /// Evaluates `samples` (with their occluder lists) and returns per-sample results.
+    /// Submits the kernel over `count` samples already on the device, writing `results`
+    /// (16 bytes per sample). Does not wait.
+    #[allow(clippy::too_many_arguments)]
+    pub fn dispatch(
+        &self,
+        ctx: &GpuContext,
+        scene: &GpuScene,
+        bufs: &SceneBuffers,
+        lists: &ListBuffers,
+        samples: &wgpu::Buffer,
+        count: u32,
+        results: &wgpu::Buffer,
+    ) {
+        let device = &ctx.device;
+        let layout = self.pipeline.get_bind_group_layout(0);
+        let mut offset = 0u32;
+        while offset < count {
+            let n = (count - offset).min(TILE);
+            let params = GpuParams { sample_count: n, sample_offset: offset, ..scene.params };
+            let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("params"),
+                contents: bytemuck::bytes_of(&params),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let buffers = [
+                &params_buf,
+                &bufs.windows,
+                &bufs.window_uv,
+                &bufs.solids,
+                &bufs.planes,
+                &bufs.edges,
+                samples,
+                &lists.lists,
+                &lists.items,
+                results,
+            ];
+            let entries: Vec<wgpu::BindGroupEntry> = buffers
+                .iter()
+                .enumerate()
+                .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+                .collect();
+            let bind_group =
+                device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("direct"), layout: &layout, entries: &entries });
+            let mut encoder = device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.dispatch_workgroups(n.div_ceil(WORKGROUP), 1, 1);
+            }
+            ctx.queue.submit([encoder.finish()]);
+            offset += n;
+        }
+    }
+
+    /// Uploads `samples` with their lists, evaluates them and reads the results back.
     pub fn run(
         &self,
         ctx: &GpuContext,
@@ -70,81 +219,13 @@ impl DirectKernel {
         lists: &[GpuList],
         list_items: &[u32],
     ) -> Result<GpuRun> {
-        let device = &ctx.device;
-        let count = samples.len() as u32;
-        let result_bytes = (samples.len().max(1) * 16) as u64;
-        let windows = storage(device, "windows", bytemuck::cast_slice(&scene.windows));
-        let uv = storage(device, "window_uv", bytemuck::cast_slice(&scene.window_uv));
-        let solids = storage(device, "solids", bytemuck::cast_slice(&scene.solids));
-        let planes = storage(device, "planes", bytemuck::cast_slice(&scene.planes));
-        let edges = storage(device, "edges", bytemuck::cast_slice(&scene.edges));
-        let samples_buf = storage(device, "samples", bytemuck::cast_slice(samples));
-        let lists_buf = storage(device, "lists", bytemuck::cast_slice(lists));
-        let items_buf = storage(device, "list_items", bytemuck::cast_slice(list_items));
-        let results = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("results"),
-            size: result_bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: result_bytes,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let start = Instant::now();
-        let layout = self.pipeline.get_bind_group_layout(0);
-        let mut offset = 0u32;
-        while offset < count.max(1) {
-            let n = (count - offset).min(TILE);
-            let params = GpuParams { sample_count: n, sample_offset: offset, ..scene.params };
-            let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("params"),
-                contents: bytemuck::bytes_of(&params),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-            let entries: Vec<wgpu::BindGroupEntry> = [
-                &params_buf, &windows, &uv, &solids, &planes, &edges, &samples_buf, &lists_buf, &items_buf, &results,
-            ]
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
-            .collect();
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("direct"),
-                layout: &layout,
-                entries: &entries,
-            });
-            let mut encoder = device.create_command_encoder(&Default::default());
-            {
-                let mut pass = encoder.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &bind_group, &[]);
-                pass.dispatch_workgroups(n.div_ceil(WORKGROUP).max(1), 1, 1);
-            }
-            ctx.queue.submit([encoder.finish()]);
-            offset += n.max(1);
-        }
-        let mut encoder = device.create_command_encoder(&Default::default());
-        encoder.copy_buffer_to_buffer(&results, 0, &readback, 0, result_bytes);
-        ctx.queue.submit([encoder.finish()]);
-        let slice = readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Gpu(format!("device lost or timed out: {e}")))?;
-        rx.recv()
-            .map_err(|_| Error::Gpu("readback callback never ran".into()))?
-            .map_err(|e| Error::Gpu(format!("readback failed: {e}")))?;
-        let view = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("readback failed: {e}")))?;
-        let mut out: Vec<[f32; 4]> = bytemuck::cast_slice(&view).to_vec();
-        drop(view);
-        readback.unmap();
-        out.truncate(samples.len());
-        Ok(GpuRun { results: out, kernel_time: start.elapsed() })
+        let bufs = SceneBuffers::upload(ctx, scene);
+        let list_bufs = ListBuffers::upload(ctx, lists, list_items);
+        let samples_buf = storage(&ctx.device, "samples", bytemuck::cast_slice(samples), wgpu::BufferUsages::empty());
+        let results = output_buffer(&ctx.device, "results", (samples.len() * 16) as u64);
+        self.dispatch(ctx, scene, &bufs, &list_bufs, &samples_buf, samples.len() as u32, &results);
+        let results = read_buffer::<[f32; 4]>(ctx, &results, samples.len())?;
+        Ok(GpuRun { results, kernel_time: start.elapsed() })
     }
 }

@@ -2,6 +2,7 @@
 
 pub mod context;
 pub mod direct;
+pub mod gbuffer;
 pub mod evaluate;
 pub mod pack;
 pub mod shaders;

@@ -43,8 +43,10 @@ pub struct GpuSolid {
     pub edge_count: u32,
     /// 1 for a two-sided polygon.
     pub flat: u32,
+    /// Receiving-face id of the solid's first face (interior objects; see `classify`).
+    pub face_base: u32,
     /// Padding.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 
 /// Keep in sync with `struct Edge` in shaders/common.wgsl.
@@ -123,6 +125,56 @@ pub struct GpuParams {
     pub _pad: [u32; 3],
 }
 
+/// Keep in sync with `struct Camera` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuCamera {
+    /// Eye (room-local).
+    pub eye: [f32; 4],
+    /// Unit view direction; w: tan(fov/2).
+    pub forward: [f32; 4],
+    /// Unit right; w: aspect.
+    pub right: [f32; 4],
+    /// Unit up.
+    pub up: [f32; 4],
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Room faces.
+    pub room_plane_count: u32,
+    /// Windows.
+    pub window_count: u32,
+    /// Interior solids.
+    pub interior_count: u32,
+    /// All solids.
+    pub solid_count: u32,
+    /// Sky luminance.
+    pub sky_luminance: f32,
+    /// Ground luminance.
+    pub ground_luminance: f32,
+    /// 0 uniform, 1 CIE overcast.
+    pub sky_model: u32,
+    /// 1 when the scene has a ground.
+    pub has_ground: u32,
+    /// Padding.
+    pub _pad: [u32; 2],
+}
+
+/// Keep in sync with `struct PixelInfo` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuPixel {
+    /// 0 room face, 1 object face, 2 through a window, 3 nothing.
+    pub kind: u32,
+    /// Receiving-face id.
+    pub face: u32,
+    /// Luminance seen through a window (kind 2).
+    pub luminance: f32,
+    /// Distance from the eye.
+    pub depth: f32,
+}
+
 /// `list_base` meaning "no list: all objects".
 pub const NO_LIST: u32 = u32::MAX;
 
@@ -141,6 +193,8 @@ pub struct GpuScene {
     pub planes: Vec<[f32; 4]>,
     /// Edges.
     pub edges: Vec<GpuEdge>,
+    /// Room face planes (xyz outward normal, w offset relative to origin).
+    pub room_planes: Vec<[f32; 4]>,
     /// Constants (sample_count and sample_offset are set per dispatch).
     pub params: GpuParams,
 }
@@ -177,15 +231,14 @@ impl GpuScene {
                 first_edge: s.first_edge,
                 edge_count: s.edge_count,
                 flat: s.flat as u32,
-                _pad: [0; 3],
+                face_base: s.face_base,
+                _pad: [0; 2],
             })
             .collect();
         // Plane offsets relative to the origin: n·(x − o) = offset − n·o, computed in f64.
-        let planes = ds
-            .planes
-            .iter()
-            .map(|p| v4(p.normal, (p.offset - p.normal.dot(origin)) as f32))
-            .collect();
+        let rel = |p: &crate::direct::PackedPlane| v4(p.normal, (p.offset - p.normal.dot(origin)) as f32);
+        let planes = ds.planes.iter().map(rel).collect();
+        let room_planes = ds.room_planes.iter().map(rel).collect();
         let edges = ds
             .edges
             .iter()
@@ -209,7 +262,29 @@ impl GpuScene {
             sky_model: ds.cie_overcast as u32,
             _pad: [0; 3],
         };
-        GpuScene { origin, windows, window_uv, solids, planes, edges, params }
+        GpuScene { origin, windows, window_uv, solids, planes, edges, room_planes, params }
+    }
+
+    /// The camera uniform for a scene camera.
+    pub fn camera(&self, cam: &crate::scene::Camera, ground: bool) -> GpuCamera {
+        let frame = crate::render::CameraFrame::new(cam);
+        GpuCamera {
+            eye: v4(cam.eye - self.origin, 0.0),
+            forward: v4(frame.forward, frame.tan_half_fov as f32),
+            right: v4(frame.right, frame.aspect as f32),
+            up: v4(frame.up, 0.0),
+            width: cam.width,
+            height: cam.height,
+            room_plane_count: self.room_planes.len() as u32,
+            window_count: self.params.window_count,
+            interior_count: self.params.interior_count,
+            solid_count: self.params.solid_count,
+            sky_luminance: self.params.sky_luminance,
+            ground_luminance: self.params.ground_luminance,
+            sky_model: self.params.sky_model,
+            has_ground: ground as u32,
+            _pad: [0; 2],
+        }
     }
 
     /// A sample at world position `p` with normal `n`.
@@ -231,7 +306,7 @@ mod tests {
 
     /// Size and member offsets of a struct in the naga module.
     fn naga_layout(name: &str) -> (u32, Vec<(String, u32)>) {
-        let src = crate::gpu::shaders::direct_source();
+        let src = crate::gpu::shaders::gbuffer_source();
         let (module, _) = crate::gpu::shaders::validate(&src).unwrap();
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
@@ -263,10 +338,12 @@ mod tests {
     #[test]
     fn layouts_match_naga_reflection() {
         check_layout!(GpuWindow, "Window", [(origin, "origin"), (e1, "e1"), (e2, "e2"), (normal, "normal"), (first_vertex, "first_vertex"), (vertex_count, "vertex_count")]);
-        check_layout!(GpuSolid, "Solid", [(inner, "inner"), (first_plane, "first_plane"), (plane_count, "plane_count"), (first_edge, "first_edge"), (edge_count, "edge_count"), (flat, "flat")]);
+        check_layout!(GpuSolid, "Solid", [(inner, "inner"), (first_plane, "first_plane"), (plane_count, "plane_count"), (first_edge, "first_edge"), (edge_count, "edge_count"), (flat, "flat"), (face_base, "face_base")]);
         check_layout!(GpuEdge, "Edge", [(a, "a"), (b, "b"), (face_left, "face_left"), (face_right, "face_right")]);
         check_layout!(GpuSample, "Sample", [(p, "p"), (n, "n"), (list_base, "list_base"), (skip, "skip")]);
         check_layout!(GpuList, "List", [(occ_first, "occ_first"), (occ_count, "occ_count"), (ext_first, "ext_first"), (ext_count, "ext_count"), (unlit, "unlit")]);
+        check_layout!(GpuCamera, "Camera", [(eye, "eye"), (forward, "forward"), (right, "right"), (up, "up"), (width, "width"), (height, "height"), (room_plane_count, "room_plane_count"), (window_count, "window_count"), (interior_count, "interior_count"), (solid_count, "solid_count"), (sky_luminance, "sky_luminance"), (ground_luminance, "ground_luminance"), (sky_model, "sky_model"), (has_ground, "has_ground")]);
+        check_layout!(GpuPixel, "PixelInfo", [(kind, "kind"), (face, "face"), (luminance, "luminance"), (depth, "depth")]);
         check_layout!(GpuParams, "Params", [(sample_count, "sample_count"), (window_count, "window_count"), (interior_count, "interior_count"), (solid_count, "solid_count"), (sky_luminance, "sky_luminance"), (ground_luminance, "ground_luminance"), (scale, "scale"), (sample_offset, "sample_offset"), (sky_model, "sky_model")]);
     }
 }

@@ -6,9 +6,17 @@ pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
 /// The direct-illuminance kernel.
 pub const DIRECT: &str = include_str!("../../shaders/direct.wgsl");
 
+/// The primary-visibility kernel.
+pub const GBUFFER: &str = include_str!("../../shaders/gbuffer.wgsl");
+
 /// Every kernel by name, as compiled (common prepended).
 pub fn all() -> Vec<(&'static str, String)> {
-    vec![("direct", direct_source())]
+    vec![("direct", direct_source()), ("gbuffer", gbuffer_source())]
+}
+
+/// The G-buffer kernel's full source.
+pub fn gbuffer_source() -> String {
+    format!("{COMMON}\n{GBUFFER}")
 }
 
 /// The direct kernel's full source.

@@ -11,7 +11,8 @@
 //! black in the direct computation); otherwise it leaves the (convex) room through exactly
 //! one face; if the exit point lies in a window, it continues outside and sees the nearest
 //! exterior object (its luminance), else the ground if it points downward (0 without
-//! ground), else the sky — times the window's transmittance. A wall gives 0.
+//! ground), else the sky (uniform, or the CIE overcast L = Lz (1 + 2 sin θ) / 3) — times
+//! the window's transmittance. A wall gives 0.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -93,6 +94,8 @@ pub struct BruteScene {
     objects: Vec<Shape>,
     exteriors: Vec<(Shape, f64)>,
     sky: f64,
+    /// CIE standard overcast sky: L = Lz (1 + 2 sin θ) / 3; else uniform.
+    cie: bool,
     ground: f64,
     /// Length tolerance (scale × 1e-10).
     eps: f64,
@@ -190,6 +193,7 @@ impl BruteScene {
             objects: scene.objects.iter().map(|o| shape_of(&o.solid)).collect(),
             exteriors: scene.exteriors.iter().map(|e| (shape_of(&e.solid), e.luminance)).collect(),
             sky: scene.sky.luminance,
+            cie: scene.sky.model == skylight::scene::SkyModel::CieOvercast,
             ground: scene.ground_luminance(),
             eps: 1e-10 * diam.max(1.0),
         }
@@ -281,6 +285,8 @@ impl BruteScene {
         }
         if d.z < 0.0 {
             (1, win.transmittance * self.ground)
+        } else if self.cie {
+            (0, win.transmittance * self.sky * (1.0 + 2.0 * d.z) / 3.0)
         } else {
             (0, win.transmittance * self.sky)
         }

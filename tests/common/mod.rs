@@ -198,7 +198,7 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
     }
     let mut got = 0;
     let mut tries = 0;
-    while got < counts.tops {
+    while got < counts.tops && !tops.is_empty() {
         tries += 1;
         assert!(tries < 100_000, "cannot place points on object tops");
         let (k, pts, n) = &tops[(rng.next_u64() % tops.len() as u64) as usize];

@@ -1,0 +1,159 @@
+// Primary visibility: one camera ray per pixel against the room (convex, seen from inside)
+// and the interior objects; writes the direct kernel's samples and what each pixel shows.
+// Each function mirrors the Rust function of the same name in src/render/gbuffer.rs.
+// Prepended at load time: common.wgsl.
+
+@group(0) @binding(0) var<uniform> camera: Camera;
+@group(0) @binding(1) var<storage, read> room_planes: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> windows: array<Window>;
+@group(0) @binding(3) var<storage, read> window_uv: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read> solids: array<Solid>;
+@group(0) @binding(5) var<storage, read> planes: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read> edges: array<Edge>;
+@group(0) @binding(7) var<storage, read_write> samples: array<Sample>;
+@group(0) @binding(8) var<storage, read_write> pixels: array<PixelInfo>;
+
+const FAR: f32 = 3.0e38;
+
+// The unit direction of the ray through the centre of pixel (x, y).
+fn primary_ray(x: u32, y: u32) -> vec3<f32> {
+    let ndc_x = (2.0 * (f32(x) + 0.5) / f32(camera.width) - 1.0) * camera.forward.w * camera.right.w;
+    let ndc_y = (1.0 - 2.0 * (f32(y) + 0.5) / f32(camera.height)) * camera.forward.w;
+    return normalize(camera.forward.xyz + camera.right.xyz * ndc_x + camera.up.xyz * ndc_y);
+}
+
+// Where the ray from inside the room leaves it: (t, face) with face in the x of a vec2.
+fn room_exit(o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
+    var t_best = FAR;
+    var face = 0u;
+    for (var f = 0u; f < camera.room_plane_count; f++) {
+        let pl = room_planes[f];
+        let denom = dot(pl.xyz, d);
+        if (denom > 0.0) {
+            let t = (pl.w - dot(pl.xyz, o)) / denom;
+            if (t < t_best) { t_best = t; face = f; }
+        }
+    }
+    return vec2<f32>(t_best, f32(face));
+}
+
+// Entry of the ray into solid si: (t, face index within the solid); t = FAR on a miss.
+fn ray_enter(si: u32, o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
+    let s = solids[si];
+    if (s.flat == 1u) {
+        let pl = planes[s.first_plane];
+        let denom = dot(pl.xyz, d);
+        if (denom == 0.0) { return vec2<f32>(FAR, 0.0); }
+        let t = (pl.w - dot(pl.xyz, o)) / denom;
+        if (t <= 0.0) { return vec2<f32>(FAR, 0.0); }
+        let x = o + d * t;
+        for (var k = 0u; k < s.edge_count; k++) {
+            let e = edges[s.first_edge + k];
+            if (dot(cross(e.b.xyz - e.a.xyz, x - e.a.xyz), pl.xyz) < 0.0) { return vec2<f32>(FAR, 0.0); }
+        }
+        var face = 0.0;
+        if (denom > 0.0) { face = 1.0; }
+        return vec2<f32>(t, face);
+    }
+    var t_in = 0.0;
+    var t_out = FAR;
+    var face = 0u;
+    for (var f = 0u; f < s.plane_count; f++) {
+        let pl = planes[s.first_plane + f];
+        let denom = dot(pl.xyz, d);
+        let dist = pl.w - dot(pl.xyz, o);
+        if (denom < 0.0) {
+            let t = dist / denom;
+            if (t > t_in) { t_in = t; face = f; }
+        } else if (denom > 0.0) {
+            t_out = min(t_out, dist / denom);
+        } else if (dist < 0.0) {
+            return vec2<f32>(FAR, 0.0);
+        }
+    }
+    if (t_in > 0.0 && t_in <= t_out) { return vec2<f32>(t_in, f32(face)); }
+    return vec2<f32>(FAR, 0.0);
+}
+
+// The window (index) containing room-boundary point x, or -1.
+fn window_at(x: vec3<f32>) -> i32 {
+    let tol = 1e-4;
+    for (var wi = 0u; wi < camera.window_count; wi++) {
+        let w = windows[wi];
+        let rel = x - w.origin.xyz;
+        if (abs(dot(rel, w.normal.xyz)) > tol) { continue; }
+        let q = vec2<f32>(dot(rel, w.e1.xyz), dot(rel, w.e2.xyz));
+        var inside = true;
+        for (var k = 0u; k < w.vertex_count; k++) {
+            let a = window_uv[w.first_vertex + k];
+            let b = window_uv[w.first_vertex + (k + 1u) % w.vertex_count];
+            let e = b - a;
+            let r = q - a;
+            if (e.x * r.y - e.y * r.x < 0.0) { inside = false; break; }
+        }
+        if (inside) { return i32(wi); }
+    }
+    return -1;
+}
+
+// The luminance seen along a ray leaving the room at x through window wi.
+fn outside_luminance(wi: u32, x: vec3<f32>, d: vec3<f32>) -> f32 {
+    var t_best = FAR;
+    var lum = 0.0;
+    for (var si = camera.interior_count; si < camera.solid_count; si++) {
+        let hit = ray_enter(si, x, d);
+        if (hit.x < t_best) { t_best = hit.x; lum = solids[si].inner.w; }
+    }
+    if (t_best == FAR) {
+        if (d.z < 0.0) {
+            lum = camera.ground_luminance;
+        } else if (camera.sky_model == 1u) {
+            lum = camera.sky_luminance * (1.0 + 2.0 * d.z) / 3.0;
+        } else {
+            lum = camera.sky_luminance;
+        }
+    }
+    return lum * windows[wi].origin.w;
+}
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= camera.width || gid.y >= camera.height) { return; }
+    let idx = gid.y * camera.width + gid.x;
+    let o = camera.eye.xyz;
+    let d = primary_ray(gid.x, gid.y);
+    let exit = room_exit(o, d);
+    var t = exit.x;
+    var kind = KIND_ROOM;
+    var face = u32(exit.y);
+    var normal = -room_planes[face].xyz;
+    for (var si = 0u; si < camera.interior_count; si++) {
+        let hit = ray_enter(si, o, d);
+        if (hit.x < t) {
+            t = hit.x;
+            kind = KIND_OBJECT;
+            let f = u32(hit.y);
+            face = solids[si].face_base + f;
+            normal = planes[solids[si].first_plane + f].xyz;
+        }
+    }
+    var info = PixelInfo(KIND_NONE, 0u, 0.0, t);
+    var sample = Sample(vec4<f32>(0.0), vec4<f32>(0.0, 0.0, 1.0, 0.0), NO_LIST, 1u, 0u, 0u);
+    if (t < FAR) {
+        let x = o + d * t;
+        info.kind = kind;
+        info.face = face;
+        if (kind == KIND_ROOM) {
+            let wi = window_at(x);
+            if (wi >= 0) {
+                info.kind = KIND_WINDOW;
+                info.luminance = outside_luminance(u32(wi), x, d);
+            }
+        }
+        if (info.kind != KIND_WINDOW) {
+            sample = Sample(vec4<f32>(x, 0.0), vec4<f32>(normal, 0.0), face * camera.window_count, 0u, 0u, 0u);
+        }
+    }
+    samples[idx] = sample;
+    pixels[idx] = info;
+}
