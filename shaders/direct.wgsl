@@ -138,11 +138,12 @@ fn silhouette_halfplanes(si: u32, w: Window, p: vec3<f32>) -> u32 {
     let s = solids[si];
     let o_minus_p = w.origin.xyz - p;
     let tol = 1e-5 * params.scale;
-    var any_seen = false;
+    var max_dist = -3.0e38;
     for (var f = 0u; f < s.plane_count; f++) {
-        if (sees_face(s, f, p, tol)) { any_seen = true; break; }
+        let pl = planes[s.first_plane + f];
+        max_dist = max(max_dist, dot(pl.xyz, p) - pl.w);
     }
-    if (!any_seen) { return 0u; }
+    if (max_dist <= tol) { return tangent_cone_halfplanes(si, w, p, tol, max_dist); }
     let to_inner = s.inner.xyz - p;
     var count = 0u;
     for (var k = 0u; k < s.edge_count; k++) {
@@ -157,6 +158,23 @@ fn silhouette_halfplanes(si: u32, w: Window, p: vec3<f32>) -> u32 {
         if (count == MAX_HP) { overflow = true; return 0u; }
         hp[count] = through_p(normal / len, w, o_minus_p);
         count++;
+    }
+    return count;
+}
+
+// The tangent cone of solid si at a point P on its surface (see the Rust mirror).
+fn tangent_cone_halfplanes(si: u32, w: Window, p: vec3<f32>, tol: f32, max_dist: f32) -> u32 {
+    let s = solids[si];
+    if (s.flat == 1u || max_dist < -tol) { return 0u; }
+    let o_minus_p = w.origin.xyz - p;
+    var count = 0u;
+    for (var f = 0u; f < s.plane_count; f++) {
+        let pl = planes[s.first_plane + f];
+        if (dot(pl.xyz, p) - pl.w >= -tol) {
+            if (count == MAX_HP) { overflow = true; return 0u; }
+            hp[count] = through_p(-pl.xyz, w, o_minus_p);
+            count++;
+        }
     }
     return count;
 }

@@ -68,7 +68,13 @@ const UMBRA_CLEARANCE: f64 = 1e-6;
 
 /// Perpendicularity tolerance for recession directions (relative): along a unit axis a,
 /// R extends to ±∞ only when `|a·d| > PERP_TOL·|d|`. An axis built from a direction d (a
-/// facet normal of R) is perpendicular to it exactly; rounding leaves ~1e-16·|d|.
+/// facet normal of R) is perpendicular to it exactly, but rounding leaves ~1e-16·|d|, and
+/// treating that as "extends to infinity" would throw away exactly the axes that bound R.
+/// This is the one tolerance that does not lean towards keeping: a direction at less than
+/// 1e-12 rad from an axis's plane counts as lying in it, so along that axis R is taken as
+/// reaching about 1e-12 × (ray length) less far than it does. It applies only to faces that
+/// touch the window (the cone test), and the SAT gap of 1e-9 × scale absorbs it for rays up
+/// to a thousand scene diameters long.
 const PERP_TOL: f64 = 1e-12;
 
 /// Who a receiving face belongs to.

@@ -1,11 +1,15 @@
 //! The exact direct illuminance against the independent brute-force ray caster
-//! (`tests/common/brute.rs`) at well over 100 points in four scenes: desks, boxes and
+//! (`tests/common/brute.rs`) at well over 100 points in five scenes: desks, boxes and
 //! polygons indoors; an eave flush with the window head, a fin, a building and ground
-//! outdoors; several windows on different walls, a roof light and a tilted polyhedron; and
-//! a polyhedral room with a pitched roof and a window in the sloped face.
+//! outdoors; several windows on different walls, a roof light and a tilted polyhedron
+//! (uniform and CIE overcast sky); and a polyhedral room with a pitched roof and a window in
+//! the sloped face. Then hand-picked degenerate points, 16 random scenes
+//! (`SKYLIGHT_RANDOM_SCENES=N` for more), and a check that the oracle catches wrong answers.
 //!
 //! Every point must agree within 4 standard errors (+1e-9 lux) in total, and each source
-//! (sky, ground, exterior objects) within 5.
+//! (sky, ground, exterior objects) within 5. The standard error is the sample one, or, when
+//! larger, the bound sqrt(E π L_max / N) that holds if the exact value is right: a source
+//! seen by a handful of the N rays (or none) has a useless sample error.
 
 mod common;
 
@@ -115,7 +119,12 @@ fn multi() -> String {
     let (tv_, tf) = rotated_box(v3(5.0, 3.5, 1.0), v3(0.6, 0.4, 0.3), v3(1.0, 2.0, 0.5), 0.7);
     let tilted = tpolyhedron(&tv_, &tf);
     let tet = tpolyhedron(
-        &[v3(3.0, 1.0, 2.5), v3(4.0, 1.0, 2.5), v3(3.5, 2.0, 2.5), v3(3.5, 1.4, 3.2)],
+        &[
+            v3(3.0, 1.0, 2.5),
+            v3(4.0, 1.0, 2.5),
+            v3(3.5, 2.0, 2.5),
+            v3(3.5, 1.4, 3.2),
+        ],
         &[vec![0, 1, 2], vec![0, 1, 3], vec![1, 2, 3], vec![0, 2, 3]],
     );
     format!(
@@ -179,7 +188,12 @@ fn pitched() -> String {
         v3(4.0, 3.5, roof_z(3.5)),
         v3(2.0, 3.5, roof_z(3.5)),
     ]);
-    let panel = tpoly(&[v3(4.2, 2.0, 1.2), v3(5.4, 2.0, 1.2), v3(5.4, 2.6, 2.0), v3(4.2, 2.6, 2.0)]);
+    let panel = tpoly(&[
+        v3(4.2, 2.0, 1.2),
+        v3(5.4, 2.0, 1.2),
+        v3(5.4, 2.6, 2.0),
+        v3(4.2, 2.6, 2.0),
+    ]);
     format!(
         r#"
 name = "pitched"
@@ -250,14 +264,60 @@ impl Row {
 fn exact_matches_brute_force() {
     let start = Instant::now();
     let scenes: [(&'static str, String, Counts); 5] = [
-        ("office", office(), Counts { floor: 10, walls: 8, ceiling: 4, tops: 8, interior: 10 }),
-        ("eave", eave(), Counts { floor: 10, walls: 8, ceiling: 4, tops: 8, interior: 10 }),
-        ("multi", multi(), Counts { floor: 10, walls: 8, ceiling: 6, tops: 8, interior: 10 }),
-        ("pitched", pitched(), Counts { floor: 8, walls: 8, ceiling: 6, tops: 4, interior: 8 }),
+        (
+            "office",
+            office(),
+            Counts {
+                floor: 10,
+                walls: 8,
+                ceiling: 4,
+                tops: 8,
+                interior: 10,
+            },
+        ),
+        (
+            "eave",
+            eave(),
+            Counts {
+                floor: 10,
+                walls: 8,
+                ceiling: 4,
+                tops: 8,
+                interior: 10,
+            },
+        ),
+        (
+            "multi",
+            multi(),
+            Counts {
+                floor: 10,
+                walls: 8,
+                ceiling: 6,
+                tops: 8,
+                interior: 10,
+            },
+        ),
+        (
+            "pitched",
+            pitched(),
+            Counts {
+                floor: 8,
+                walls: 8,
+                ceiling: 6,
+                tops: 4,
+                interior: 8,
+            },
+        ),
         (
             "multi-cie",
             multi().replace("[sky]\n", "[sky]\nmodel = \"cie-overcast\"\n"),
-            Counts { floor: 6, walls: 6, ceiling: 4, tops: 4, interior: 6 },
+            Counts {
+                floor: 6,
+                walls: 6,
+                ceiling: 4,
+                tops: 4,
+                interior: 6,
+            },
         ),
     ];
     let mut rows = Vec::new();
@@ -267,13 +327,24 @@ fn exact_matches_brute_force() {
         let bs = BruteScene::new(&sc);
         let lum_ext = sc.exteriors.iter().map(|e| e.luminance).fold(0.0, f64::max);
         let lmax3 = [sc.sky.luminance, sc.ground_luminance(), lum_ext];
-        let lmax = [lmax3[0], lmax3[1], lmax3[2], lmax3[0].max(lmax3[1]).max(lmax3[2])];
+        let lmax = [
+            lmax3[0],
+            lmax3[1],
+            lmax3[2],
+            lmax3[0].max(lmax3[1]).max(lmax3[2]),
+        ];
         let samples = sample_points(&sc, &bs, 1000 + si as u64, *counts);
         let pts: Vec<(DVec3, DVec3)> = samples.iter().map(|s| (s.p, s.n)).collect();
         let mc = bs.estimate_all(&pts, RAYS, 77 + si as u64);
         for (s, m) in samples.iter().zip(mc) {
             let b = direct_illuminance(&ds, s.p, s.n);
-            rows.push(Row { scene: name, s: *s, exact: [b.sky, b.ground, b.exterior], mc: m, lmax });
+            rows.push(Row {
+                scene: name,
+                s: *s,
+                exact: [b.sky, b.ground, b.exterior],
+                mc: m,
+                lmax,
+            });
         }
     }
     let mut worst = (0.0f64, 0usize);
@@ -281,7 +352,13 @@ fn exact_matches_brute_force() {
     for (i, r) in rows.iter().enumerate() {
         let exact: f64 = r.exact.iter().sum();
         let diff = (exact - r.mc.total).abs();
-        let z = if r.se(3) > 0.0 { diff / r.se(3) } else if diff > 1e-9 { f64::INFINITY } else { 0.0 };
+        let z = if r.se(3) > 0.0 {
+            diff / r.se(3)
+        } else if diff > 1e-9 {
+            f64::INFINITY
+        } else {
+            0.0
+        };
         if z > worst.0 {
             worst = (z, i);
         }
@@ -329,28 +406,36 @@ fn exact_matches_brute_force() {
         println!("DISAGREEMENT {}", show(&rows[i]));
     }
     assert!(rows.len() >= 100);
-    assert!(failures.is_empty(), "{} of {} points disagree with the brute force", failures.len(), rows.len());
+    assert!(
+        failures.is_empty(),
+        "{} of {} points disagree with the brute force",
+        failures.len(),
+        rows.len()
+    );
 }
+
+/// A scene name, its TOML and points with normals.
+type PointSet = (&'static str, String, Vec<(DVec3, DVec3)>);
 
 /// Hand-picked degenerate points: object faces edge-on from P, window edges on P's
 /// horizon, the eave's underside at P's height, points touching objects.
 #[test]
 fn degenerate_points_match_brute_force() {
-    let cases: Vec<(&str, String, Vec<(DVec3, DVec3)>)> = vec![
+    let cases: Vec<PointSet> = vec![
         (
             "eave",
             eave(),
             vec![
-                (v3(3.0, 2.0, 2.2), -DVec3::Y),             // eave underside and window head on the horizon
-                (v3(3.0, 2.0, 2.2), DVec3::Z),              // same, facing up
-                (v3(3.0, 2.0, 0.8), -DVec3::Y),             // sill on the horizon, ground below
-                (v3(2.6, 1.5, 0.75), DVec3::Z),             // beside desk A, its top edge-on
-                (v3(2.5, 2.5, 0.0), DVec3::Z),              // on the floor, on the plane of desk A's side
-                (v3(3.0, 0.5, 0.0), DVec3::Z),              // floor, in front of the desks
-                (v3(2.5, 2.0, 0.75), DVec3::Z),             // on desk A's top corner
-                (v3(1.5, 1.0, 0.4), -DVec3::Y),             // on desk A's front face
-                (v3(5.5, 0.0, 1.5), DVec3::Y),              // on the window wall, beside the window
-                (v3(3.0, 0.0, 2.6), DVec3::Y),              // on the window wall above the head
+                (v3(3.0, 2.0, 2.2), -DVec3::Y), // eave underside and window head on the horizon
+                (v3(3.0, 2.0, 2.2), DVec3::Z),  // same, facing up
+                (v3(3.0, 2.0, 0.8), -DVec3::Y), // sill on the horizon, ground below
+                (v3(2.6, 1.5, 0.75), DVec3::Z), // beside desk A, its top edge-on
+                (v3(2.5, 2.5, 0.0), DVec3::Z),  // on the floor, on the plane of desk A's side
+                (v3(3.0, 0.5, 0.0), DVec3::Z),  // floor, in front of the desks
+                (v3(2.5, 2.0, 0.75), DVec3::Z), // on desk A's top corner
+                (v3(1.5, 1.0, 0.4), -DVec3::Y), // on desk A's front face
+                (v3(5.5, 0.0, 1.5), DVec3::Y),  // on the window wall, beside the window
+                (v3(3.0, 0.0, 2.6), DVec3::Y),  // on the window wall above the head
                 (v3(3.0, 3.0, 2.35), unit(0.0, -1.0, 0.2)), // at the eave top's height
             ],
         ),
@@ -358,11 +443,11 @@ fn degenerate_points_match_brute_force() {
             "office",
             office(),
             vec![
-                (v3(3.0, 1.6, 0.9), DVec3::Z),        // at the screen's lower edge level
-                (v3(3.0, 2.0, 1.6), -DVec3::Y),       // at the screen's upper edge level
+                (v3(3.0, 1.6, 0.9), DVec3::Z),  // at the screen's lower edge level
+                (v3(3.0, 2.0, 1.6), -DVec3::Y), // at the screen's upper edge level
                 (v3(5.5, 2.0, 2.0), unit(0.0, -1.0, 0.0)), // in the shelf's plane
-                (v3(1.45, 1.55, 1.15), DVec3::Z),     // on the computer's top
-                (v3(2.3, 1.4, 0.3), DVec3::X),        // on desk A's side face
+                (v3(1.45, 1.55, 1.15), DVec3::Z), // on the computer's top
+                (v3(2.3, 1.4, 0.3), DVec3::X),  // on desk A's side face
             ],
         ),
     ];
@@ -372,11 +457,17 @@ fn degenerate_points_match_brute_force() {
         let ds = DirectScene::new(&sc);
         let bs = BruteScene::new(&sc);
         let mc = bs.estimate_all(pts, RAYS, 4242);
-        let lmax = sc.sky.luminance.max(sc.ground_luminance()).max(sc.exteriors.iter().map(|e| e.luminance).fold(0.0, f64::max));
+        let lmax = sc
+            .sky
+            .luminance
+            .max(sc.ground_luminance())
+            .max(sc.exteriors.iter().map(|e| e.luminance).fold(0.0, f64::max));
         for ((p, n), m) in pts.iter().zip(mc) {
             let b = direct_illuminance(&ds, *p, *n);
             let exact = b.total();
-            let se = m.total_se.max((exact.max(0.0) * std::f64::consts::PI * lmax / RAYS as f64).sqrt());
+            let se = m
+                .total_se
+                .max((exact.max(0.0) * std::f64::consts::PI * lmax / RAYS as f64).sqrt());
             let z = (exact - m.total).abs() / se.max(1e-300);
             let bad = (exact - m.total).abs() > 4.0 * se + 1e-9;
             println!(
@@ -415,13 +506,26 @@ reflectance = 0.4
     let ds = DirectScene::new(&sc);
     let bs = BruteScene::new(&sc);
     let mut bad = false;
-    for p in [v3(1.75, 1.5, 0.0), v3(1.0, 1.5, 0.0), v3(1.0 - 1e-9, 1.5, 0.0), v3(1.75, 1.0, 0.0)] {
+    for p in [
+        v3(1.75, 1.5, 0.0),
+        v3(1.0, 1.5, 0.0),
+        v3(1.0 - 1e-9, 1.5, 0.0),
+        v3(1.75, 1.0, 0.0),
+        v3(2.5, 1.5, 0.3),
+        v3(2.5 + 1e-9, 1.5, 0.3),
+    ] {
         let e = direct_illuminance(&ds, p, DVec3::Z).total();
         let m = bs.estimate(p, DVec3::Z, RAYS, 5);
-        println!("p = {p:?}: exact {e:.9} mc {:.9} ± {:.3e}", m.total, m.total_se);
+        println!(
+            "p = {p:?}: exact {e:.9} mc {:.9} ± {:.3e}",
+            m.total, m.total_se
+        );
         bad |= (e - m.total).abs() > 4.0 * m.total_se + 1e-9;
     }
-    assert!(!bad, "exact and brute force disagree on an object's surface");
+    assert!(
+        !bad,
+        "exact and brute force disagree on an object's surface"
+    );
 }
 
 /// A random box room with 1–3 wall windows (and sometimes a roof light), random desks and
@@ -432,7 +536,11 @@ fn random_scene(seed: u64) -> String {
     let (w, d, h) = (r.range(3.0, 9.0), r.range(3.0, 7.0), r.range(2.4, 4.0));
     let mut s = format!(
         "[sky]\nmodel = \"{}\"\nluminance = {:?}\n\n[room]\nbox = {}\nreflectance = 0.5\n",
-        if r.uniform() < 0.3 { "cie-overcast" } else { "uniform" },
+        if r.uniform() < 0.3 {
+            "cie-overcast"
+        } else {
+            "uniform"
+        },
         r.range(500.0, 5000.0),
         tbox(v3(0.0, 0.0, 0.0), v3(w, d, h))
     );
@@ -442,28 +550,50 @@ fn random_scene(seed: u64) -> String {
     // South window (always), maybe east, maybe north, maybe a roof light.
     let sx0 = r.range(0.1, w / 2.0);
     let sx1 = r.range(sx0 + 0.5, w - 0.1);
-    let sz0 = if r.uniform() < 0.2 { 0.0 } else { r.range(0.1, h / 2.0) };
+    let sz0 = if r.uniform() < 0.2 {
+        0.0
+    } else {
+        r.range(0.1, h / 2.0)
+    };
     let sz1 = r.range(sz0 + 0.4, h - 0.05);
-    let tau = if r.uniform() < 0.5 { 1.0 } else { r.range(0.3, 1.0) };
-    s += &format!("\n[[window]]\npolygon = {}\ntransmittance = {tau:?}\n", tpoly(&rect(1, 0.0, (sx0, sx1), (sz0, sz1))));
+    let tau = if r.uniform() < 0.5 {
+        1.0
+    } else {
+        r.range(0.3, 1.0)
+    };
+    s += &format!(
+        "\n[[window]]\npolygon = {}\ntransmittance = {tau:?}\n",
+        tpoly(&rect(1, 0.0, (sx0, sx1), (sz0, sz1)))
+    );
     if r.uniform() < 0.5 {
         let y0 = r.range(0.1, d / 2.0);
         let y1 = r.range(y0 + 0.5, d - 0.1);
         let z0 = r.range(0.3, h / 2.0);
         let z1 = r.range(z0 + 0.4, h - 0.1);
-        s += &format!("\n[[window]]\npolygon = {}\n", tpoly(&rect(0, w, (y0, y1), (z0, z1))));
+        s += &format!(
+            "\n[[window]]\npolygon = {}\n",
+            tpoly(&rect(0, w, (y0, y1), (z0, z1)))
+        );
     }
     if r.uniform() < 0.3 {
         let x0 = r.range(0.1, w / 2.0);
         let x1 = r.range(x0 + 0.5, w - 0.1);
-        s += &format!("\n[[window]]\npolygon = {}\n", tpoly(&rect(1, d, (x0, x1), (h * 0.4, h * 0.8))));
+        s += &format!(
+            "\n[[window]]\npolygon = {}\n",
+            tpoly(&rect(1, d, (x0, x1), (h * 0.4, h * 0.8)))
+        );
     }
     if r.uniform() < 0.4 {
         let x0 = r.range(0.5, w / 2.0);
         let y0 = r.range(0.5, d / 2.0);
         s += &format!(
             "\n[[window]]\npolygon = {}\n",
-            tpoly(&rect(2, h, (x0, x0 + r.range(0.4, w / 2.0 - 0.2)), (y0, y0 + r.range(0.4, d / 2.0 - 0.2))))
+            tpoly(&rect(
+                2,
+                h,
+                (x0, x0 + r.range(0.4, w / 2.0 - 0.2)),
+                (y0, y0 + r.range(0.4, d / 2.0 - 0.2))
+            ))
         );
     }
     // Interior: desks on the floor, floating tilted boxes, a polygon.
@@ -473,17 +603,31 @@ fn random_scene(seed: u64) -> String {
         let top = r.range(0.6, 1.1);
         s += &format!(
             "\n[[object]]\nbox = {}\nreflectance = 0.4\n",
-            tbox(v3(x0, y0, 0.0), v3(x0 + r.range(0.4, 1.4), y0 + r.range(0.3, 0.9), top))
+            tbox(
+                v3(x0, y0, 0.0),
+                v3(x0 + r.range(0.4, 1.4), y0 + r.range(0.3, 0.9), top)
+            )
         );
     }
     for _ in 0..(r.next_u64() % 3) {
-        let c = v3(r.range(1.0, w - 1.0), r.range(1.0, d - 1.0), r.range(0.8, h - 0.8));
+        let c = v3(
+            r.range(1.0, w - 1.0),
+            r.range(1.0, d - 1.0),
+            r.range(0.8, h - 0.8),
+        );
         let half = v3(r.range(0.1, 0.4), r.range(0.1, 0.4), r.range(0.05, 0.3));
         let (vs, fs) = rotated_box(c, half, r.unit_vector(), r.range(0.0, 3.0));
-        s += &format!("\n[[object]]\npolyhedron = {}\nreflectance = 0.4\n", tpolyhedron(&vs, &fs));
+        s += &format!(
+            "\n[[object]]\npolyhedron = {}\nreflectance = 0.4\n",
+            tpolyhedron(&vs, &fs)
+        );
     }
     if r.uniform() < 0.5 {
-        let c = v3(r.range(1.0, w - 1.0), r.range(1.0, d - 1.0), r.range(0.8, h - 0.8));
+        let c = v3(
+            r.range(1.0, w - 1.0),
+            r.range(1.0, d - 1.0),
+            r.range(0.8, h - 0.8),
+        );
         let k = r.unit_vector();
         let a = if k.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
         let e1 = k.cross(a).normalize() * r.range(0.2, 0.6);
@@ -495,15 +639,26 @@ fn random_scene(seed: u64) -> String {
     }
     // Exterior, in disjoint bands south of the facade: an eave touching it, a fin, a building.
     if r.uniform() < 0.6 {
-        let z0 = if r.uniform() < 0.4 { sz1 } else { r.range(sz1, h) };
+        let z0 = if r.uniform() < 0.4 {
+            sz1
+        } else {
+            r.range(sz1, h)
+        };
         s += &format!(
             "\n[[exterior]]\nbox = {}\nluminance = {:?}\n",
-            tbox(v3(sx0 - r.range(0.0, 0.5), -r.range(0.3, 1.5), z0), v3(sx1 + r.range(0.0, 0.5), 0.0, z0 + 0.15)),
+            tbox(
+                v3(sx0 - r.range(0.0, 0.5), -r.range(0.3, 1.5), z0),
+                v3(sx1 + r.range(0.0, 0.5), 0.0, z0 + 0.15)
+            ),
             r.range(0.0, 100.0)
         );
     }
     if r.uniform() < 0.5 {
-        let x = if r.uniform() < 0.5 { sx0 - 0.2 } else { sx1 + 0.2 };
+        let x = if r.uniform() < 0.5 {
+            sx0 - 0.2
+        } else {
+            sx1 + 0.2
+        };
         s += &format!(
             "\n[[exterior]]\npolygon = {}\nluminance = {:?}\n",
             tpoly(&rect(0, x, (-1.4, -0.1), (sz0.max(0.1), sz1))),
@@ -515,7 +670,10 @@ fn random_scene(seed: u64) -> String {
         let x0 = r.range(-20.0, w / 2.0);
         s += &format!(
             "\n[[exterior]]\nbox = {}\nluminance = {:?}\n",
-            tbox(v3(x0, y1 - r.range(1.0, 15.0), 0.0), v3(x0 + r.range(2.0, 40.0), y1, r.range(2.0, 30.0))),
+            tbox(
+                v3(x0, y1 - r.range(1.0, 15.0), 0.0),
+                v3(x0 + r.range(2.0, 40.0), y1, r.range(2.0, 30.0))
+            ),
             r.range(0.0, 400.0)
         );
     }
@@ -529,21 +687,40 @@ fn random_scenes_match_brute_force() {
     let mut failures = 0;
     let mut total = 0;
     // More scenes on request, for exploration: SKYLIGHT_RANDOM_SCENES=500.
-    let scenes: u64 = std::env::var("SKYLIGHT_RANDOM_SCENES").ok().and_then(|v| v.parse().ok()).unwrap_or(16);
+    let scenes: u64 = std::env::var("SKYLIGHT_RANDOM_SCENES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(16);
     for seed in 0..scenes {
         let toml = random_scene(seed);
         let sc = scene(&format!("random{seed}"), &toml);
         let ds = DirectScene::new(&sc);
         let bs = BruteScene::new(&sc);
-        let lmax = sc.sky.luminance.max(sc.ground_luminance()).max(sc.exteriors.iter().map(|e| e.luminance).fold(0.0, f64::max));
-        let samples =
-            sample_points(&sc, &bs, seed, Counts { floor: 3, walls: 2, ceiling: 1, tops: usize::from(!sc.objects.is_empty()) * 2, interior: 3 });
+        let lmax = sc
+            .sky
+            .luminance
+            .max(sc.ground_luminance())
+            .max(sc.exteriors.iter().map(|e| e.luminance).fold(0.0, f64::max));
+        let samples = sample_points(
+            &sc,
+            &bs,
+            seed,
+            Counts {
+                floor: 3,
+                walls: 2,
+                ceiling: 1,
+                tops: usize::from(!sc.objects.is_empty()) * 2,
+                interior: 3,
+            },
+        );
         let pts: Vec<(DVec3, DVec3)> = samples.iter().map(|s| (s.p, s.n)).collect();
         let mc = bs.estimate_all(&pts, rays, seed + 99);
         for (s, m) in samples.iter().zip(mc) {
             let b = direct_illuminance(&ds, s.p, s.n);
             let exact = b.total();
-            let se = m.total_se.max((exact.max(0.0) * std::f64::consts::PI * lmax / rays as f64).sqrt());
+            let se = m
+                .total_se
+                .max((exact.max(0.0) * std::f64::consts::PI * lmax / rays as f64).sqrt());
             let z = (exact - m.total).abs() / se.max(1e-300);
             let bad = (exact - m.total).abs() > 4.0 * se + 1e-9;
             if bad {
@@ -593,10 +770,19 @@ luminance = 300.0
     let ds = DirectScene::new(&sc);
     let bs = BruteScene::new(&sc);
     let mut bad = false;
-    for (p, n) in [(v3(3.0, 2.0, 1.0), -DVec3::Y), (v3(3.0, 0.5, 2.0), -DVec3::Y), (v3(1.0, 1.0, 0.5), DVec3::Z)] {
+    for (p, n) in [
+        (v3(3.0, 2.0, 1.0), -DVec3::Y),
+        (v3(3.0, 0.5, 2.0), -DVec3::Y),
+        (v3(1.0, 1.0, 0.5), DVec3::Z),
+    ] {
         let b = direct_illuminance(&ds, p, n);
         let m = bs.estimate(p, n, RAYS, 5);
-        println!("p = {p:?} n = {n:?}: exact {:?} mc {:?} ± {:?}", [b.sky, b.ground, b.exterior], m.parts, m.parts_se);
+        println!(
+            "p = {p:?} n = {n:?}: exact {:?} mc {:?} ± {:?}",
+            [b.sky, b.ground, b.exterior],
+            m.parts,
+            m.parts_se
+        );
         bad |= (b.total() - m.total).abs() > 4.0 * m.total_se + 1e-9;
     }
     assert!(!bad, "interpenetrating exterior objects computed wrong");
@@ -610,11 +796,25 @@ fn brute_force_detects_wrong_answers() {
     let sc = scene("eave", &eave());
     let ds = DirectScene::new(&sc);
     let bs = BruteScene::new(&sc);
-    let samples = sample_points(&sc, &bs, 5, Counts { floor: 10, walls: 0, ceiling: 0, tops: 4, interior: 10 });
+    let samples = sample_points(
+        &sc,
+        &bs,
+        5,
+        Counts {
+            floor: 10,
+            walls: 0,
+            ceiling: 0,
+            tops: 4,
+            interior: 10,
+        },
+    );
     let pts: Vec<(DVec3, DVec3)> = samples.iter().map(|s| (s.p, s.n)).collect();
     let mc = bs.estimate_all(&pts, rays, 6);
     let caught = |f: &dyn Fn(DVec3, DVec3) -> f64| {
-        pts.iter().zip(&mc).filter(|((p, n), m)| (f(*p, *n) - m.total).abs() > 4.0 * m.total_se + 1e-9).count()
+        pts.iter()
+            .zip(&mc)
+            .filter(|((p, n), m)| (f(*p, *n) - m.total).abs() > 4.0 * m.total_se + 1e-9)
+            .count()
     };
     let no_occluders = caught(&|p, n| evaluate_sample(&ds, p, n, &[], &ds.all_exterior()).total());
     let no_exteriors = caught(&|p, n| evaluate_sample(&ds, p, n, &ds.all_interior(), &[]).total());

@@ -244,6 +244,10 @@ fn lists_are_conservative_in_an_office() {
         println!("office {i}: {sum}");
         assert_eq!(c.entries.len(), c.faces.len() * scene.windows.len());
         assert!(sum.lit > 0 && sum.partly_lit > 0 && sum.unlit > 0, "{sum}");
+        // The block behind the room (exterior 2) shows through neither window; the floor,
+        // which touches the glazed door (the cone test), still drops it.
+        let behind = scene.objects.len() as u32 + 2;
+        assert!(c.entries.iter().all(|e| !e.exteriors.contains(&behind)));
         let (lit_points, checked) = check_conservative(&scene, &c, 24, 7 + i as u64);
         assert!(
             lit_points > checked / 4,
@@ -562,4 +566,19 @@ fn separating_axis_basics() {
     assert!(a.separated(&cone, 1e-9));
     let cone = cone.with_rays(vec![v3(0.0, 0.0, -1.0), v3(0.3, 0.3, -1.0)]);
     assert!(!a.separated(&cone, 1e-9));
+}
+
+/// The seed paper's example as shipped in `scenes/`: an eave flush with the window head,
+/// a building across the street, desks, computers and a cooler.
+#[test]
+fn computer_room_lists_are_conservative() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/computer-room.toml");
+    let scene = skylight::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let c = classify(&scene);
+    let sum = c.summary();
+    println!("computer room: {sum}");
+    assert_eq!(sum.lit + sum.partly_lit + sum.unlit, c.faces.len());
+    // Every computer's back face and every desk's underside faces away from the window.
+    assert!(sum.unlit >= 2 * 6);
+    check_conservative(&scene, &c, 20, 11);
 }

@@ -62,7 +62,10 @@ fn anchors() {
         (f_perpendicular(3.0, 4.0, 2.0), 0.018304164),
     ];
     for (got, want) in cases {
-        assert!((got - want).abs() < 1e-9, "closed form {got} vs anchor {want}");
+        assert!(
+            (got - want).abs() < 1e-9,
+            "closed form {got} vs anchor {want}"
+        );
     }
     // Superposition sanity: four quadrants around the foot add up to the whole.
     let whole = parallel_rect(-1.0, 2.0, -0.5, 1.5, 2.5);
@@ -84,7 +87,10 @@ fn check(name: &str, toml: &str, p: DVec3, n: DVec3, tau: f64, want: f64) -> f64
     let got = b.sky / (PI * L0 * tau);
     let r = rel(got, want, 1e-300);
     println!("{name}: exact {got:.15e} closed form {want:.15e} rel {r:.2e}");
-    assert!(r <= 1e-12, "{name}: exact {got:.17e} vs closed form {want:.17e} (rel {r:.3e})");
+    assert!(
+        r <= 1e-12,
+        "{name}: exact {got:.17e} vs closed form {want:.17e} (rel {r:.3e})"
+    );
     r
 }
 
@@ -94,7 +100,10 @@ fn room_toml(min: DVec3, max: DVec3, windows: &[(Vec<DVec3>, f64)]) -> String {
         tbox(min, max)
     );
     for (poly, tau) in windows {
-        s += &format!("\n[[window]]\npolygon = {}\ntransmittance = {tau:?}\n", tpoly(poly));
+        s += &format!(
+            "\n[[window]]\npolygon = {}\ntransmittance = {tau:?}\n",
+            tpoly(poly)
+        );
     }
     s
 }
@@ -112,13 +121,62 @@ struct Par {
 #[test]
 fn ceiling_windows_match_parallel_closed_form() {
     let cases = [
-        Par { px: 0.0, py: 0.0, x: (0.0, 1.0), y: (0.0, 1.0), c: 1.0, tau: 1.0 },
-        Par { px: 0.0, py: 0.0, x: (0.0, 3.0), y: (0.0, 4.0), c: 2.0, tau: 1.0 },
-        Par { px: 2.3, py: 1.7, x: (1.3, 4.3), y: (1.2, 3.2), c: 2.5, tau: 0.8 },
-        Par { px: 0.5, py: 0.5, x: (1.5, 3.5), y: (2.5, 5.5), c: 3.0, tau: 1.0 },
-        Par { px: 4.0, py: 3.0, x: (2.0, 5.0), y: (3.5, 5.5), c: 2.7, tau: 1.0 },
-        Par { px: 1.0, py: 6.0, x: (5.0, 5.5), y: (4.0, 4.3), c: 2.0, tau: 1.0 },
-        Par { px: -3.0, py: 2.0, x: (-8.0, -1.0), y: (-1.0, 0.5), c: 4.2, tau: 0.35 },
+        Par {
+            px: 0.0,
+            py: 0.0,
+            x: (0.0, 1.0),
+            y: (0.0, 1.0),
+            c: 1.0,
+            tau: 1.0,
+        },
+        Par {
+            px: 0.0,
+            py: 0.0,
+            x: (0.0, 3.0),
+            y: (0.0, 4.0),
+            c: 2.0,
+            tau: 1.0,
+        },
+        Par {
+            px: 2.3,
+            py: 1.7,
+            x: (1.3, 4.3),
+            y: (1.2, 3.2),
+            c: 2.5,
+            tau: 0.8,
+        },
+        Par {
+            px: 0.5,
+            py: 0.5,
+            x: (1.5, 3.5),
+            y: (2.5, 5.5),
+            c: 3.0,
+            tau: 1.0,
+        },
+        Par {
+            px: 4.0,
+            py: 3.0,
+            x: (2.0, 5.0),
+            y: (3.5, 5.5),
+            c: 2.7,
+            tau: 1.0,
+        },
+        Par {
+            px: 1.0,
+            py: 6.0,
+            x: (5.0, 5.5),
+            y: (4.0, 4.3),
+            c: 2.0,
+            tau: 1.0,
+        },
+        Par {
+            px: -3.0,
+            py: 2.0,
+            x: (-8.0, -1.0),
+            y: (-1.0, 0.5),
+            c: 4.2,
+            tau: 0.35,
+        },
     ];
     let mut worst: f64 = 0.0;
     for (i, c) in cases.iter().enumerate() {
@@ -128,7 +186,14 @@ fn ceiling_windows_match_parallel_closed_form() {
         let toml = room_toml(min, max, &[(win, c.tau)]);
         let want = parallel_rect(c.x.0 - c.px, c.x.1 - c.px, c.y.0 - c.py, c.y.1 - c.py, c.c);
         let p = DVec3::new(c.px, c.py, 0.0);
-        worst = worst.max(check(&format!("ceiling{i}"), &toml, p, DVec3::Z, c.tau, want));
+        worst = worst.max(check(
+            &format!("ceiling{i}"),
+            &toml,
+            p,
+            DVec3::Z,
+            c.tau,
+            want,
+        ));
     }
     println!("ceiling windows: worst relative difference {worst:.2e}");
 }
@@ -156,17 +221,59 @@ struct Perp {
 fn wall_windows_match_perpendicular_closed_form() {
     let cases = [
         // The anchors themselves: window sill on the floor line, P on the floor.
-        Perp { p: DVec3::ZERO, wall: Wall::PlusY, b: 1.0, u: (0.0, 1.0), z: (0.0, 1.0) },
-        Perp { p: DVec3::ZERO, wall: Wall::PlusY, b: 4.0, u: (0.0, 3.0), z: (0.0, 2.0) },
+        Perp {
+            p: DVec3::ZERO,
+            wall: Wall::PlusY,
+            b: 1.0,
+            u: (0.0, 1.0),
+            z: (0.0, 1.0),
+        },
+        Perp {
+            p: DVec3::ZERO,
+            wall: Wall::PlusY,
+            b: 4.0,
+            u: (0.0, 3.0),
+            z: (0.0, 2.0),
+        },
         // A door-like window straddling the foot of P.
-        Perp { p: DVec3::new(1.0, 2.0, 0.0), wall: Wall::PlusY, b: 2.0, u: (-1.5, 2.0), z: (0.0, 2.2) },
+        Perp {
+            p: DVec3::new(1.0, 2.0, 0.0),
+            wall: Wall::PlusY,
+            b: 2.0,
+            u: (-1.5, 2.0),
+            z: (0.0, 2.2),
+        },
         // Sill at the work-plane height of an interior point.
-        Perp { p: DVec3::new(3.0, 2.5, 0.85), wall: Wall::MinusY, b: 2.5, u: (-3.0, -1.0), z: (0.0, 1.2) },
+        Perp {
+            p: DVec3::new(3.0, 2.5, 0.85),
+            wall: Wall::MinusY,
+            b: 2.5,
+            u: (-3.0, -1.0),
+            z: (0.0, 1.2),
+        },
         // Sill above P.
-        Perp { p: DVec3::new(2.0, 1.0, 0.9), wall: Wall::PlusX, b: 1.5, u: (1.0, 3.0), z: (0.5, 2.0) },
-        Perp { p: DVec3::new(5.0, 3.0, 0.0), wall: Wall::MinusX, b: 3.7, u: (-2.2, 1.1), z: (0.9, 2.4) },
+        Perp {
+            p: DVec3::new(2.0, 1.0, 0.9),
+            wall: Wall::PlusX,
+            b: 1.5,
+            u: (1.0, 3.0),
+            z: (0.5, 2.0),
+        },
+        Perp {
+            p: DVec3::new(5.0, 3.0, 0.0),
+            wall: Wall::MinusX,
+            b: 3.7,
+            u: (-2.2, 1.1),
+            z: (0.9, 2.4),
+        },
         // Far and oblique.
-        Perp { p: DVec3::new(0.5, 0.5, 0.75), wall: Wall::PlusY, b: 7.5, u: (2.0, 6.0), z: (0.15, 1.65) },
+        Perp {
+            p: DVec3::new(0.5, 0.5, 0.75),
+            wall: Wall::PlusY,
+            b: 7.5,
+            u: (2.0, 6.0),
+            z: (0.15, 1.65),
+        },
     ];
     let mut worst: f64 = 0.0;
     for (i, c) in cases.iter().enumerate() {
@@ -184,10 +291,22 @@ fn wall_windows_match_perpendicular_closed_form() {
         let top = za.1 + 0.4;
         let (lo_a, hi_a) = (ua.0.min(along0) - 1.0, ua.1.max(along0) + 1.0);
         let (min, max) = match c.wall {
-            Wall::PlusY => (DVec3::new(lo_a, p.y - 2.0, 0.0), DVec3::new(hi_a, value, top)),
-            Wall::MinusY => (DVec3::new(lo_a, value, 0.0), DVec3::new(hi_a, p.y + 2.0, top)),
-            Wall::PlusX => (DVec3::new(p.x - 2.0, lo_a, 0.0), DVec3::new(value, hi_a, top)),
-            Wall::MinusX => (DVec3::new(value, lo_a, 0.0), DVec3::new(p.x + 2.0, hi_a, top)),
+            Wall::PlusY => (
+                DVec3::new(lo_a, p.y - 2.0, 0.0),
+                DVec3::new(hi_a, value, top),
+            ),
+            Wall::MinusY => (
+                DVec3::new(lo_a, value, 0.0),
+                DVec3::new(hi_a, p.y + 2.0, top),
+            ),
+            Wall::PlusX => (
+                DVec3::new(p.x - 2.0, lo_a, 0.0),
+                DVec3::new(value, hi_a, top),
+            ),
+            Wall::MinusX => (
+                DVec3::new(value, lo_a, 0.0),
+                DVec3::new(p.x + 2.0, hi_a, top),
+            ),
         };
         let toml = room_toml(min, max, &[(win, 1.0)]);
         let want = perpendicular_rect(c.u.0, c.u.1, c.b, c.z.0, c.z.1);
@@ -209,7 +328,11 @@ fn facing_wall_window_matches_parallel_closed_form_above_horizon() {
         // Very close to the window: its edges subtend nearly π.
         (DVec3::new(3.0, 1e-3, 1.5), (2.0, 4.0), (0.9, 2.4)),
         (DVec3::new(3.0, 1e-6, 1.5), (2.0, 4.0), (0.9, 2.4)),
-        (DVec3::new(2.0 + 1e-7, 1e-7, 0.9 + 1e-7), (2.0, 4.0), (0.9, 2.4)),
+        (
+            DVec3::new(2.0 + 1e-7, 1e-7, 0.9 + 1e-7),
+            (2.0, 4.0),
+            (0.9, 2.4),
+        ),
         // Far away: a small solid angle.
         (DVec3::new(3.0, 3.99, 2.9), (2.9, 3.1), (2.7, 2.95)),
     ];
@@ -218,7 +341,11 @@ fn facing_wall_window_matches_parallel_closed_form_above_horizon() {
         let toml = room_toml(DVec3::ZERO, DVec3::new(6.0, 4.0, 3.0), &[(win, 1.0)]);
         let zlo = (z.0 - p.z).max(0.0);
         let zhi = z.1 - p.z;
-        let want = if zhi > zlo { parallel_rect(x.0 - p.x, x.1 - p.x, zlo, zhi, p.y) } else { 0.0 };
+        let want = if zhi > zlo {
+            parallel_rect(x.0 - p.x, x.1 - p.x, zlo, zhi, p.y)
+        } else {
+            0.0
+        };
         check(&format!("facing{i}"), &toml, *p, -DVec3::Y, 1.0, want);
     }
 }

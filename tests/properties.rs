@@ -78,8 +78,17 @@ fn window_main() -> Vec<DVec3> {
 
 fn points(sc: &Scene, seed: u64, n: usize) -> Vec<(DVec3, DVec3)> {
     let bs = BruteScene::new(sc);
-    let c = Counts { floor: n / 4, walls: n / 6, ceiling: n / 8, tops: n / 6, interior: n / 4 };
-    sample_points(sc, &bs, seed, c).iter().map(|s| (s.p, s.n)).collect()
+    let c = Counts {
+        floor: n / 4,
+        walls: n / 6,
+        ceiling: n / 8,
+        tops: n / 6,
+        interior: n / 4,
+    };
+    sample_points(sc, &bs, seed, c)
+        .iter()
+        .map(|s| (s.p, s.n))
+        .collect()
 }
 
 fn parts(b: &Breakdown) -> [f64; 4] {
@@ -104,15 +113,41 @@ fn a_split_window_adds_up() {
     // Three ways to cut the window in two: vertically, horizontally (at a height that is
     // the horizon of some points), along a diagonal.
     let splits: Vec<(&str, Vec<Vec<DVec3>>)> = vec![
-        ("vertical", vec![rect(1, 0.0, (1.5, 2.7), (0.9, 2.4)), rect(1, 0.0, (2.7, 4.5), (0.9, 2.4))]),
-        ("horizontal", vec![rect(1, 0.0, (1.5, 4.5), (0.9, 1.4)), rect(1, 0.0, (1.5, 4.5), (1.4, 2.4))]),
-        ("diagonal", vec![vec![whole[0], whole[1], whole[2]], vec![whole[0], whole[2], whole[3]]]),
+        (
+            "vertical",
+            vec![
+                rect(1, 0.0, (1.5, 2.7), (0.9, 2.4)),
+                rect(1, 0.0, (2.7, 4.5), (0.9, 2.4)),
+            ],
+        ),
+        (
+            "horizontal",
+            vec![
+                rect(1, 0.0, (1.5, 4.5), (0.9, 1.4)),
+                rect(1, 0.0, (1.5, 4.5), (1.4, 2.4)),
+            ],
+        ),
+        (
+            "diagonal",
+            vec![
+                vec![whole[0], whole[1], whole[2]],
+                vec![whole[0], whole[2], whole[3]],
+            ],
+        ),
     ];
-    let sc_whole = scene("whole", &office(&[whole.clone()], Some(0.25), ""));
+    let sc_whole = scene(
+        "whole",
+        &office(std::slice::from_ref(&whole), Some(0.25), ""),
+    );
     let ds_whole = DirectScene::new(&sc_whole);
     let mut pts = points(&sc_whole, 11, 48);
     // Points on the horizontal cut's horizon, and at the window's corners' heights.
-    for (x, y, z) in [(3.0, 2.5, 1.4), (0.5, 3.0, 1.4), (5.5, 0.5, 0.9), (3.0, 3.5, 2.4)] {
+    for (x, y, z) in [
+        (3.0, 2.5, 1.4),
+        (0.5, 3.0, 1.4),
+        (5.5, 0.5, 0.9),
+        (3.0, 3.5, 2.4),
+    ] {
         pts.push((v3(x, y, z), unit(0.1, -1.0, 0.05)));
         pts.push((v3(x, y, z), DVec3::Z));
     }
@@ -123,10 +158,19 @@ fn a_split_window_adds_up() {
         for (p, n) in &pts {
             let a = direct_illuminance(&ds_whole, *p, *n);
             let b = direct_illuminance(&ds, *p, *n);
-            worst = worst.max(assert_close(&format!("{name} split at {p:?} {n:?}"), &a, &b, 1e-12));
+            worst = worst.max(assert_close(
+                &format!("{name} split at {p:?} {n:?}"),
+                &a,
+                &b,
+                1e-12,
+            ));
         }
     }
-    println!("split windows: {} points × {} splits, worst relative difference {worst:.2e}", pts.len(), splits.len());
+    println!(
+        "split windows: {} points × {} splits, worst relative difference {worst:.2e}",
+        pts.len(),
+        splits.len()
+    );
 }
 
 #[test]
@@ -138,7 +182,10 @@ fn b_an_occluder_covering_the_window_leaves_nothing() {
             "\n[[object]]\nname = \"cover\"\nbox = {}\nreflectance = 0.5\n",
             tbox(v3(1.5, ymin, 0.5), v3(4.5, 0.3, 2.8))
         );
-        let sc = scene(name, &office(&[win.clone()], Some(0.25), &extra));
+        let sc = scene(
+            name,
+            &office(std::slice::from_ref(&win), Some(0.25), &extra),
+        );
         let ds = DirectScene::new(&sc);
         let bs = BruteScene::new(&sc);
         let mut rng = SplitMix64::new(3);
@@ -147,7 +194,11 @@ fn b_an_occluder_covering_the_window_leaves_nothing() {
             // Points at least 1 m from the window wall: every ray to the window crosses the
             // box's back face inside it (shown by the geometry; checked by the brute force
             // below at a few points).
-            let p = v3(rng.range(0.05, 5.95), rng.range(1.0, 3.95), rng.range(0.05, 2.95));
+            let p = v3(
+                rng.range(0.05, 5.95),
+                rng.range(1.0, 3.95),
+                rng.range(0.05, 2.95),
+            );
             if (0..bs.object_count()).any(|k| bs.in_object(k, p, 0.01)) {
                 continue;
             }
@@ -181,10 +232,18 @@ fn c_translation_changes_nothing() {
         let a = direct_illuminance(&ds, *p, *n);
         let b = direct_illuminance(&dm, *p + offset, *n);
         lit += (a.total() > 0.0) as usize;
-        worst = worst.max(assert_close(&format!("translated {p:?} {n:?}"), &a, &b, 1e-9));
+        worst = worst.max(assert_close(
+            &format!("translated {p:?} {n:?}"),
+            &a,
+            &b,
+            1e-9,
+        ));
     }
     assert!(lit >= 15, "too few lit points ({lit})");
-    println!("translation by {offset:?}: {} points, worst relative difference {worst:.2e}", pts.len());
+    println!(
+        "translation by {offset:?}: {} points, worst relative difference {worst:.2e}",
+        pts.len()
+    );
 }
 
 #[test]
@@ -192,7 +251,11 @@ fn d_ground_is_linear_in_reflectance() {
     let s1 = scene("g1", &office(&[window_main()], Some(1.0), ""));
     let sq = scene("g025", &office(&[window_main()], Some(0.25), ""));
     let s0 = scene("none", &office(&[window_main()], None, ""));
-    let (d1, dq, d0) = (DirectScene::new(&s1), DirectScene::new(&sq), DirectScene::new(&s0));
+    let (d1, dq, d0) = (
+        DirectScene::new(&s1),
+        DirectScene::new(&sq),
+        DirectScene::new(&s0),
+    );
     let mut pts = points(&s1, 31, 40);
     // Points that see much ground: facing the window from below its head.
     for (x, y, z) in [(3.0, 0.5, 2.3), (2.0, 3.0, 2.9), (4.5, 2.5, 1.2)] {
@@ -207,24 +270,45 @@ fn d_ground_is_linear_in_reflectance() {
             with_ground += 1;
         }
         let r = rel(gq.ground, 0.25 * g1.ground, 1e-300);
-        assert!(r <= 1e-13, "{p:?} {n:?}: ground {} vs 0.25 × {} (rel {r:.2e})", gq.ground, g1.ground);
+        assert!(
+            r <= 1e-13,
+            "{p:?} {n:?}: ground {} vs 0.25 × {} (rel {r:.2e})",
+            gq.ground,
+            g1.ground
+        );
         assert_eq!(g0.ground, 0.0);
         for b in [&gq, &g0] {
-            assert_eq!(b.sky, g1.sky, "{p:?} {n:?}: the sky part changed with the ground");
-            assert_eq!(b.exterior, g1.exterior, "{p:?} {n:?}: the exterior part changed with the ground");
+            assert_eq!(
+                b.sky, g1.sky,
+                "{p:?} {n:?}: the sky part changed with the ground"
+            );
+            assert_eq!(
+                b.exterior, g1.exterior,
+                "{p:?} {n:?}: the exterior part changed with the ground"
+            );
         }
     }
-    assert!(with_ground >= 10, "too few points see the ground ({with_ground})");
+    assert!(
+        with_ground >= 10,
+        "too few points see the ground ({with_ground})"
+    );
 }
 
 #[test]
 fn e_a_point_in_a_windows_plane_gets_nothing_from_it() {
     let south = window_main();
     let west = rect(0, 0.0, (1.0, 3.0), (0.8, 2.2));
-    let both = scene("both", &office(&[south.clone(), west.clone()], Some(0.25), ""));
+    let both = scene(
+        "both",
+        &office(&[south.clone(), west.clone()], Some(0.25), ""),
+    );
     let west_only = scene("west", &office(&[west], Some(0.25), ""));
     let south_only = scene("south", &office(&[south], Some(0.25), ""));
-    let (db, dw, ds) = (DirectScene::new(&both), DirectScene::new(&west_only), DirectScene::new(&south_only));
+    let (db, dw, ds) = (
+        DirectScene::new(&both),
+        DirectScene::new(&west_only),
+        DirectScene::new(&south_only),
+    );
     // On the south wall (y = 0): beside, above, below the window, on its edge lines
     // extended, on its outline, inside it; inward normal and tilted normals.
     let on_wall = [
@@ -245,18 +329,32 @@ fn e_a_point_in_a_windows_plane_gets_nothing_from_it() {
             let a = direct_illuminance(&db, p, n);
             let w = direct_illuminance(&dw, p, n);
             let s = direct_illuminance(&ds, p, n);
-            assert_eq!(s.total(), 0.0, "{p:?} {n:?}: light from the window whose plane holds P: {s:?}");
-            assert_eq!(parts(&a), parts(&w), "{p:?} {n:?}: the south window added {a:?} vs {w:?}");
+            assert_eq!(
+                s.total(),
+                0.0,
+                "{p:?} {n:?}: light from the window whose plane holds P: {s:?}"
+            );
+            assert_eq!(
+                parts(&a),
+                parts(&w),
+                "{p:?} {n:?}: the south window added {a:?} vs {w:?}"
+            );
             lit_by_west += (w.total() > 0.0) as usize;
         }
     }
-    assert!(lit_by_west >= 10, "the check needs points the other window lights ({lit_by_west})");
+    assert!(
+        lit_by_west >= 10,
+        "the check needs points the other window lights ({lit_by_west})"
+    );
 }
 
 #[test]
 fn f_facing_away_from_every_window_gets_nothing() {
     let win = window_main();
-    let sc = scene("office", &office(&[win.clone()], Some(0.25), ""));
+    let sc = scene(
+        "office",
+        &office(std::slice::from_ref(&win), Some(0.25), ""),
+    );
     let ds = DirectScene::new(&sc);
     // Edge-on: the window lies wholly on the tangent plane's boundary or behind it.
     for (p, n) in [
@@ -286,17 +384,31 @@ fn f_facing_away_from_every_window_gets_nothing() {
     let mut tries = 0;
     while found < 30 {
         tries += 1;
-        assert!(tries < 1_000_000, "could not find points facing away from every window");
-        let p = v3(rng.range(0.05, 5.95), rng.range(0.05, 3.95), rng.range(0.05, 2.95));
+        assert!(
+            tries < 1_000_000,
+            "could not find points facing away from every window"
+        );
+        let p = v3(
+            rng.range(0.05, 5.95),
+            rng.range(0.05, 3.95),
+            rng.range(0.05, 2.95),
+        );
         let n = rng.unit_vector();
         if (0..bs.object_count()).any(|k| bs.in_object(k, p, 0.0)) {
             continue;
         }
-        if sc.windows.iter().any(|w| w.polygon.iter().any(|q| n.dot(*q - p) >= 0.0)) {
+        if sc
+            .windows
+            .iter()
+            .any(|w| w.polygon.iter().any(|q| n.dot(*q - p) >= 0.0))
+        {
             continue;
         }
         let b = direct_illuminance(&ds, p, n);
-        assert!(b.total().abs() <= 1e-15, "{p:?} {n:?} faces away from every window: {b:?}");
+        assert!(
+            b.total().abs() <= 1e-15,
+            "{p:?} {n:?} faces away from every window: {b:?}"
+        );
         found += 1;
     }
 }

@@ -114,12 +114,14 @@ pub fn silhouette_halfplanes(scene: &DirectScene, s: u32, w: usize, p: DVec3) ->
     // A face is seen from P when P is strictly in front of its plane; P on the plane
     // counts as not seen, and the silhouette plane through that face's edges is then the
     // face plane itself, which bounds the solid correctly.
-    let sees = |f: u32| {
+    let dist = |f: u32| {
         let pl = &planes[f as usize];
-        pl.normal.dot(p) - pl.offset > tol
+        pl.normal.dot(p) - pl.offset
     };
-    if !(0..solid.plane_count).any(sees) {
-        return Vec::new();
+    let sees = |f: u32| dist(f) > tol;
+    let max_dist = (0..solid.plane_count).map(dist).fold(f64::NEG_INFINITY, f64::max);
+    if max_dist <= tol {
+        return tangent_cone_halfplanes(scene, s, w, p, tol, max_dist);
     }
     let to_inner = solid.inner_point - p;
     let mut out = Vec::new();
@@ -142,6 +144,34 @@ pub fn silhouette_halfplanes(scene: &DirectScene, s: u32, w: usize, p: DVec3) ->
         out.push(HalfPlane::through_p(normal, win, o_minus_p));
     }
     out
+}
+
+/// The cone of a solid seen from a point P on its surface (no face strictly in front of
+/// P): its tangent cone, the intersection of the inner half-spaces of the faces whose
+/// planes pass through P. On a face's interior that is the half-space behind the face,
+/// which P's own horizon removes anyway; on an edge (a point on the floor at the foot of a
+/// desk) it is the wedge the solid fills. Empty when P is strictly inside (`max_dist <
+/// −tol`), or in the plane of a flat polygon (a zero-width wedge).
+pub fn tangent_cone_halfplanes(
+    scene: &DirectScene,
+    s: u32,
+    w: usize,
+    p: DVec3,
+    tol: f64,
+    max_dist: f64,
+) -> Vec<HalfPlane> {
+    let solid = &scene.solids[s as usize];
+    if solid.flat || max_dist < -tol {
+        return Vec::new();
+    }
+    let win = &scene.windows[w];
+    let o_minus_p = win.origin - p;
+    let planes = &scene.planes[solid.first_plane as usize..(solid.first_plane + solid.plane_count) as usize];
+    planes
+        .iter()
+        .filter(|pl| pl.normal.dot(p) - pl.offset >= -tol)
+        .map(|pl| HalfPlane::through_p(-pl.normal, win, o_minus_p))
+        .collect()
 }
 
 /// True when the polygon lies entirely on the outer side (h ≤ 0) of one of the half-planes,

@@ -6,6 +6,7 @@ pub mod gbuffer;
 pub mod evaluate;
 pub mod pack;
 pub mod shaders;
+pub mod surface;
 
 pub use context::GpuContext;
 pub use direct::{DirectKernel, GpuRun};

@@ -9,9 +9,12 @@ pub const DIRECT: &str = include_str!("../../shaders/direct.wgsl");
 /// The primary-visibility kernel.
 pub const GBUFFER: &str = include_str!("../../shaders/gbuffer.wgsl");
 
+/// The preview window's blit: a fullscreen triangle sampling the composed frame.
+pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
+
 /// Every kernel by name, as compiled (common prepended).
 pub fn all() -> Vec<(&'static str, String)> {
-    vec![("direct", direct_source()), ("gbuffer", gbuffer_source())]
+    vec![("direct", direct_source()), ("gbuffer", gbuffer_source()), ("blit", BLIT.to_string())]
 }
 
 /// The G-buffer kernel's full source.

@@ -3,6 +3,7 @@
 
 pub mod atomic;
 pub mod summary;
+pub mod text;
 
 pub use atomic::{check_output_path, write_atomic};
 pub use summary::scene_summary;

@@ -3,6 +3,7 @@
 //! ([`render_gpu`]: `shaders/gbuffer.wgsl` then `shaders/direct.wgsl`) and on the CPU in
 //! f64 ([`render_cpu`]: [`gbuffer::trace_primary`] then [`crate::direct::evaluate_sample`]).
 
+pub mod df;
 pub mod gbuffer;
 pub mod lists;
 pub mod tonemap;

@@ -165,7 +165,10 @@ fn shape_of(solid: &skylight::geometry::ConvexSolid) -> Shape {
     // Only the public raw data: vertex positions and face index lists.
     let faces: Vec<Vec<u32>> = solid.faces.iter().map(|f| f.vertices.clone()).collect();
     if solid.flat {
-        let pts: Vec<DVec3> = faces[0].iter().map(|&i| solid.vertices[i as usize]).collect();
+        let pts: Vec<DVec3> = faces[0]
+            .iter()
+            .map(|&i| solid.vertices[i as usize])
+            .collect();
         Shape::Flat(make_polygon(&pts))
     } else {
         Shape::Solid(solid_planes(&solid.vertices, &faces))
@@ -176,7 +179,13 @@ impl BruteScene {
     /// Builds the estimator's representation of a validated scene.
     pub fn new(scene: &Scene) -> Self {
         let rv = &scene.room.solid.vertices;
-        let rf: Vec<Vec<u32>> = scene.room.solid.faces.iter().map(|f| f.vertices.clone()).collect();
+        let rf: Vec<Vec<u32>> = scene
+            .room
+            .solid
+            .faces
+            .iter()
+            .map(|f| f.vertices.clone())
+            .collect();
         let mut diam: f64 = 0.0;
         for a in rv {
             for b in rv {
@@ -188,10 +197,17 @@ impl BruteScene {
             windows: scene
                 .windows
                 .iter()
-                .map(|w| BWindow { poly: make_polygon(&w.polygon), transmittance: w.transmittance })
+                .map(|w| BWindow {
+                    poly: make_polygon(&w.polygon),
+                    transmittance: w.transmittance,
+                })
                 .collect(),
             objects: scene.objects.iter().map(|o| shape_of(&o.solid)).collect(),
-            exteriors: scene.exteriors.iter().map(|e| (shape_of(&e.solid), e.luminance)).collect(),
+            exteriors: scene
+                .exteriors
+                .iter()
+                .map(|e| (shape_of(&e.solid), e.luminance))
+                .collect(),
             sky: scene.sky.luminance,
             cie: scene.sky.model == skylight::scene::SkyModel::CieOvercast,
             ground: scene.ground_luminance(),
@@ -343,7 +359,12 @@ impl BruteScene {
             (e[k], se[k]) = stats(sum[k], sum2[k]);
         }
         let (total, total_se) = stats(sum[0] + sum[1] + sum[2], tot2);
-        Estimate { parts: e, parts_se: se, total, total_se }
+        Estimate {
+            parts: e,
+            parts_se: se,
+            total,
+            total_se,
+        }
     }
 
     /// [`BruteScene::estimate`] over many points in parallel; seeds derive from `seed` and
@@ -352,15 +373,23 @@ impl BruteScene {
         pts.par_iter()
             .enumerate()
             .map(|(i, (p, n))| {
-                self.estimate(*p, *n, rays, seed.wrapping_mul(0x1000_0000_01B3).wrapping_add(i as u64))
+                self.estimate(
+                    *p,
+                    *n,
+                    rays,
+                    seed.wrapping_mul(0x1000_0000_01B3).wrapping_add(i as u64),
+                )
             })
             .collect()
     }
 
     /// Room face `f`: its vertices and its outward unit normal (computed here).
     pub fn room_face(&self, scene: &Scene, f: usize) -> (Vec<DVec3>, DVec3) {
-        let pts: Vec<DVec3> =
-            scene.room.solid.faces[f].vertices.iter().map(|&i| scene.room.solid.vertices[i as usize]).collect();
+        let pts: Vec<DVec3> = scene.room.solid.faces[f]
+            .vertices
+            .iter()
+            .map(|&i| scene.room.solid.vertices[i as usize])
+            .collect();
         let n = polygon_normal(&pts);
         let c = mean(&scene.room.solid.vertices);
         let n = if n.dot(c - mean(&pts)) > 0.0 { -n } else { n };
@@ -375,9 +404,17 @@ impl BruteScene {
         let nf = if s.flat { 1 } else { s.faces.len() };
         (0..nf)
             .map(|f| {
-                let pts: Vec<DVec3> = s.faces[f].vertices.iter().map(|&i| s.vertices[i as usize]).collect();
+                let pts: Vec<DVec3> = s.faces[f]
+                    .vertices
+                    .iter()
+                    .map(|&i| s.vertices[i as usize])
+                    .collect();
                 let n = polygon_normal(&pts);
-                let n = if !s.flat && n.dot(c - mean(&pts)) > 0.0 { -n } else { n };
+                let n = if !s.flat && n.dot(c - mean(&pts)) > 0.0 {
+                    -n
+                } else {
+                    n
+                };
                 (pts, n)
             })
             .collect()

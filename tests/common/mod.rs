@@ -38,9 +38,21 @@ pub fn tpoly(pts: &[DVec3]) -> String {
 pub fn tpolyhedron(vertices: &[DVec3], faces: &[Vec<u32>]) -> String {
     let fs: Vec<String> = faces
         .iter()
-        .map(|f| format!("[{}]", f.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", ")))
+        .map(|f| {
+            format!(
+                "[{}]",
+                f.iter()
+                    .map(|i| i.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
         .collect();
-    format!("{{ vertices = {}, faces = [{}] }}", tpoly(vertices), fs.join(", "))
+    format!(
+        "{{ vertices = {}, faces = [{}] }}",
+        tpoly(vertices),
+        fs.join(", ")
+    )
 }
 
 /// A TOML inline table for an axis-aligned box.
@@ -130,7 +142,9 @@ pub struct Counts {
 pub fn point_in_polygon(pts: &[DVec3], rng: &mut SplitMix64) -> DVec3 {
     let c = mean(pts);
     let n = pts.len();
-    let areas: Vec<f64> = (1..n - 1).map(|i| (pts[i] - pts[0]).cross(pts[i + 1] - pts[0]).length()).collect();
+    let areas: Vec<f64> = (1..n - 1)
+        .map(|i| (pts[i] - pts[0]).cross(pts[i + 1] - pts[0]).length())
+        .collect();
     let total: f64 = areas.iter().sum();
     let mut r = rng.uniform() * total;
     let mut k = 0;
@@ -154,9 +168,13 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
     let mut rng = SplitMix64::new(seed);
     let mut out = Vec::new();
     let nobj = bs.object_count();
-    let free = |p: DVec3, skip: Option<usize>| (0..nobj).all(|k| Some(k) == skip || !bs.in_object(k, p, 1e-9));
+    let free = |p: DVec3, skip: Option<usize>| {
+        (0..nobj).all(|k| Some(k) == skip || !bs.in_object(k, p, 1e-9))
+    };
     // Room faces by kind.
-    let faces: Vec<(Vec<DVec3>, DVec3)> = (0..scene.room.solid.faces.len()).map(|f| bs.room_face(scene, f)).collect();
+    let faces: Vec<(Vec<DVec3>, DVec3)> = (0..scene.room.solid.faces.len())
+        .map(|f| bs.room_face(scene, f))
+        .collect();
     let of_kind = |kind: &str| -> Vec<usize> {
         (0..faces.len())
             .filter(|&f| {
@@ -169,7 +187,11 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
             })
             .collect()
     };
-    for (kind, count) in [("floor", counts.floor), ("wall", counts.walls), ("ceiling", counts.ceiling)] {
+    for (kind, count) in [
+        ("floor", counts.floor),
+        ("wall", counts.walls),
+        ("ceiling", counts.ceiling),
+    ] {
         let list = of_kind(kind);
         assert!(!list.is_empty() || count == 0, "no {kind} faces");
         let mut got = 0;
@@ -182,7 +204,11 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
             if bs.in_window(p) || !free(p, None) {
                 continue;
             }
-            out.push(Sample { p, n: -faces[f].1, kind });
+            out.push(Sample {
+                p,
+                n: -faces[f].1,
+                kind,
+            });
             got += 1;
         }
     }
@@ -190,7 +216,11 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
     let mut tops = Vec::new();
     for k in 0..nobj {
         for (pts, n) in bs.object_faces(scene, k) {
-            let n = if scene.objects[k].solid.flat && n.z < 0.0 { -n } else { n };
+            let n = if scene.objects[k].solid.flat && n.z < 0.0 {
+                -n
+            } else {
+                n
+            };
             if n.z > 0.3 {
                 tops.push((k, pts, n));
             }
@@ -206,7 +236,11 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
         if !free(p, Some(*k)) || !bs.in_room(p, 1e-6) {
             continue;
         }
-        out.push(Sample { p, n: *n, kind: "top" });
+        out.push(Sample {
+            p,
+            n: *n,
+            kind: "top",
+        });
         got += 1;
     }
     // Interior points with arbitrary normals.
@@ -220,11 +254,19 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
     while got < counts.interior {
         tries += 1;
         assert!(tries < 100_000, "cannot place interior points");
-        let p = DVec3::new(rng.range(lo.x, hi.x), rng.range(lo.y, hi.y), rng.range(lo.z, hi.z));
+        let p = DVec3::new(
+            rng.range(lo.x, hi.x),
+            rng.range(lo.y, hi.y),
+            rng.range(lo.z, hi.z),
+        );
         if !bs.in_room(p, 0.05) || (0..nobj).any(|k| bs.in_object(k, p, 0.02)) {
             continue;
         }
-        out.push(Sample { p, n: rng.unit_vector(), kind: "interior" });
+        out.push(Sample {
+            p,
+            n: rng.unit_vector(),
+            kind: "interior",
+        });
         got += 1;
     }
     out
