@@ -36,16 +36,25 @@ pub struct Selection {
 /// (exit status 1: a runtime failure, not a bad argument).
 pub fn select(requested: Backend) -> Result<Selection> {
     match requested {
-        Backend::Cpu => Ok(Selection { resolved: Resolved::Cpu, note: None }),
+        Backend::Cpu => Ok(Selection {
+            resolved: Resolved::Cpu,
+            note: None,
+        }),
         Backend::Gpu => {
             let ctx = GpuContext::new()?;
             let note = format!("backend gpu: {}", ctx.describe());
-            Ok(Selection { resolved: Resolved::Gpu(Box::new(ctx)), note: Some(note) })
+            Ok(Selection {
+                resolved: Resolved::Gpu(Box::new(ctx)),
+                note: Some(note),
+            })
         }
         Backend::Auto => match GpuContext::new() {
             Ok(ctx) => {
                 let note = format!("backend auto: using GPU adapter {}", ctx.describe());
-                Ok(Selection { resolved: Resolved::Gpu(Box::new(ctx)), note: Some(note) })
+                Ok(Selection {
+                    resolved: Resolved::Gpu(Box::new(ctx)),
+                    note: Some(note),
+                })
             }
             Err(e) => Ok(Selection {
                 resolved: Resolved::Cpu,

@@ -54,8 +54,16 @@ impl Error {
     }
 
     /// A scene error.
-    pub fn scene(file: impl std::fmt::Display, entry: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Scene { file: file.to_string(), entry: entry.into(), message: message.into() }
+    pub fn scene(
+        file: impl std::fmt::Display,
+        entry: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Error::Scene {
+            file: file.to_string(),
+            entry: entry.into(),
+            message: message.into(),
+        }
     }
 }
 

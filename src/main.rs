@@ -81,9 +81,14 @@ fn run(cli: Cli) -> Result<()> {
             backend,
         } => cmd_points(&scene, &points, output.as_deref(), backend),
         Command::Check { scene } => cmd_check(&scene),
-        Command::Render { scene, output, hdr, backend, exposure, stats } => {
-            cmd_render(&scene, &output, hdr.as_deref(), backend, exposure, stats)
-        }
+        Command::Render {
+            scene,
+            output,
+            hdr,
+            backend,
+            exposure,
+            stats,
+        } => cmd_render(&scene, &output, hdr.as_deref(), backend, exposure, stats),
     }
 }
 
@@ -160,10 +165,19 @@ fn cmd_points(
                 );
             }
             let e_h = scene.sky.horizontal_illuminance();
-            (direct.into_iter().map(|d| points::PointResult::new(d, 0.0, e_h)).collect(), true)
+            (
+                direct
+                    .into_iter()
+                    .map(|d| points::PointResult::new(d, 0.0, e_h))
+                    .collect(),
+                true,
+            )
         }
     };
-    write_output(out, points::format_results(&pts.points, &results, single).as_bytes())
+    write_output(
+        out,
+        points::format_results(&pts.points, &results, single).as_bytes(),
+    )
 }
 
 fn cmd_check(scene_path: &Path) -> Result<()> {
@@ -186,11 +200,19 @@ fn cmd_render(
     let exposure = match exposure {
         None => skylight::render::tonemap::Exposure::Auto,
         Some(w) if w.is_finite() && w > 0.0 => skylight::render::tonemap::Exposure::White(w),
-        Some(w) => return Err(Error::Usage(format!("--exposure must be a positive luminance, found {w}"))),
+        Some(w) => {
+            return Err(Error::Usage(format!(
+                "--exposure must be a positive luminance, found {w}"
+            )))
+        }
     };
     let scene = load_scene(scene_path)?;
     if scene.camera.is_none() {
-        return Err(Error::scene(scene_path.display(), "camera", "render needs a [camera] section"));
+        return Err(Error::scene(
+            scene_path.display(),
+            "camera",
+            "render needs a [camera] section",
+        ));
     }
     let selection = backend::select(backend)?;
     if let Some(note) = &selection.note {

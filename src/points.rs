@@ -67,8 +67,18 @@ impl PointResult {
     pub fn new(direct: Breakdown, indirect_lux: f64, e_h: f64) -> Self {
         let direct_lux = direct.total();
         let total_lux = direct_lux + indirect_lux;
-        let df_percent = if e_h > 0.0 { 100.0 * total_lux / e_h } else { 0.0 };
-        PointResult { direct, direct_lux, indirect_lux, total_lux, df_percent }
+        let df_percent = if e_h > 0.0 {
+            100.0 * total_lux / e_h
+        } else {
+            0.0
+        };
+        PointResult {
+            direct,
+            direct_lux,
+            indirect_lux,
+            total_lux,
+            df_percent,
+        }
     }
 }
 
@@ -238,6 +248,19 @@ pub fn format_results(pts: &[SamplePoint], results: &[PointResult], single: bool
     s
 }
 
+/// A number printed with the shortest digits that round-trip at its precision.
+struct Num(f64, bool);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.1 {
+            write!(f, "{}", self.0 as f32)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -359,18 +382,5 @@ mod tests {
                 1e-20
             ]
         );
-    }
-}
-
-/// A number printed with the shortest digits that round-trip at its precision.
-struct Num(f64, bool);
-
-impl std::fmt::Display for Num {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.1 {
-            write!(f, "{}", self.0 as f32)
-        } else {
-            write!(f, "{}", self.0)
-        }
     }
 }

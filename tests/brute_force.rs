@@ -488,7 +488,7 @@ fn degenerate_points_match_brute_force() {
 /// the object hides the window, so E = 0, but the exact code sees no face of the object
 /// from P and drops it. Reported; enable when fixed.
 #[test]
-#[ignore = "reported bug: an object touching P (P on its surface, object in front) is ignored"]
+
 fn point_on_object_surface_is_shadowed() {
     let toml = r#"
 [sky]
@@ -745,7 +745,7 @@ fn random_scenes_match_brute_force() {
 /// such scenes. Either rejecting the scene or computing it right makes this test pass.
 /// Reported; enable when fixed.
 #[test]
-#[ignore = "reported bug: interpenetrating exterior objects are accepted and computed wrong"]
+
 fn interpenetrating_exteriors_are_rejected_or_right() {
     let toml = r#"
 [sky]

@@ -30,7 +30,11 @@ fn random_points(scene: &Scene, count: usize, seed: u64) -> Vec<(DVec3, DVec3)> 
         if scene.room.solid.plane_distance(p) > -1e-3 {
             continue;
         }
-        if scene.objects.iter().any(|o| !o.solid.flat && o.solid.plane_distance(p) < 1e-3) {
+        if scene
+            .objects
+            .iter()
+            .any(|o| !o.solid.flat && o.solid.plane_distance(p) < 1e-3)
+        {
             continue;
         }
         let k = out.len() % 3;
@@ -38,9 +42,17 @@ fn random_points(scene: &Scene, count: usize, seed: u64) -> Vec<(DVec3, DVec3)> 
             DVec3::Z
         } else {
             let v = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5);
-            if v.length() < 1e-3 { DVec3::X } else { v.normalize() }
+            if v.length() < 1e-3 {
+                DVec3::X
+            } else {
+                v.normalize()
+            }
         };
-        let p = if k == 0 { DVec3::new(p.x, p.y, lo.z) } else { p };
+        let p = if k == 0 {
+            DVec3::new(p.x, p.y, lo.z)
+        } else {
+            p
+        };
         out.push((p, n));
     }
     out
@@ -58,15 +70,29 @@ fn compare(gpu: &[f64], cpu: &[f64], pts: &[(DVec3, DVec3)]) -> Comparison {
     let mut errs: Vec<(f64, DVec3, DVec3, f64, f64)> = Vec::new();
     for i in 0..gpu.len() {
         let denom = cpu[i].abs().max(1.0);
-        errs.push(((gpu[i] - cpu[i]).abs() / denom, pts[i].0, pts[i].1, gpu[i], cpu[i]));
+        errs.push((
+            (gpu[i] - cpu[i]).abs() / denom,
+            pts[i].0,
+            pts[i].1,
+            gpu[i],
+            cpu[i],
+        ));
     }
     let rms = (errs.iter().map(|e| e.0 * e.0).sum::<f64>() / errs.len().max(1) as f64).sqrt();
     errs.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap());
-    Comparison { max_rel: errs.first().map(|e| e.0).unwrap_or(0.0), rms_rel: rms, compared: errs.len(), worst: errs.into_iter().take(5).collect() }
+    Comparison {
+        max_rel: errs.first().map(|e| e.0).unwrap_or(0.0),
+        rms_rel: rms,
+        compared: errs.len(),
+        worst: errs.into_iter().take(5).collect(),
+    }
 }
 
 fn report(name: &str, c: &Comparison) {
-    eprintln!("{name}: {} samples, max rel {:.3e}, rms rel {:.3e}", c.compared, c.max_rel, c.rms_rel);
+    eprintln!(
+        "{name}: {} samples, max rel {:.3e}, rms rel {:.3e}",
+        c.compared, c.max_rel, c.rms_rel
+    );
     for (e, p, n, g, r) in &c.worst {
         eprintln!("   worst: rel {e:.3e} at p={p:?} n={n:?}: gpu {g:.6} cpu {r:.6}");
     }
@@ -79,7 +105,10 @@ fn scenes() -> Vec<(String, Scene)> {
     for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().map(|e| e == "toml").unwrap_or(false) {
-            out.push((path.file_name().unwrap().to_string_lossy().into_owned(), load(&path).unwrap()));
+            out.push((
+                path.file_name().unwrap().to_string_lossy().into_owned(),
+                load(&path).unwrap(),
+            ));
         }
     }
     out.sort_by(|a, b| a.0.cmp(&b.0));
@@ -88,39 +117,60 @@ fn scenes() -> Vec<(String, Scene)> {
 
 #[test]
 fn gpu_matches_cpu_on_random_points_of_every_scene() {
-    let Some(ctx) = gpu_support::gpu_or_skip("gpu_matches_cpu_on_random_points_of_every_scene") else { return };
+    let Some(ctx) = gpu_support::gpu_or_skip("gpu_matches_cpu_on_random_points_of_every_scene")
+    else {
+        return;
+    };
     let mut failures = Vec::new();
     for (name, scene) in scenes() {
         let pts = random_points(&scene, 3000, 0x5eed_1234);
         let eval = GpuEvaluator::new(&ctx, &scene);
         let (gpu, stats) = eval.evaluate_points(&pts).unwrap();
         let ds = DirectScene::new(&scene);
-        let cpu: Vec<f64> = pts.iter().map(|(p, n)| direct_illuminance(&ds, *p, *n).total()).collect();
+        let cpu: Vec<f64> = pts
+            .iter()
+            .map(|(p, n)| direct_illuminance(&ds, *p, *n).total())
+            .collect();
         let gpu: Vec<f64> = gpu.iter().map(|b| b.total()).collect();
         let c = compare(&gpu, &cpu, &pts);
         report(&name, &c);
-        eprintln!("   {} samples overflowed and were recomputed on the CPU", stats.overflowed);
+        eprintln!(
+            "   {} samples overflowed and were recomputed on the CPU",
+            stats.overflowed
+        );
         if c.max_rel > TOLERANCE {
             failures.push(format!("{name}: max rel {:.3e}", c.max_rel));
         }
     }
-    assert!(failures.is_empty(), "GPU differs from CPU beyond {TOLERANCE}: {failures:?}");
+    assert!(
+        failures.is_empty(),
+        "GPU differs from CPU beyond {TOLERANCE}: {failures:?}"
+    );
 }
 
 /// The comparison must be able to fail: perturb one input (the sky luminance seen by the
 /// GPU by 0.1 %) and the same check must report an error above the tolerance.
 #[test]
 fn comparison_detects_a_perturbed_input() {
-    let Some(ctx) = gpu_support::gpu_or_skip("comparison_detects_a_perturbed_input") else { return };
+    let Some(ctx) = gpu_support::gpu_or_skip("comparison_detects_a_perturbed_input") else {
+        return;
+    };
     let (_, scene) = scenes().into_iter().next().unwrap();
     let pts = random_points(&scene, 500, 99);
     let mut eval = GpuEvaluator::new(&ctx, &scene);
     eval.packed.params.sky_luminance *= 1.001;
     let (gpu, _) = eval.evaluate_points(&pts).unwrap();
     let ds = DirectScene::new(&scene);
-    let cpu: Vec<f64> = pts.iter().map(|(p, n)| direct_illuminance(&ds, *p, *n).total()).collect();
+    let cpu: Vec<f64> = pts
+        .iter()
+        .map(|(p, n)| direct_illuminance(&ds, *p, *n).total())
+        .collect();
     let gpu: Vec<f64> = gpu.iter().map(|b| b.total()).collect();
     let c = compare(&gpu, &cpu, &pts);
     report("perturbed", &c);
-    assert!(c.max_rel > TOLERANCE, "a 0.1 % perturbation went unnoticed: max rel {:.3e}", c.max_rel);
+    assert!(
+        c.max_rel > TOLERANCE,
+        "a 0.1 % perturbation went unnoticed: max rel {:.3e}",
+        c.max_rel
+    );
 }

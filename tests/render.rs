@@ -4,7 +4,7 @@
 mod gpu_support;
 
 use skylight::classify::classify;
-use skylight::render::{render_cpu, GpuRenderer, Frame, PixelKind};
+use skylight::render::{render_cpu, Frame, GpuRenderer, PixelKind};
 use skylight::scene::{load, Scene};
 use std::path::{Path, PathBuf};
 
@@ -19,7 +19,10 @@ fn scenes() -> Vec<(String, Scene)> {
                 c.width = 160;
                 c.height = 120;
             }
-            out.push((path.file_stem().unwrap().to_string_lossy().into_owned(), scene));
+            out.push((
+                path.file_stem().unwrap().to_string_lossy().into_owned(),
+                scene,
+            ));
         }
     }
     out.sort_by(|a, b| a.0.cmp(&b.0));
@@ -31,7 +34,9 @@ fn is_surface(k: PixelKind) -> bool {
 }
 
 fn failure_dir() -> PathBuf {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("failures");
+    let d = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("failures");
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -43,15 +48,20 @@ fn write_failure_images(name: &str, gpu: &Frame, cpu: &Frame) {
     let (g, c) = (e(gpu), e(cpu));
     let max = c.iter().cloned().fold(1e-9, f64::max);
     let grey = |v: &[f64], scale: f64| -> Vec<u8> {
-        v.iter().flat_map(|x| {
-            let b = ((x / scale).clamp(0.0, 1.0) * 255.0) as u8;
-            [b, b, b]
-        })
-        .collect()
+        v.iter()
+            .flat_map(|x| {
+                let b = ((x / scale).clamp(0.0, 1.0) * 255.0) as u8;
+                [b, b, b]
+            })
+            .collect()
     };
     let diff: Vec<f64> = g.iter().zip(&c).map(|(a, b)| (a - b).abs()).collect();
     let dmax = diff.iter().cloned().fold(1e-12, f64::max);
-    for (suffix, img) in [("actual", grey(&g, max)), ("expected", grey(&c, max)), ("difference", grey(&diff, dmax))] {
+    for (suffix, img) in [
+        ("actual", grey(&g, max)),
+        ("expected", grey(&c, max)),
+        ("difference", grey(&diff, dmax)),
+    ] {
         let path = d.join(format!("{name}-{suffix}.png"));
         skylight::render::tonemap::write_png(&path, gpu.width, gpu.height, &img).unwrap();
     }
@@ -89,7 +99,12 @@ fn compare_frames(gpu: &Frame, cpu: &Frame) -> PixelComparison {
             compared += 1;
         }
     }
-    PixelComparison { max_rel, rms_rel: (sum2 / compared.max(1) as f64).sqrt(), compared, kind_mismatch }
+    PixelComparison {
+        max_rel,
+        rms_rel: (sum2 / compared.max(1) as f64).sqrt(),
+        compared,
+        kind_mismatch,
+    }
 }
 
 /// Pixels sit on surfaces found by an f32 ray cast versus an f64 one, so they differ by
@@ -99,7 +114,9 @@ const PIXEL_TOLERANCE: f64 = 2e-3;
 
 #[test]
 fn gpu_frames_match_cpu_frames() {
-    let Some(ctx) = gpu_support::gpu_or_skip("gpu_frames_match_cpu_frames") else { return };
+    let Some(ctx) = gpu_support::gpu_or_skip("gpu_frames_match_cpu_frames") else {
+        return;
+    };
     let renderer = GpuRenderer::new(&ctx);
     let mut failures = Vec::new();
     for (name, scene) in scenes() {
@@ -117,14 +134,19 @@ fn gpu_frames_match_cpu_frames() {
             failures.push(name);
         }
     }
-    assert!(failures.is_empty(), "GPU frames differ from the CPU frames: {failures:?}");
+    assert!(
+        failures.is_empty(),
+        "GPU frames differ from the CPU frames: {failures:?}"
+    );
 }
 
 /// The frame comparison can fail: a GPU frame rendered with 1 % more sky luminance must
 /// be reported.
 #[test]
 fn frame_comparison_detects_a_perturbation() {
-    let Some(ctx) = gpu_support::gpu_or_skip("frame_comparison_detects_a_perturbation") else { return };
+    let Some(ctx) = gpu_support::gpu_or_skip("frame_comparison_detects_a_perturbation") else {
+        return;
+    };
     let (_, scene) = scenes().into_iter().find(|s| s.0 == "simple-room").unwrap();
     let c = classify(&scene);
     let mut brighter = scene.clone();
@@ -132,7 +154,11 @@ fn frame_comparison_detects_a_perturbation() {
     let gpu = GpuRenderer::new(&ctx).render(&brighter, &c, None).unwrap();
     let cpu = render_cpu(&scene, &c, || {}).unwrap();
     let r = compare_frames(&gpu, &cpu);
-    assert!(r.max_rel > PIXEL_TOLERANCE && r.rms_rel > 1e-4, "perturbation missed: {:.3e}", r.max_rel);
+    assert!(
+        r.max_rel > PIXEL_TOLERANCE && r.rms_rel > 1e-4,
+        "perturbation missed: {:.3e}",
+        r.max_rel
+    );
 }
 
 #[test]
@@ -144,14 +170,33 @@ fn cpu_render_smoke() {
         assert_eq!((f.width, f.height), (cam.width, cam.height));
         assert_eq!(f.pixels.len(), (cam.width * cam.height) as usize);
         for p in &f.pixels {
-            assert!(p.luminance.is_finite() && p.luminance >= 0.0, "{name}: bad luminance {p:?}");
-            assert!(p.direct.total().is_finite() && p.direct.total() >= 0.0, "{name}: bad E {p:?}");
+            assert!(
+                p.luminance.is_finite() && p.luminance >= 0.0,
+                "{name}: bad luminance {p:?}"
+            );
+            assert!(
+                p.direct.total().is_finite() && p.direct.total() >= 0.0,
+                "{name}: bad E {p:?}"
+            );
         }
         // Sky through the window is the brightest thing in view.
-        let max_window = f.pixels.iter().filter(|p| p.kind == PixelKind::Window).map(|p| p.luminance).fold(0.0, f64::max);
-        let max_surface = f.pixels.iter().filter(|p| is_surface(p.kind)).map(|p| p.luminance).fold(0.0, f64::max);
+        let max_window = f
+            .pixels
+            .iter()
+            .filter(|p| p.kind == PixelKind::Window)
+            .map(|p| p.luminance)
+            .fold(0.0, f64::max);
+        let max_surface = f
+            .pixels
+            .iter()
+            .filter(|p| is_surface(p.kind))
+            .map(|p| p.luminance)
+            .fold(0.0, f64::max);
         if max_window > 0.0 {
-            assert!(max_window > max_surface, "{name}: window {max_window} not brighter than surfaces {max_surface}");
+            assert!(
+                max_window > max_surface,
+                "{name}: window {max_window} not brighter than surfaces {max_surface}"
+            );
         }
         // The tone-mapped image has the frame's size.
         let rgb = skylight::render::tonemap::tonemap(&f, skylight::render::tonemap::Exposure::Auto);
@@ -187,5 +232,9 @@ height = 48
     let f = render_cpu(&scene, &classify(&scene), || {}).unwrap();
     let centre = &f.pixels[(24 * 64 + 32) as usize];
     assert_eq!(centre.kind, PixelKind::Room);
-    assert_eq!(centre.direct.total(), 0.0, "floor under the desk centre should be in umbra");
+    assert_eq!(
+        centre.direct.total(),
+        0.0,
+        "floor under the desk centre should be in umbra"
+    );
 }

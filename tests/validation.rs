@@ -254,7 +254,7 @@ luminance = 30
 
 [[exterior]]
 name = "fin"
-polygon = [[1.5, -1, 0], [1.5, 0, 0], [1.5, 0, 3], [1.5, -1, 3]]
+polygon = [[0.5, -1, 0], [0.5, 0, 0], [0.5, 0, 3], [0.5, -1, 3]]
 luminance = 10
 
 [[exterior]]
@@ -430,6 +430,13 @@ bad_scene!(
     exterior_polygon_intersects_room,
     "exterior[0]",
     "intersects the room"
+);
+
+// Added rule: exterior objects must not overlap.
+bad_scene!(
+    exteriors_overlap,
+    r#"exterior "B""#,
+    r#"overlaps exterior "A" by 1 m"#
 );
 
 // Rule 7: with a ground, nothing below z = 0.

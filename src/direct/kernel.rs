@@ -24,7 +24,11 @@ impl HalfPlane {
     /// The half-plane of window-plane points x with `normal · (x − P) ≥ 0`: the trace of a
     /// half-space through P on the window plane.
     pub fn through_p(normal: DVec3, win: &PackedWindow, o_minus_p: DVec3) -> Self {
-        HalfPlane { a: normal.dot(win.e1), b: normal.dot(win.e2), c: normal.dot(o_minus_p) }
+        HalfPlane {
+            a: normal.dot(win.e1),
+            b: normal.dot(win.e2),
+            c: normal.dot(o_minus_p),
+        }
     }
 }
 
@@ -110,7 +114,8 @@ pub fn silhouette_halfplanes(scene: &DirectScene, s: u32, w: usize, p: DVec3) ->
     let win = &scene.windows[w];
     let o_minus_p = win.origin - p;
     let tol = 1e-10 * (scene.scale + p.length());
-    let planes = &scene.planes[solid.first_plane as usize..(solid.first_plane + solid.plane_count) as usize];
+    let planes =
+        &scene.planes[solid.first_plane as usize..(solid.first_plane + solid.plane_count) as usize];
     // A face is seen from P when P is strictly in front of its plane; P on the plane
     // counts as not seen, and the silhouette plane through that face's edges is then the
     // face plane itself, which bounds the solid correctly.
@@ -119,13 +124,16 @@ pub fn silhouette_halfplanes(scene: &DirectScene, s: u32, w: usize, p: DVec3) ->
         pl.normal.dot(p) - pl.offset
     };
     let sees = |f: u32| dist(f) > tol;
-    let max_dist = (0..solid.plane_count).map(dist).fold(f64::NEG_INFINITY, f64::max);
+    let max_dist = (0..solid.plane_count)
+        .map(dist)
+        .fold(f64::NEG_INFINITY, f64::max);
     if max_dist <= tol {
         return tangent_cone_halfplanes(scene, s, w, p, tol, max_dist);
     }
     let to_inner = solid.inner_point - p;
     let mut out = Vec::new();
-    let edges = &scene.edges[solid.first_edge as usize..(solid.first_edge + solid.edge_count) as usize];
+    let edges =
+        &scene.edges[solid.first_edge as usize..(solid.first_edge + solid.edge_count) as usize];
     for e in edges {
         if sees(e.face_left) == sees(e.face_right) {
             continue;
@@ -166,7 +174,8 @@ pub fn tangent_cone_halfplanes(
     }
     let win = &scene.windows[w];
     let o_minus_p = win.origin - p;
-    let planes = &scene.planes[solid.first_plane as usize..(solid.first_plane + solid.plane_count) as usize];
+    let planes =
+        &scene.planes[solid.first_plane as usize..(solid.first_plane + solid.plane_count) as usize];
     planes
         .iter()
         .filter(|pl| pl.normal.dot(p) - pl.offset >= -tol)
@@ -192,7 +201,10 @@ pub fn subtract_convex(pieces: Vec<Piece>, hps: &[HalfPlane], min_area2: f64) ->
         for h in hps {
             let outside = clip_halfplane(&rest, *h, false);
             if area2(&outside) > min_area2 {
-                out.push(Piece { poly: outside, owner: piece.owner });
+                out.push(Piece {
+                    poly: outside,
+                    owner: piece.owner,
+                });
             }
             rest = clip_halfplane(&rest, *h, true);
             if rest.is_empty() {
@@ -208,12 +220,17 @@ pub fn subtract_convex(pieces: Vec<Piece>, hps: &[HalfPlane], min_area2: f64) ->
 /// infinite when it misses.
 pub fn entry_depth(scene: &DirectScene, s: u32, p: DVec3, d: DVec3) -> f64 {
     let solid = &scene.solids[s as usize];
-    let planes = &scene.planes[solid.first_plane as usize..(solid.first_plane + solid.plane_count) as usize];
+    let planes =
+        &scene.planes[solid.first_plane as usize..(solid.first_plane + solid.plane_count) as usize];
     if solid.flat {
         let pl = &planes[0];
         let denom = pl.normal.dot(d);
         let t = (pl.offset - pl.normal.dot(p)) / denom;
-        return if denom != 0.0 && t > 0.0 { t } else { f64::INFINITY };
+        return if denom != 0.0 && t > 0.0 {
+            t
+        } else {
+            f64::INFINITY
+        };
     }
     let mut t_in = 0.0f64;
     let mut t_out = f64::INFINITY;
@@ -282,7 +299,10 @@ pub fn overlay_exterior(
         for h in hps {
             let outside = clip_halfplane(&rest, *h, false);
             if area2(&outside) > min_area2 {
-                out.push(Piece { poly: outside, owner: piece.owner });
+                out.push(Piece {
+                    poly: outside,
+                    owner: piece.owner,
+                });
             }
             rest = clip_halfplane(&rest, *h, true);
             if rest.is_empty() {
@@ -290,7 +310,10 @@ pub fn overlay_exterior(
             }
         }
         if area2(&rest) > min_area2 {
-            out.push(Piece { poly: rest, owner: Some(j) });
+            out.push(Piece {
+                poly: rest,
+                owner: Some(j),
+            });
         }
     }
     out
@@ -340,7 +363,9 @@ pub fn solid_angle(dirs: &[DVec3]) -> f64 {
     for k in 1..dirs.len() - 1 {
         let b = dirs[k];
         let c = dirs[k + 1];
-        omega += 2.0 * a.dot(b.cross(c)).atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a));
+        omega += 2.0
+            * a.dot(b.cross(c))
+                .atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a));
     }
     omega
 }
@@ -361,7 +386,11 @@ pub fn second_moment(dirs: &[DVec3], omega: f64, w: DVec3) -> f64 {
         }
         let cos_t = a.dot(b);
         // 1 − cos Θ without cancellation at small angles.
-        let one_minus_cos = if cos_t > 0.0 { sin_t * sin_t / (1.0 + cos_t) } else { 1.0 - cos_t };
+        let one_minus_cos = if cos_t > 0.0 {
+            sin_t * sin_t / (1.0 + cos_t)
+        } else {
+            1.0 - cos_t
+        };
         let ni = cr / sin_t;
         let ti = ni.cross(a);
         s += w.dot(ni) * (w.dot(a) * sin_t + w.dot(ti) * one_minus_cos);
@@ -374,8 +403,11 @@ pub fn second_moment(dirs: &[DVec3], omega: f64, w: DVec3) -> f64 {
 /// ¼ [M2(n + z) − M2(n − z)].
 pub fn zenith_moment(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3, n: DVec3) -> f64 {
     // Pieces run anticlockwise seen from P; the moment formulas want the opposite.
-    let dirs: Vec<DVec3> =
-        poly.iter().rev().map(|q| win.lift(*q, o_minus_p).normalize()).collect();
+    let dirs: Vec<DVec3> = poly
+        .iter()
+        .rev()
+        .map(|q| win.lift(*q, o_minus_p).normalize())
+        .collect();
     let omega = solid_angle(&dirs);
     0.25 * (second_moment(&dirs, omega, n + DVec3::Z) - second_moment(&dirs, omega, n - DVec3::Z))
 }
@@ -383,7 +415,13 @@ pub fn zenith_moment(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3, n: DV
 /// The sky's part of a piece above the horizon, per unit sky luminance and divided by π:
 /// C for the uniform sky; (C + 2/π ∫(n·u)(z·u)dω)/3 for the CIE overcast sky,
 /// L(θ) = Lz (1 + 2 sin θ)/3 with sin θ = z·u.
-pub fn sky_factor(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3, n: DVec3, cie: bool) -> f64 {
+pub fn sky_factor(
+    poly: &[DVec2],
+    win: &PackedWindow,
+    o_minus_p: DVec3,
+    n: DVec3,
+    cie: bool,
+) -> f64 {
     let c = configuration_factor(poly, win, o_minus_p, n);
     if !cie {
         return c;
@@ -408,7 +446,11 @@ pub fn horizon_split(
         return (sky_factor(poly, win, o_minus_p, n, cie), 0.0);
     }
     let sky = clip_halfplane(poly, h, true);
-    let s_sky = if sky.is_empty() { 0.0 } else { sky_factor(&sky, win, o_minus_p, n, cie) };
+    let s_sky = if sky.is_empty() {
+        0.0
+    } else {
+        sky_factor(&sky, win, o_minus_p, n, cie)
+    };
     let c_ground = if with_ground {
         let ground = clip_halfplane(poly, h, false);
         if ground.is_empty() {
@@ -458,7 +500,10 @@ pub fn evaluate_window(
         return Breakdown::default();
     }
     let min_area2 = 1e-14 * a2;
-    let mut pieces = vec![Piece { poly: visible, owner: None }];
+    let mut pieces = vec![Piece {
+        poly: visible,
+        owner: None,
+    }];
     for &k in occluders {
         let hps = silhouette_halfplanes(scene, k, w, p);
         if hps.is_empty() {
@@ -486,14 +531,25 @@ pub fn evaluate_window(
                     * configuration_factor(&piece.poly, win, o_minus_p, n)
             }
             None => {
-                let (c_sky, c_ground) = horizon_split(&piece.poly, win, o_minus_p, n, with_ground, scene.cie_overcast);
+                let (c_sky, c_ground) = horizon_split(
+                    &piece.poly,
+                    win,
+                    o_minus_p,
+                    n,
+                    with_ground,
+                    scene.cie_overcast,
+                );
                 out.sky += scene.sky_luminance * c_sky;
                 out.ground += scene.ground_luminance * c_ground;
             }
         }
     }
     let k = PI * win.transmittance;
-    Breakdown { sky: k * out.sky, ground: k * out.ground, exterior: k * out.exterior }
+    Breakdown {
+        sky: k * out.sky,
+        ground: k * out.ground,
+        exterior: k * out.exterior,
+    }
 }
 
 /// Direct illuminance at P with every interior and exterior object considered.
@@ -510,7 +566,11 @@ mod tests {
         azimuths
             .iter()
             .map(|(a0, a1)| {
-                vec![DVec3::Z, DVec3::new(a0.cos(), a0.sin(), 0.0), DVec3::new(a1.cos(), a1.sin(), 0.0)]
+                vec![
+                    DVec3::Z,
+                    DVec3::new(a0.cos(), a0.sin(), 0.0),
+                    DVec3::new(a1.cos(), a1.sin(), 0.0),
+                ]
             })
             .collect()
     }
@@ -528,7 +588,8 @@ mod tests {
                 let cr = a.cross(b);
                 lambert += 0.5 * cr.length().atan2(a.dot(b)) * n.dot(cr.normalize());
             }
-            let z = 0.25 * (second_moment(t, omega, n + DVec3::Z) - second_moment(t, omega, n - DVec3::Z));
+            let z = 0.25
+                * (second_moment(t, omega, n + DVec3::Z) - second_moment(t, omega, n - DVec3::Z));
             e += (lambert + 2.0 * z) / 3.0;
         }
         e
@@ -537,7 +598,12 @@ mod tests {
     #[test]
     fn unobstructed_horizontal_cie_is_seven_ninths_pi() {
         use std::f64::consts::FRAC_PI_2 as Q;
-        let tris = quarter_triangles(&[(0.0, Q), (Q, 2.0 * Q), (2.0 * Q, 3.0 * Q), (3.0 * Q, 4.0 * Q)]);
+        let tris = quarter_triangles(&[
+            (0.0, Q),
+            (Q, 2.0 * Q),
+            (2.0 * Q, 3.0 * Q),
+            (3.0 * Q, 4.0 * Q),
+        ]);
         let e = cie_integral(&tris, DVec3::Z);
         assert!((e - 7.0 * PI / 9.0).abs() < 1e-12, "{e}");
         let omega: f64 = tris.iter().map(|t| solid_angle(t)).sum();
@@ -575,11 +641,21 @@ mod tests {
                     if !up && j == k - i - 1 {
                         continue;
                     }
-                    let f = |ii: f64, jj: f64| a + (b - a) * (ii / k as f64) + (c - a) * (jj / k as f64);
+                    let f = |ii: f64, jj: f64| {
+                        a + (b - a) * (ii / k as f64) + (c - a) * (jj / k as f64)
+                    };
                     let (p0, p1, p2) = if up {
-                        (f(i as f64, j as f64), f(i as f64 + 1.0, j as f64), f(i as f64, j as f64 + 1.0))
+                        (
+                            f(i as f64, j as f64),
+                            f(i as f64 + 1.0, j as f64),
+                            f(i as f64, j as f64 + 1.0),
+                        )
                     } else {
-                        (f(i as f64 + 1.0, j as f64), f(i as f64 + 1.0, j as f64 + 1.0), f(i as f64, j as f64 + 1.0))
+                        (
+                            f(i as f64 + 1.0, j as f64),
+                            f(i as f64 + 1.0, j as f64 + 1.0),
+                            f(i as f64, j as f64 + 1.0),
+                        )
                     };
                     let tri = [p0.normalize(), p1.normalize(), p2.normalize()];
                     let dom = solid_angle(&tri);
@@ -589,6 +665,9 @@ mod tests {
             }
         }
         let exact = second_moment(&t, omega, w);
-        assert!((q - exact).abs() < 1e-6 * exact.abs(), "quadrature {q} exact {exact}");
+        assert!(
+            (q - exact).abs() < 1e-6 * exact.abs(),
+            "quadrature {q} exact {exact}"
+        );
     }
 }

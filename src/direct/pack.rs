@@ -142,7 +142,10 @@ impl DirectScene {
                 .solid
                 .faces
                 .iter()
-                .map(|f| PackedPlane { normal: f.plane.normal, offset: f.plane.offset })
+                .map(|f| PackedPlane {
+                    normal: f.plane.normal,
+                    offset: f.plane.offset,
+                })
                 .collect(),
             interior_count: scene.objects.len() as u32,
             sky_luminance: scene.sky.luminance,
@@ -165,7 +168,10 @@ impl DirectScene {
         let first_plane = self.planes.len() as u32;
         let first_edge = self.edges.len() as u32;
         for f in &s.faces {
-            self.planes.push(PackedPlane { normal: f.plane.normal, offset: f.plane.offset });
+            self.planes.push(PackedPlane {
+                normal: f.plane.normal,
+                offset: f.plane.offset,
+            });
         }
         for e in &s.edges {
             self.edges.push(PackedEdge {

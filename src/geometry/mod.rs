@@ -3,7 +3,7 @@
 
 pub mod solid;
 
-pub use solid::{ConvexSolid, SolidError, SolidFace, SolidEdge};
+pub use solid::{ConvexSolid, SolidEdge, SolidError, SolidFace};
 
 use glam::DVec3;
 
@@ -87,7 +87,10 @@ impl std::fmt::Display for PolygonProblem {
             }
             PolygonProblem::Degenerate => write!(f, "the vertices are collinear (zero area)"),
             PolygonProblem::NotPlanar(i, d) => {
-                write!(f, "not planar: vertex {i} is {d:.3e} m off the polygon's plane")
+                write!(
+                    f,
+                    "not planar: vertex {i} is {d:.3e} m off the polygon's plane"
+                )
             }
             PolygonProblem::NotConvex(i) => write!(
                 f,
@@ -117,7 +120,10 @@ pub fn check_convex_polygon(vertices: &[DVec3]) -> Result<Plane, PolygonProblem>
     }
     let normal = nn.normalize();
     let c = centroid(vertices);
-    let plane = Plane { normal, offset: normal.dot(c) };
+    let plane = Plane {
+        normal,
+        offset: normal.dot(c),
+    };
     for (i, v) in vertices.iter().enumerate() {
         let d = plane.distance(*v).abs();
         if d > 1e-6 * scale.max(1.0) {

@@ -54,7 +54,10 @@ pub enum SolidError {
     /// A face index that names no vertex.
     BadIndex { face: usize, index: u32 },
     /// A face is not a valid convex polygon.
-    Face { face: usize, problem: PolygonProblem },
+    Face {
+        face: usize,
+        problem: PolygonProblem,
+    },
     /// An edge is not shared by exactly two faces running opposite ways.
     NotClosed { a: u32, b: u32 },
     /// A vertex lies outside the plane of a face: the polyhedron is not convex.
@@ -133,28 +136,39 @@ impl ConvexSolid {
             }
         }
         if let Some(i) = used.iter().position(|u| !u) {
-            return Err(SolidError::Degenerate(format!("vertex {i} is used by no face")));
+            return Err(SolidError::Degenerate(format!(
+                "vertex {i} is used by no face"
+            )));
         }
         let inner = centroid(&vertices);
         let scale = diameter(&vertices).max(1e-300);
         let mut out_faces = Vec::with_capacity(faces.len());
         for (fi, f) in faces.iter().enumerate() {
             let pts: Vec<DVec3> = f.iter().map(|&i| vertices[i as usize]).collect();
-            let plane =
-                check_convex_polygon(&pts).map_err(|problem| SolidError::Face { face: fi, problem })?;
+            let plane = check_convex_polygon(&pts)
+                .map_err(|problem| SolidError::Face { face: fi, problem })?;
             let mut idx = f.clone();
             let mut plane = plane;
             if plane.distance(inner) > 0.0 {
                 idx.reverse();
-                plane = Plane { normal: -plane.normal, offset: -plane.offset };
+                plane = Plane {
+                    normal: -plane.normal,
+                    offset: -plane.offset,
+                };
             }
-            out_faces.push(SolidFace { vertices: idx, plane });
+            out_faces.push(SolidFace {
+                vertices: idx,
+                plane,
+            });
         }
         // Convexity: every vertex on or behind every face plane.
         for (fi, f) in out_faces.iter().enumerate() {
             for (vi, v) in vertices.iter().enumerate() {
                 if f.plane.distance(*v) > 1e-7 * scale.max(1.0) {
-                    return Err(SolidError::NotConvex { face: fi, vertex: vi });
+                    return Err(SolidError::NotConvex {
+                        face: fi,
+                        vertex: vi,
+                    });
                 }
             }
             if f.plane.distance(inner) > -1e-9 * scale {
@@ -178,14 +192,25 @@ impl ConvexSolid {
             match directed.get(&(b, a)) {
                 Some(&fr) => {
                     if a < b {
-                        edges.push(SolidEdge { a, b, face_left: fl, face_right: fr });
+                        edges.push(SolidEdge {
+                            a,
+                            b,
+                            face_left: fl,
+                            face_right: fr,
+                        });
                     }
                 }
                 None => return Err(SolidError::NotClosed { a, b }),
             }
         }
         edges.sort_by_key(|e| (e.a, e.b));
-        Ok(ConvexSolid { vertices, faces: out_faces, edges, inner_point: inner, flat: false })
+        Ok(ConvexSolid {
+            vertices,
+            faces: out_faces,
+            edges,
+            inner_point: inner,
+            flat: false,
+        })
     }
 
     /// A two-sided convex polygon.
@@ -195,16 +220,27 @@ impl ConvexSolid {
         let front: Vec<u32> = (0..n).collect();
         let back: Vec<u32> = (0..n).rev().collect();
         let edges = (0..n)
-            .map(|k| SolidEdge { a: k, b: (k + 1) % n, face_left: 0, face_right: 1 })
+            .map(|k| SolidEdge {
+                a: k,
+                b: (k + 1) % n,
+                face_left: 0,
+                face_right: 1,
+            })
             .collect();
         let inner = centroid(&vertices);
         Ok(ConvexSolid {
             vertices,
             faces: vec![
-                SolidFace { vertices: front, plane },
+                SolidFace {
+                    vertices: front,
+                    plane,
+                },
                 SolidFace {
                     vertices: back,
-                    plane: Plane { normal: -plane.normal, offset: -plane.offset },
+                    plane: Plane {
+                        normal: -plane.normal,
+                        offset: -plane.offset,
+                    },
                 },
             ],
             edges,
@@ -215,7 +251,11 @@ impl ConvexSolid {
 
     /// The vertices of face `f`, in order.
     pub fn face_points(&self, f: usize) -> Vec<DVec3> {
-        self.faces[f].vertices.iter().map(|&i| self.vertices[i as usize]).collect()
+        self.faces[f]
+            .vertices
+            .iter()
+            .map(|&i| self.vertices[i as usize])
+            .collect()
     }
 
     /// Signed distance of `p` from the solid: the largest face-plane distance
@@ -224,7 +264,10 @@ impl ConvexSolid {
         if self.flat {
             return f64::INFINITY;
         }
-        self.faces.iter().map(|f| f.plane.distance(p)).fold(f64::NEG_INFINITY, f64::max)
+        self.faces
+            .iter()
+            .map(|f| f.plane.distance(p))
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// Axis-aligned bounds.
@@ -318,21 +361,22 @@ mod tests {
 
     #[test]
     fn open_polyhedron_is_rejected() {
-        let v = vec![
-            DVec3::ZERO,
-            DVec3::X,
-            DVec3::Y,
-            DVec3::Z,
-        ];
-        let r = ConvexSolid::from_faces(v, vec![vec![0, 1, 2], vec![0, 1, 3], vec![0, 2, 3], vec![0, 1, 2]]);
+        let v = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
+        let r = ConvexSolid::from_faces(
+            v,
+            vec![vec![0, 1, 2], vec![0, 1, 3], vec![0, 2, 3], vec![0, 1, 2]],
+        );
         assert!(r.is_err());
     }
 
     #[test]
     fn tetrahedron_either_winding() {
         let v = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
-        let s = ConvexSolid::from_faces(v, vec![vec![0, 1, 2], vec![0, 1, 3], vec![0, 2, 3], vec![1, 2, 3]])
-            .unwrap();
+        let s = ConvexSolid::from_faces(
+            v,
+            vec![vec![0, 1, 2], vec![0, 1, 3], vec![0, 2, 3], vec![1, 2, 3]],
+        )
+        .unwrap();
         assert_eq!(s.edges.len(), 6);
     }
 

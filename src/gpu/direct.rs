@@ -16,7 +16,12 @@ const TILE: u32 = 65_536;
 
 /// A storage buffer with the given contents (one zeroed element when empty: wgpu rejects
 /// zero-sized bindings).
-pub fn storage(device: &wgpu::Device, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
+pub fn storage(
+    device: &wgpu::Device,
+    label: &str,
+    bytes: &[u8],
+    extra: wgpu::BufferUsages,
+) -> wgpu::Buffer {
     let padded;
     let contents = if bytes.is_empty() {
         padded = vec![0u8; 64];
@@ -64,7 +69,9 @@ pub fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer, len: usize) 
     rx.recv()
         .map_err(|_| Error::Gpu("readback callback never ran".into()))?
         .map_err(|e| Error::Gpu(format!("readback failed: {e}")))?;
-    let view = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("readback failed: {e}")))?;
+    let view = slice
+        .get_mapped_range()
+        .map_err(|e| Error::Gpu(format!("readback failed: {e}")))?;
     let mut out: Vec<T> = bytemuck::cast_slice(&view).to_vec();
     drop(view);
     readback.unmap();
@@ -99,7 +106,12 @@ impl SceneBuffers {
             solids: storage(d, "solids", bytemuck::cast_slice(&scene.solids), none),
             planes: storage(d, "planes", bytemuck::cast_slice(&scene.planes), none),
             edges: storage(d, "edges", bytemuck::cast_slice(&scene.edges), none),
-            room_planes: storage(d, "room_planes", bytemuck::cast_slice(&scene.room_planes), none),
+            room_planes: storage(
+                d,
+                "room_planes",
+                bytemuck::cast_slice(&scene.room_planes),
+                none,
+            ),
         }
     }
 }
@@ -140,18 +152,22 @@ impl DirectKernel {
     /// Compiles the kernel.
     pub fn new(ctx: &GpuContext) -> Self {
         let source = super::shaders::direct_source();
-        let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("direct.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("direct"),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let module = ctx
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("direct.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        let pipeline = ctx
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("direct"),
+                layout: None,
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
         DirectKernel { pipeline }
     }
 
@@ -173,7 +189,11 @@ impl DirectKernel {
         let mut offset = 0u32;
         while offset < count {
             let n = (count - offset).min(TILE);
-            let params = GpuParams { sample_count: n, sample_offset: offset, ..scene.params };
+            let params = GpuParams {
+                sample_count: n,
+                sample_offset: offset,
+                ..scene.params
+            };
             let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("params"),
                 contents: bytemuck::bytes_of(&params),
@@ -194,10 +214,16 @@ impl DirectKernel {
             let entries: Vec<wgpu::BindGroupEntry> = buffers
                 .iter()
                 .enumerate()
-                .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+                .map(|(i, b)| wgpu::BindGroupEntry {
+                    binding: i as u32,
+                    resource: b.as_entire_binding(),
+                })
                 .collect();
-            let bind_group =
-                device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("direct"), layout: &layout, entries: &entries });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("direct"),
+                layout: &layout,
+                entries: &entries,
+            });
             let mut encoder = device.create_command_encoder(&Default::default());
             {
                 let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -222,10 +248,26 @@ impl DirectKernel {
         let start = Instant::now();
         let bufs = SceneBuffers::upload(ctx, scene);
         let list_bufs = ListBuffers::upload(ctx, lists, list_items);
-        let samples_buf = storage(&ctx.device, "samples", bytemuck::cast_slice(samples), wgpu::BufferUsages::empty());
+        let samples_buf = storage(
+            &ctx.device,
+            "samples",
+            bytemuck::cast_slice(samples),
+            wgpu::BufferUsages::empty(),
+        );
         let results = output_buffer(&ctx.device, "results", (samples.len() * 16) as u64);
-        self.dispatch(ctx, scene, &bufs, &list_bufs, &samples_buf, samples.len() as u32, &results);
+        self.dispatch(
+            ctx,
+            scene,
+            &bufs,
+            &list_bufs,
+            &samples_buf,
+            samples.len() as u32,
+            &results,
+        );
         let results = read_buffer::<[f32; 4]>(ctx, &results, samples.len())?;
-        Ok(GpuRun { results, kernel_time: start.elapsed() })
+        Ok(GpuRun {
+            results,
+            kernel_time: start.elapsed(),
+        })
     }
 }

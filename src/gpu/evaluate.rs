@@ -1,8 +1,8 @@
 //! Direct illuminance at arbitrary samples on the GPU, with the CPU f64 reference taking
 //! over the samples that overflow the kernel's fixed capacities.
 
-use super::{DirectKernel, GpuContext, GpuScene};
 use super::pack::{scene_origin, GpuList, GpuSample};
+use super::{DirectKernel, GpuContext, GpuScene};
 use crate::direct::{evaluate_sample, Breakdown, DirectScene};
 use crate::scene::Scene;
 use crate::Result;
@@ -42,16 +42,29 @@ impl<'a> GpuEvaluator<'a> {
     pub fn new(ctx: &'a GpuContext, scene: &Scene) -> Self {
         let direct = DirectScene::new(scene);
         let packed = GpuScene::new(&direct, scene_origin(scene));
-        GpuEvaluator { ctx, kernel: DirectKernel::new(ctx), direct, packed }
+        GpuEvaluator {
+            ctx,
+            kernel: DirectKernel::new(ctx),
+            direct,
+            packed,
+        }
     }
 
     /// Direct illuminance at points (world coordinates) with every object considered.
     pub fn evaluate_points(&self, points: &[(DVec3, DVec3)]) -> Result<(Vec<Breakdown>, GpuStats)> {
-        let samples: Vec<GpuSample> =
-            points.iter().map(|(p, n)| self.packed.sample(*p, *n, super::pack::NO_LIST)).collect();
+        let samples: Vec<GpuSample> = points
+            .iter()
+            .map(|(p, n)| self.packed.sample(*p, *n, super::pack::NO_LIST))
+            .collect();
         let cpu_fallback = |i: usize| {
             let (p, n) = points[i];
-            evaluate_sample(&self.direct, p, n, &self.direct.all_interior(), &self.direct.all_exterior())
+            evaluate_sample(
+                &self.direct,
+                p,
+                n,
+                &self.direct.all_interior(),
+                &self.direct.all_exterior(),
+            )
         };
         self.evaluate_samples(&samples, &ListSet::default(), cpu_fallback)
     }
@@ -64,7 +77,9 @@ impl<'a> GpuEvaluator<'a> {
         lists: &ListSet,
         fallback: impl Fn(usize) -> Breakdown + Sync,
     ) -> Result<(Vec<Breakdown>, GpuStats)> {
-        let run = self.kernel.run(self.ctx, &self.packed, samples, &lists.lists, &lists.items)?;
+        let run = self
+            .kernel
+            .run(self.ctx, &self.packed, samples, &lists.lists, &lists.items)?;
         let mut overflowed = Vec::new();
         let mut out: Vec<Breakdown> = run
             .results
@@ -74,14 +89,25 @@ impl<'a> GpuEvaluator<'a> {
                 if r[3] != 0.0 {
                     overflowed.push(i);
                 }
-                Breakdown { sky: r[0] as f64, ground: r[1] as f64, exterior: r[2] as f64 }
+                Breakdown {
+                    sky: r[0] as f64,
+                    ground: r[1] as f64,
+                    exterior: r[2] as f64,
+                }
             })
             .collect();
         use rayon::prelude::*;
-        let redone: Vec<(usize, Breakdown)> = overflowed.par_iter().map(|&i| (i, fallback(i))).collect();
+        let redone: Vec<(usize, Breakdown)> =
+            overflowed.par_iter().map(|&i| (i, fallback(i))).collect();
         for (i, b) in redone {
             out[i] = b;
         }
-        Ok((out, GpuStats { overflowed: overflowed.len(), kernel_time: run.kernel_time }))
+        Ok((
+            out,
+            GpuStats {
+                overflowed: overflowed.len(),
+                kernel_time: run.kernel_time,
+            },
+        ))
     }
 }

@@ -2,8 +2,8 @@
 
 pub mod context;
 pub mod direct;
-pub mod gbuffer;
 pub mod evaluate;
+pub mod gbuffer;
 pub mod pack;
 pub mod shaders;
 pub mod surface;

@@ -220,7 +220,11 @@ impl GpuScene {
                 _pad: [0; 2],
             })
             .collect();
-        let window_uv = ds.window_uv.iter().map(|q| [q.x as f32, q.y as f32]).collect();
+        let window_uv = ds
+            .window_uv
+            .iter()
+            .map(|q| [q.x as f32, q.y as f32])
+            .collect();
         let solids = ds
             .solids
             .iter()
@@ -236,7 +240,8 @@ impl GpuScene {
             })
             .collect();
         // Plane offsets relative to the origin: n·(x − o) = offset − n·o, computed in f64.
-        let rel = |p: &crate::direct::PackedPlane| v4(p.normal, (p.offset - p.normal.dot(origin)) as f32);
+        let rel =
+            |p: &crate::direct::PackedPlane| v4(p.normal, (p.offset - p.normal.dot(origin)) as f32);
         let planes = ds.planes.iter().map(rel).collect();
         let room_planes = ds.room_planes.iter().map(rel).collect();
         let edges = ds
@@ -262,7 +267,16 @@ impl GpuScene {
             sky_model: ds.cie_overcast as u32,
             _pad: [0; 3],
         };
-        GpuScene { origin, windows, window_uv, solids, planes, edges, room_planes, params }
+        GpuScene {
+            origin,
+            windows,
+            window_uv,
+            solids,
+            planes,
+            edges,
+            room_planes,
+            params,
+        }
     }
 
     /// The camera uniform for a scene camera.
@@ -289,7 +303,13 @@ impl GpuScene {
 
     /// A sample at world position `p` with normal `n`.
     pub fn sample(&self, p: DVec3, n: DVec3, list_base: u32) -> GpuSample {
-        GpuSample { p: v4(p - self.origin, 0.0), n: v4(n.normalize(), 0.0), list_base, skip: 0, _pad: [0; 2] }
+        GpuSample {
+            p: v4(p - self.origin, 0.0),
+            n: v4(n.normalize(), 0.0),
+            list_base,
+            skip: 0,
+            _pad: [0; 2],
+        }
     }
 }
 
@@ -316,7 +336,10 @@ mod tests {
                     let _ = layouter[handle];
                     return (
                         *span,
-                        members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect(),
+                        members
+                            .iter()
+                            .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                            .collect(),
                     );
                 }
             }
@@ -337,13 +360,101 @@ mod tests {
 
     #[test]
     fn layouts_match_naga_reflection() {
-        check_layout!(GpuWindow, "Window", [(origin, "origin"), (e1, "e1"), (e2, "e2"), (normal, "normal"), (first_vertex, "first_vertex"), (vertex_count, "vertex_count")]);
-        check_layout!(GpuSolid, "Solid", [(inner, "inner"), (first_plane, "first_plane"), (plane_count, "plane_count"), (first_edge, "first_edge"), (edge_count, "edge_count"), (flat, "flat"), (face_base, "face_base")]);
-        check_layout!(GpuEdge, "Edge", [(a, "a"), (b, "b"), (face_left, "face_left"), (face_right, "face_right")]);
-        check_layout!(GpuSample, "Sample", [(p, "p"), (n, "n"), (list_base, "list_base"), (skip, "skip")]);
-        check_layout!(GpuList, "List", [(occ_first, "occ_first"), (occ_count, "occ_count"), (ext_first, "ext_first"), (ext_count, "ext_count"), (unlit, "unlit")]);
-        check_layout!(GpuCamera, "Camera", [(eye, "eye"), (forward, "forward"), (right, "right"), (up, "up"), (width, "width"), (height, "height"), (room_plane_count, "room_plane_count"), (window_count, "window_count"), (interior_count, "interior_count"), (solid_count, "solid_count"), (sky_luminance, "sky_luminance"), (ground_luminance, "ground_luminance"), (sky_model, "sky_model"), (has_ground, "has_ground")]);
-        check_layout!(GpuPixel, "PixelInfo", [(kind, "kind"), (face, "face"), (luminance, "luminance"), (depth, "depth")]);
-        check_layout!(GpuParams, "Params", [(sample_count, "sample_count"), (window_count, "window_count"), (interior_count, "interior_count"), (solid_count, "solid_count"), (sky_luminance, "sky_luminance"), (ground_luminance, "ground_luminance"), (scale, "scale"), (sample_offset, "sample_offset"), (sky_model, "sky_model")]);
+        check_layout!(
+            GpuWindow,
+            "Window",
+            [
+                (origin, "origin"),
+                (e1, "e1"),
+                (e2, "e2"),
+                (normal, "normal"),
+                (first_vertex, "first_vertex"),
+                (vertex_count, "vertex_count")
+            ]
+        );
+        check_layout!(
+            GpuSolid,
+            "Solid",
+            [
+                (inner, "inner"),
+                (first_plane, "first_plane"),
+                (plane_count, "plane_count"),
+                (first_edge, "first_edge"),
+                (edge_count, "edge_count"),
+                (flat, "flat"),
+                (face_base, "face_base")
+            ]
+        );
+        check_layout!(
+            GpuEdge,
+            "Edge",
+            [
+                (a, "a"),
+                (b, "b"),
+                (face_left, "face_left"),
+                (face_right, "face_right")
+            ]
+        );
+        check_layout!(
+            GpuSample,
+            "Sample",
+            [(p, "p"), (n, "n"), (list_base, "list_base"), (skip, "skip")]
+        );
+        check_layout!(
+            GpuList,
+            "List",
+            [
+                (occ_first, "occ_first"),
+                (occ_count, "occ_count"),
+                (ext_first, "ext_first"),
+                (ext_count, "ext_count"),
+                (unlit, "unlit")
+            ]
+        );
+        check_layout!(
+            GpuCamera,
+            "Camera",
+            [
+                (eye, "eye"),
+                (forward, "forward"),
+                (right, "right"),
+                (up, "up"),
+                (width, "width"),
+                (height, "height"),
+                (room_plane_count, "room_plane_count"),
+                (window_count, "window_count"),
+                (interior_count, "interior_count"),
+                (solid_count, "solid_count"),
+                (sky_luminance, "sky_luminance"),
+                (ground_luminance, "ground_luminance"),
+                (sky_model, "sky_model"),
+                (has_ground, "has_ground")
+            ]
+        );
+        check_layout!(
+            GpuPixel,
+            "PixelInfo",
+            [
+                (kind, "kind"),
+                (face, "face"),
+                (luminance, "luminance"),
+                (depth, "depth")
+            ]
+        );
+        check_layout!(
+            GpuParams,
+            "Params",
+            [
+                (sample_count, "sample_count"),
+                (window_count, "window_count"),
+                (interior_count, "interior_count"),
+                (solid_count, "solid_count"),
+                (sky_luminance, "sky_luminance"),
+                (ground_luminance, "ground_luminance"),
+                (scale, "scale"),
+                (sample_offset, "sample_offset"),
+                (sky_model, "sky_model")
+            ]
+        );
     }
 }

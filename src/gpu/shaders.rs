@@ -14,7 +14,11 @@ pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
 
 /// Every kernel by name, as compiled (common prepended).
 pub fn all() -> Vec<(&'static str, String)> {
-    vec![("direct", direct_source()), ("gbuffer", gbuffer_source()), ("blit", BLIT.to_string())]
+    vec![
+        ("direct", direct_source()),
+        ("gbuffer", gbuffer_source()),
+        ("blit", BLIT.to_string()),
+    ]
 }
 
 /// The G-buffer kernel's full source.

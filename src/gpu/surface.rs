@@ -11,14 +11,19 @@ use crate::{Error, Result};
 /// An instance for presenting on `display` (for winit: its `OwnedDisplayHandle`), with the
 /// same environment overrides as [`GpuContext::new`] (`WGPU_BACKEND`, …).
 pub fn instance_for_display(display: Box<dyn wgpu::wgt::WgpuHasDisplayHandle>) -> wgpu::Instance {
-    wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(display))
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(
+        display,
+    ))
 }
 
 impl GpuContext {
     /// Finds an adapter that can present to `surface` (a real GPU, or lavapipe) and opens a
     /// device on it with the adapter's full limits, like [`GpuContext::new`]. Returns the
     /// adapter too: configuring the surface needs it.
-    pub fn for_surface(instance: &wgpu::Instance, surface: &wgpu::Surface<'_>) -> Result<(Self, wgpu::Adapter)> {
+    pub fn for_surface(
+        instance: &wgpu::Instance,
+        surface: &wgpu::Surface<'_>,
+    ) -> Result<(Self, wgpu::Adapter)> {
         pollster::block_on(async {
             let adapter = instance
                 .request_adapter(&wgpu::RequestAdapterOptions {
@@ -43,8 +48,18 @@ impl GpuContext {
                     ..Default::default()
                 })
                 .await
-                .map_err(|e| Error::Gpu(format!("could not open a device on {}: {e}", info.name)))?;
-            Ok((GpuContext { device, queue, info, limits }, adapter))
+                .map_err(|e| {
+                    Error::Gpu(format!("could not open a device on {}: {e}", info.name))
+                })?;
+            Ok((
+                GpuContext {
+                    device,
+                    queue,
+                    info,
+                    limits,
+                },
+                adapter,
+            ))
         })
     }
 }

@@ -258,7 +258,10 @@ mod tests {
             for x in 0..w {
                 let i = ((y * w + x) * 3) as usize;
                 if rgb[i..i + 3] != [0, 0, 0] {
-                    assert!((3..3 + 16).contains(&x) && (5..13).contains(&y), "pixel {x},{y}");
+                    assert!(
+                        (3..3 + 16).contains(&x) && (5..13).contains(&y),
+                        "pixel {x},{y}"
+                    );
                     assert_eq!(&rgb[i..i + 3], &[255, 0, 0]);
                 }
             }
@@ -278,7 +281,15 @@ mod tests {
     fn clipping_never_panics() {
         let (w, h) = (10, 6);
         let mut rgb = canvas(w, h);
-        for &(x, y) in &[(-100, -100), (-5, -3), (7, 4), (9, 5), (1000, 0), (0, 1000), (i32::MIN, i32::MAX)] {
+        for &(x, y) in &[
+            (-100, -100),
+            (-5, -3),
+            (7, 4),
+            (9, 5),
+            (1000, 0),
+            (0, 1000),
+            (i32::MIN, i32::MAX),
+        ] {
             draw_text(&mut rgb, w, h, x, y, "WWW\nWWW", [1, 2, 3], 3);
             fill_rect(&mut rgb, w, h, x, y, u32::MAX, u32::MAX, [4, 5, 6]);
             shade_rect(&mut rgb, w, h, x, y, 50, 50, 0.5);
@@ -310,7 +321,9 @@ mod tests {
         assert_eq!(lit(&rgb), 20);
         let mut two = canvas(8, 20);
         draw_text(&mut two, 8, 20, 0, 0, "-\n-", [1, 1, 1], 1);
-        let rows: Vec<usize> = (0..20).filter(|y| two[y * 24..y * 24 + 24].iter().any(|&v| v != 0)).collect();
+        let rows: Vec<usize> = (0..20)
+            .filter(|y| two[y * 24..y * 24 + 24].iter().any(|&v| v != 0))
+            .collect();
         assert_eq!(rows.len(), 2);
         assert_eq!(rows[1] - rows[0], LINE_ADVANCE as usize);
     }

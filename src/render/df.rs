@@ -25,7 +25,11 @@ pub fn band_color(k: usize, band_count: usize) -> [u8; 3] {
         [225.0, 30.0, 30.0],
         [220.0, 40.0, 220.0],
     ];
-    let t = if band_count <= 1 { 0.0 } else { k as f64 / (band_count - 1) as f64 } * (RAMP.len() - 1) as f64;
+    let t = if band_count <= 1 {
+        0.0
+    } else {
+        k as f64 / (band_count - 1) as f64
+    } * (RAMP.len() - 1) as f64;
     let i = (t.floor() as usize).min(RAMP.len() - 2);
     let f = t - i as f64;
     let mut c = [0u8; 3];
@@ -60,7 +64,10 @@ pub fn pixel_df(frame: &Frame, e_h: f64) -> Vec<Option<f64>> {
 /// band boundaries.
 pub fn overlay_bands(frame: &Frame, rgb: &mut [u8], e_h: f64, bands: &[f64]) {
     let df = pixel_df(frame, e_h);
-    let band: Vec<Option<usize>> = df.iter().map(|d| d.and_then(|v| band_of(v, bands))).collect();
+    let band: Vec<Option<usize>> = df
+        .iter()
+        .map(|d| d.and_then(|v| band_of(v, bands)))
+        .collect();
     let (w, h) = (frame.width as usize, frame.height as usize);
     for y in 0..h {
         for x in 0..w {
@@ -99,7 +106,9 @@ pub fn with_legend(rgb: &[u8], width: u32, height: u32, bands: &[f64]) -> (Vec<u
     let margin = 8u32;
     let title = "daylight factor %";
     let title_w = text_width(title, 1);
-    let usable = width.saturating_sub(3 * margin + title_w).max(bands.len() as u32);
+    let usable = width
+        .saturating_sub(3 * margin + title_w)
+        .max(bands.len() as u32);
     let box_w = (usable / bands.len().max(1) as u32).max(1);
     let y0 = height + 6;
     for (k, b) in bands.iter().enumerate() {
@@ -112,10 +121,28 @@ pub fn with_legend(rgb: &[u8], width: u32, height: u32, bands: &[f64]) -> (Vec<u
             }
         }
         let label = format_threshold(*b);
-        draw_text(&mut out, width, total_h, x0 as i32, (y0 + 18) as i32, &label, [230, 230, 230], 1);
+        draw_text(
+            &mut out,
+            width,
+            total_h,
+            x0 as i32,
+            (y0 + 18) as i32,
+            &label,
+            [230, 230, 230],
+            1,
+        );
     }
     let tx = (margin + bands.len() as u32 * box_w + margin) as i32;
-    draw_text(&mut out, width, total_h, tx, (y0 + 3) as i32, title, [230, 230, 230], 1);
+    draw_text(
+        &mut out,
+        width,
+        total_h,
+        tx,
+        (y0 + 3) as i32,
+        title,
+        [230, 230, 230],
+        1,
+    );
     (out, total_h)
 }
 

@@ -25,7 +25,8 @@ pub struct PrimaryHit {
 
 /// The unit direction of the ray through the centre of pixel (x, y).
 pub fn primary_ray(cam: &Camera, frame: &CameraFrame, x: u32, y: u32) -> DVec3 {
-    let ndc_x = (2.0 * (x as f64 + 0.5) / cam.width as f64 - 1.0) * frame.tan_half_fov * frame.aspect;
+    let ndc_x =
+        (2.0 * (x as f64 + 0.5) / cam.width as f64 - 1.0) * frame.tan_half_fov * frame.aspect;
     let ndc_y = (1.0 - 2.0 * (y as f64 + 0.5) / cam.height as f64) * frame.tan_half_fov;
     (frame.forward + frame.right * ndc_x + frame.up * ndc_y).normalize()
 }
@@ -61,7 +62,10 @@ pub fn ray_enter(ds: &DirectScene, si: u32, o: DVec3, d: DVec3) -> Option<(f64, 
         }
         let x = o + d * t;
         let edges = &ds.edges[s.first_edge as usize..(s.first_edge + s.edge_count) as usize];
-        if edges.iter().any(|e| (e.b - e.a).cross(x - e.a).dot(pl.normal) < 0.0) {
+        if edges
+            .iter()
+            .any(|e| (e.b - e.a).cross(x - e.a).dot(pl.normal) < 0.0)
+        {
             return None;
         }
         return Some((t, (denom > 0.0) as u32));
@@ -131,7 +135,13 @@ pub fn outside_luminance(ds: &DirectScene, wi: usize, x: DVec3, d: DVec3) -> f64
 }
 
 /// Primary visibility of pixel (x, y).
-pub fn trace_primary(ds: &DirectScene, cam: &Camera, frame: &CameraFrame, x: u32, y: u32) -> PrimaryHit {
+pub fn trace_primary(
+    ds: &DirectScene,
+    cam: &Camera,
+    frame: &CameraFrame,
+    x: u32,
+    y: u32,
+) -> PrimaryHit {
     let o = cam.eye;
     let d = primary_ray(cam, frame, x, y);
     let (t_room, room_face) = room_exit(ds, o, d);

@@ -137,7 +137,13 @@ fn finish_pixels(scene: &Scene, pixels: &mut [Pixel]) {
 }
 
 fn camera_of(scene: &Scene) -> Result<Camera> {
-    scene.camera.ok_or_else(|| Error::scene(scene.source.display(), "camera", "render needs a [camera] section"))
+    scene.camera.ok_or_else(|| {
+        Error::scene(
+            scene.source.display(),
+            "camera",
+            "render needs a [camera] section",
+        )
+    })
 }
 
 /// The compiled kernels for rendering (compile once, render many frames).
@@ -150,24 +156,47 @@ pub struct GpuRenderer<'a> {
 impl<'a> GpuRenderer<'a> {
     /// Compiles the G-buffer and direct kernels.
     pub fn new(ctx: &'a GpuContext) -> Self {
-        GpuRenderer { ctx, gbuffer: crate::gpu::gbuffer::GbufferKernel::new(ctx), direct: DirectKernel::new(ctx) }
+        GpuRenderer {
+            ctx,
+            gbuffer: crate::gpu::gbuffer::GbufferKernel::new(ctx),
+            direct: DirectKernel::new(ctx),
+        }
     }
 
     /// Renders `cam` (the scene's camera when None).
-    pub fn render(&self, scene: &Scene, classification: &Classification, cam: Option<Camera>) -> Result<Frame> {
-        render_with(self, scene, classification, match cam {
-            Some(c) => c,
-            None => camera_of(scene)?,
-        })
+    pub fn render(
+        &self,
+        scene: &Scene,
+        classification: &Classification,
+        cam: Option<Camera>,
+    ) -> Result<Frame> {
+        render_with(
+            self,
+            scene,
+            classification,
+            match cam {
+                Some(c) => c,
+                None => camera_of(scene)?,
+            },
+        )
     }
 }
 
 /// Renders the scene's camera on the GPU (compiling the kernels first).
-pub fn render_gpu(ctx: &GpuContext, scene: &Scene, classification: &Classification) -> Result<Frame> {
+pub fn render_gpu(
+    ctx: &GpuContext,
+    scene: &Scene,
+    classification: &Classification,
+) -> Result<Frame> {
     GpuRenderer::new(ctx).render(scene, classification, None)
 }
 
-fn render_with(r: &GpuRenderer, scene: &Scene, classification: &Classification, cam: Camera) -> Result<Frame> {
+fn render_with(
+    r: &GpuRenderer,
+    scene: &Scene,
+    classification: &Classification,
+    cam: Camera,
+) -> Result<Frame> {
     let ctx = r.ctx;
     let start = Instant::now();
     let ds = DirectScene::new(scene);
@@ -177,12 +206,28 @@ fn render_with(r: &GpuRenderer, scene: &Scene, classification: &Classification, 
     let kernel_start = Instant::now();
     let bufs = SceneBuffers::upload(ctx, &packed);
     let list_bufs = ListBuffers::upload(ctx, &lists.lists, &lists.items);
-    let samples = output_buffer(&ctx.device, "samples", (count * std::mem::size_of::<GpuSample>()) as u64);
-    let pixels_buf = output_buffer(&ctx.device, "pixels", (count * std::mem::size_of::<GpuPixel>()) as u64);
+    let samples = output_buffer(
+        &ctx.device,
+        "samples",
+        (count * std::mem::size_of::<GpuSample>()) as u64,
+    );
+    let pixels_buf = output_buffer(
+        &ctx.device,
+        "pixels",
+        (count * std::mem::size_of::<GpuPixel>()) as u64,
+    );
     let gcam = packed.camera(&cam, scene.ground_reflectance.is_some());
     r.gbuffer.dispatch(ctx, &bufs, &gcam, &samples, &pixels_buf);
     let results = output_buffer(&ctx.device, "results", (count * 16) as u64);
-    r.direct.dispatch(ctx, &packed, &bufs, &list_bufs, &samples, count as u32, &results);
+    r.direct.dispatch(
+        ctx,
+        &packed,
+        &bufs,
+        &list_bufs,
+        &samples,
+        count as u32,
+        &results,
+    );
     let results: Vec<[f32; 4]> = read_buffer(ctx, &results, count)?;
     let gpix: Vec<GpuPixel> = read_buffer(ctx, &pixels_buf, count)?;
     let kernel_time = kernel_start.elapsed();
@@ -192,12 +237,21 @@ fn render_with(r: &GpuRenderer, scene: &Scene, classification: &Classification, 
         .map(|(g, r)| Pixel {
             kind: PixelKind::from_code(g.kind),
             face: g.face,
-            direct: Breakdown { sky: r[0] as f64, ground: r[1] as f64, exterior: r[2] as f64 },
+            direct: Breakdown {
+                sky: r[0] as f64,
+                ground: r[1] as f64,
+                exterior: r[2] as f64,
+            },
             indirect: 0.0,
             luminance: g.luminance as f64,
         })
         .collect();
-    let overflowed: Vec<usize> = results.iter().enumerate().filter(|(_, r)| r[3] != 0.0).map(|(i, _)| i).collect();
+    let overflowed: Vec<usize> = results
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r[3] != 0.0)
+        .map(|(i, _)| i)
+        .collect();
     if !overflowed.is_empty() {
         let gs: Vec<GpuSample> = read_buffer(ctx, &samples, count)?;
         use rayon::prelude::*;
@@ -207,7 +261,10 @@ fn render_with(r: &GpuRenderer, scene: &Scene, classification: &Classification, 
                 let s = gs[i];
                 let p = DVec3::new(s.p[0] as f64, s.p[1] as f64, s.p[2] as f64) + packed.origin;
                 let n = DVec3::new(s.n[0] as f64, s.n[1] as f64, s.n[2] as f64);
-                (i, evaluate_face_sample(&ds, classification, gpix[i].face, p, n))
+                (
+                    i,
+                    evaluate_face_sample(&ds, classification, gpix[i].face, p, n),
+                )
             })
             .collect();
         for (i, b) in redone {
@@ -230,14 +287,27 @@ fn render_with(r: &GpuRenderer, scene: &Scene, classification: &Classification, 
 }
 
 /// Direct illuminance at a point of receiving face `face`, using the face's lists.
-pub fn evaluate_face_sample(ds: &DirectScene, c: &Classification, face: u32, p: DVec3, n: DVec3) -> Breakdown {
+pub fn evaluate_face_sample(
+    ds: &DirectScene,
+    c: &Classification,
+    face: u32,
+    p: DVec3,
+    n: DVec3,
+) -> Breakdown {
     let mut total = Breakdown::default();
     for w in 0..c.window_count {
         let entry = &c.entries[face as usize * c.window_count + w];
         if entry.class == crate::classify::FaceClass::Unlit {
             continue;
         }
-        let b = crate::direct::evaluate_window(ds, w, p, n.normalize(), &entry.occluders, &entry.exteriors);
+        let b = crate::direct::evaluate_window(
+            ds,
+            w,
+            p,
+            n.normalize(),
+            &entry.occluders,
+            &entry.exteriors,
+        );
         total.sky += b.sky;
         total.ground += b.ground;
         total.exterior += b.exterior;
@@ -247,7 +317,11 @@ pub fn evaluate_face_sample(ds: &DirectScene, c: &Classification, face: u32, p: 
 
 /// Renders the scene's camera on the CPU in f64, in parallel; `progress(rows_done)` is
 /// called after each row.
-pub fn render_cpu(scene: &Scene, classification: &Classification, progress: impl Fn() + Sync) -> Result<Frame> {
+pub fn render_cpu(
+    scene: &Scene,
+    classification: &Classification,
+    progress: impl Fn() + Sync,
+) -> Result<Frame> {
     use rayon::prelude::*;
     let start = Instant::now();
     let cam = camera_of(scene)?;
@@ -259,9 +333,15 @@ pub fn render_cpu(scene: &Scene, classification: &Classification, progress: impl
             let row = (0..cam.width)
                 .map(|x| {
                     let hit = gbuffer::trace_primary(&ds, &cam, &frame, x, y);
-                    let mut px = Pixel { kind: hit.kind, face: hit.face, luminance: hit.luminance, ..Default::default() };
+                    let mut px = Pixel {
+                        kind: hit.kind,
+                        face: hit.face,
+                        luminance: hit.luminance,
+                        ..Default::default()
+                    };
                     if matches!(hit.kind, PixelKind::Room | PixelKind::Object) {
-                        px.direct = evaluate_face_sample(&ds, classification, hit.face, hit.p, hit.n);
+                        px.direct =
+                            evaluate_face_sample(&ds, classification, hit.face, hit.p, hit.n);
                     }
                     px
                 })

@@ -48,7 +48,11 @@ pub fn white_luminance(frame: &Frame, exposure: Exposure) -> f64 {
 /// sRGB encoding of a linear value in [0, 1].
 pub fn srgb_encode(v: f64) -> u8 {
     let v = v.clamp(0.0, 1.0);
-    let s = if v <= 0.0031308 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    let s = if v <= 0.0031308 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    };
     (s * 255.0 + 0.5) as u8
 }
 
@@ -100,6 +104,12 @@ pub fn illuminance(frame: &Frame) -> Vec<f64> {
     frame
         .pixels
         .iter()
-        .map(|p| if matches!(p.kind, PixelKind::Room | PixelKind::Object) { p.direct.total() + p.indirect } else { 0.0 })
+        .map(|p| {
+            if matches!(p.kind, PixelKind::Room | PixelKind::Object) {
+                p.direct.total() + p.indirect
+            } else {
+                0.0
+            }
+        })
         .collect()
 }

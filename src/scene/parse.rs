@@ -121,6 +121,19 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
         exterior_entries.push(entry);
     }
 
+    // Added rule: exterior objects are pairwise disjoint.
+    for j in 0..exteriors.len() {
+        for i in 0..j {
+            validate::exteriors_disjoint(
+                &exteriors[i].solid,
+                &exterior_entries[i],
+                &exteriors[j].solid,
+                tol,
+            )
+            .map_err(|m| err(&exterior_entries[j], m))?;
+        }
+    }
+
     // Added rule: with a ground, nothing may reach below z = 0.
     if ground_reflectance.is_some() {
         validate::above_ground(&room.solid, tol).map_err(|m| err("room", m))?;

@@ -255,6 +255,27 @@ pub(super) fn outside_room(room: &ConvexSolid, solid: &ConvexSolid, tol: f64) ->
     }
 }
 
+/// Exterior objects must not overlap one another (an addition to the format): the
+/// evaluation gives a patch of the window to the nearer of two exterior objects judged at
+/// one point of the patch, which is exact only when the objects are disjoint (two disjoint
+/// convex objects keep one depth order over the whole overlap of their outlines).
+/// Touching is allowed.
+pub(super) fn exteriors_disjoint(
+    a: &ConvexSolid,
+    a_entry: &str,
+    b: &ConvexSolid,
+    tol: f64,
+) -> Msg<()> {
+    match penetration(a, b, tol) {
+        None => Ok(()),
+        Some(depth) => Err(format!(
+            "overlaps {a_entry} by {} m; exterior objects must not overlap (touching is allowed): \
+             model a compound building as disjoint convex blocks",
+            fmt_num(depth)
+        )),
+    }
+}
+
 /// Ground rule (an addition to the format): with a ground, a solid must not reach below
 /// the ground plane z = 0 by more than `tol`.
 pub(super) fn above_ground(solid: &ConvexSolid, tol: f64) -> Msg<()> {

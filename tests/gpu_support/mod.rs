@@ -11,7 +11,10 @@ pub fn gpu_or_skip(test: &str) -> Option<GpuContext> {
             Some(ctx)
         }
         Err(e) => {
-            if std::env::var("CI").map(|v| v == "true" || v == "1").unwrap_or(false) {
+            if std::env::var("CI")
+                .map(|v| v == "true" || v == "1")
+                .unwrap_or(false)
+            {
                 panic!("{test}: CI=true but no GPU adapter: {e} — lavapipe must be installed (ci/test installs it)");
             }
             eprintln!("\n!!!!!!!! {test}: SKIPPED — no GPU adapter ({e}) !!!!!!!!\n");

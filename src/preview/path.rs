@@ -1,0 +1,246 @@
+//! Camera paths (`--camera-path FILE`): a scripted sequence of steps, played through the
+//! same code as interactive use — cameras replace the one the mouse moves, `keys` go
+//! through the key map, `click` through the pick.
+//!
+//! ```toml
+//! [[step]]                       # each step: optional parts, applied in this order
+//! wait = "scene-change"          # 1. wait until the scene file changes (reload or error)
+//! timeout_s = 30                 #    … at most this long (default 30 s), else exit 1
+//! eye = [5.5, 3.5, 1.6]          # 2. camera: any of eye, look_at, up, fov_deg
+//! look_at = [2, 0, 1.2]          #    (the others stay as they are)
+//! orbit = [10, 0]                # 3. relative moves, degrees / metres, as the mouse
+//! look = [-5, 0]                 #    and keys do them (orbit about look_at, turn
+//! fly = [0.5, 0, 0]              #    about the eye, fly forward/right/up)
+//! keys = ["b", "+"]              # 4. key presses (the preview's keys)
+//! click = [256, 300]             # 5. a click at this window pixel (picks the point)
+//! frames = 2                     # 6. frames shown with this state (default 1)
+//! screenshot = "step.png"        # 7. the last of them saved as PNG
+//! ```
+//!
+//! A frame whose camera differs from the previous frame's counts as moving and is
+//! rendered at reduced resolution (unless `--no-progressive`); give a step `frames = 2`
+//! to get a full-resolution frame after a move.
+
+use crate::{Error, Result};
+use glam::DVec3;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// One step of a camera path.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Step {
+    /// Wait for the scene file to change first, at most this long.
+    pub wait: Option<Duration>,
+    /// New eye.
+    pub eye: Option<DVec3>,
+    /// New look-at point.
+    pub look_at: Option<DVec3>,
+    /// New up.
+    pub up: Option<DVec3>,
+    /// New field of view (degrees).
+    pub fov_deg: Option<f64>,
+    /// Orbit (yaw, pitch) in degrees.
+    pub orbit: Option<(f64, f64)>,
+    /// Turn the view (yaw, pitch) in degrees.
+    pub look: Option<(f64, f64)>,
+    /// Fly (forward, right, up) in metres.
+    pub fly: Option<DVec3>,
+    /// Keys pressed.
+    pub keys: Vec<String>,
+    /// A click at this window pixel.
+    pub click: Option<(f64, f64)>,
+    /// Frames shown (≥ 1).
+    pub frames: u32,
+    /// Save the step's last frame here.
+    pub screenshot: Option<PathBuf>,
+    /// Render every frame of the step afresh even when nothing changed (benchmarks).
+    pub rerender: bool,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPath {
+    #[serde(default)]
+    step: Vec<RawStep>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStep {
+    wait: Option<String>,
+    timeout_s: Option<f64>,
+    eye: Option<Vec<f64>>,
+    look_at: Option<Vec<f64>>,
+    up: Option<Vec<f64>>,
+    fov_deg: Option<f64>,
+    orbit: Option<Vec<f64>>,
+    look: Option<Vec<f64>>,
+    fly: Option<Vec<f64>>,
+    keys: Option<Vec<String>>,
+    click: Option<Vec<f64>>,
+    frames: Option<i64>,
+    screenshot: Option<PathBuf>,
+}
+
+fn numbers<const N: usize>(key: &str, v: Option<Vec<f64>>) -> std::result::Result<Option<[f64; N]>, String> {
+    match v {
+        None => Ok(None),
+        Some(v) if v.len() == N && v.iter().all(|x| x.is_finite()) => {
+            let mut a = [0.0; N];
+            a.copy_from_slice(&v);
+            Ok(Some(a))
+        }
+        Some(v) => Err(format!("`{key}` must be {N} finite numbers, found {v:?}")),
+    }
+}
+
+fn convert(raw: RawStep, base: &Path) -> std::result::Result<Step, String> {
+    let wait = match (raw.wait.as_deref(), raw.timeout_s) {
+        (None, None) => None,
+        (None, Some(_)) => return Err("`timeout_s` needs `wait`".into()),
+        (Some("scene-change"), t) => {
+            let t = t.unwrap_or(30.0);
+            if !(t.is_finite() && t > 0.0) {
+                return Err(format!("`timeout_s` must be a positive number of seconds, found {t}"));
+            }
+            Some(Duration::from_secs_f64(t))
+        }
+        (Some(other), _) => return Err(format!("`wait` must be \"scene-change\", found {other:?}")),
+    };
+    let v3 = |k: &str, v| numbers::<3>(k, v).map(|o| o.map(DVec3::from_array));
+    let v2 = |k: &str, v| numbers::<2>(k, v).map(|o| o.map(|a| (a[0], a[1])));
+    let fov_deg = match raw.fov_deg {
+        Some(f) if !(f > 0.0 && f < 180.0) => {
+            return Err(format!("`fov_deg` must be between 0 and 180 degrees (both excluded), found {f}"))
+        }
+        f => f,
+    };
+    let frames = match raw.frames {
+        None => 1,
+        Some(n) if (1..=1_000_000).contains(&n) => n as u32,
+        Some(n) => return Err(format!("`frames` must be between 1 and 1000000, found {n}")),
+    };
+    let click = v2("click", raw.click)?;
+    if let Some((x, y)) = click {
+        if x < 0.0 || y < 0.0 {
+            return Err(format!("`click` must be a window pixel (x, y ≥ 0), found [{x}, {y}]"));
+        }
+    }
+    for k in raw.keys.iter().flatten() {
+        if super::input::action_for_key(k).is_none() {
+            return Err(format!("`keys`: {k:?} is not one of the preview's keys"));
+        }
+    }
+    Ok(Step {
+        wait,
+        eye: v3("eye", raw.eye)?,
+        look_at: v3("look_at", raw.look_at)?,
+        up: v3("up", raw.up)?,
+        fov_deg,
+        orbit: v2("orbit", raw.orbit)?,
+        look: v2("look", raw.look)?,
+        fly: v3("fly", raw.fly)?,
+        keys: raw.keys.unwrap_or_default(),
+        click,
+        frames,
+        screenshot: raw.screenshot.map(|p| if p.is_relative() { base.join(p) } else { p }),
+        rerender: false,
+    })
+}
+
+/// Reads a camera path. Relative screenshot paths are relative to the current directory.
+pub fn read_path(path: &Path) -> Result<Vec<Step>> {
+    let text = std::fs::read_to_string(path).map_err(|source| match source.kind() {
+        std::io::ErrorKind::NotFound => Error::Usage(format!("{}: camera path file not found", path.display())),
+        _ => Error::Io { path: path.to_path_buf(), source },
+    })?;
+    parse_path(&text, path, Path::new(""))
+}
+
+/// Parses camera-path TOML (`file` names it in messages; relative screenshot paths are
+/// joined to `base`).
+pub fn parse_path(text: &str, file: &Path, base: &Path) -> Result<Vec<Step>> {
+    let input = |location: String, message: String| Error::Input { file: file.display().to_string(), location, message };
+    let raw: RawPath = toml::from_str(text).map_err(|e| input("toml".into(), e.message().to_string()))?;
+    if raw.step.is_empty() {
+        return Err(input("step".into(), "a camera path needs at least one [[step]]".into()));
+    }
+    raw.step
+        .into_iter()
+        .enumerate()
+        .map(|(i, s)| convert(s, base).map_err(|m| input(format!("step[{}]", i + 1), m)))
+        .collect()
+}
+
+/// The camera path of `--bench`: `moving` frames turning the view back and forth (a
+/// quarter-degree-per-frame sweep of ±15°), then `still` frames of the same view rendered
+/// afresh at full resolution.
+pub fn bench_path(moving: u32, still: u32) -> Vec<Step> {
+    let mut steps = Vec::new();
+    for i in 0..moving {
+        let phase = (i / 60) % 2;
+        let yaw = if phase == 0 { 0.5 } else { -0.5 };
+        steps.push(Step { look: Some((yaw, 0.0)), frames: 1, ..Default::default() });
+    }
+    steps.push(Step { frames: still, rerender: true, ..Default::default() });
+    steps
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_every_field() {
+        let text = r#"
+[[step]]
+eye = [1, 2, 1.5]
+look_at = [3, 0, 1]
+frames = 2
+keys = ["b", "+"]
+click = [10, 20]
+screenshot = "a.png"
+[[step]]
+wait = "scene-change"
+timeout_s = 5
+orbit = [10, -2]
+look = [1, 0]
+fly = [0.5, 0, 0]
+"#;
+        let steps = parse_path(text, Path::new("p.toml"), Path::new("/tmp")).unwrap();
+        assert_eq!(steps.len(), 2);
+        assert_eq!(steps[0].eye, Some(DVec3::new(1.0, 2.0, 1.5)));
+        assert_eq!(steps[0].frames, 2);
+        assert_eq!(steps[0].keys, vec!["b", "+"]);
+        assert_eq!(steps[0].click, Some((10.0, 20.0)));
+        assert_eq!(steps[0].screenshot.as_deref(), Some(Path::new("/tmp/a.png")));
+        assert_eq!(steps[1].wait, Some(Duration::from_secs(5)));
+        assert_eq!(steps[1].orbit, Some((10.0, -2.0)));
+        assert_eq!(steps[1].frames, 1);
+    }
+
+    #[test]
+    fn errors_name_the_step() {
+        let bad = [
+            ("[[step]]\neye = [1, 2]\n", "step[1]"),
+            ("[[step]]\n[[step]]\nframes = 0\n", "step[2]"),
+            ("[[step]]\nkeys = [\"z\"]\n", "step[1]"),
+            ("[[step]]\nwait = \"forever\"\n", "step[1]"),
+            ("[[step]]\nzoom = 3\n", "toml"),
+            ("", "step"),
+        ];
+        for (text, loc) in bad {
+            let e = parse_path(text, Path::new("p.toml"), Path::new("")).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("p.toml: {loc}")), "{text:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn bench_path_moves_then_holds() {
+        let p = bench_path(10, 3);
+        assert_eq!(p.len(), 11);
+        assert!(p[..10].iter().all(|s| s.look.is_some() && !s.rerender));
+        assert!(p[10].rerender && p[10].frames == 3);
+    }
+}
