@@ -5,6 +5,7 @@
 //! outputs. See `README.md` and `docs/` for the method and its numerics.
 
 pub mod backend;
+pub mod bench;
 pub mod classify;
 pub mod direct;
 pub mod error;

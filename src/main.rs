@@ -54,6 +54,20 @@ enum Command {
         #[arg(long)]
         stats: bool,
     },
+    /// Run time against error: GPU kernels vs the f64 CPU reference, per scene.
+    Bench {
+        /// Scene files (default: every scene in scenes/).
+        scenes: Vec<PathBuf>,
+        /// Image size (square).
+        #[arg(long, default_value_t = 512)]
+        size: u32,
+        /// Timed repeats of the GPU render (after one warm-up).
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// Also write the table as CSV.
+        #[arg(long, value_name = "OUT.csv")]
+        csv: Option<PathBuf>,
+    },
     /// Validate a scene and print what it contains and what the computation needs and skips.
     Check {
         /// The scene file (TOML).
@@ -81,6 +95,7 @@ fn run(cli: Cli) -> Result<()> {
             backend,
         } => cmd_points(&scene, &points, output.as_deref(), backend),
         Command::Check { scene } => cmd_check(&scene),
+        Command::Bench { scenes, size, repeat, csv } => cmd_bench(scenes, size, repeat, csv.as_deref()),
         Command::Render {
             scene,
             output,
@@ -250,6 +265,42 @@ fn cmd_render(
             s.total_time.as_secs_f64() + s.classify_time.as_secs_f64(),
             s.overflowed
         );
+    }
+    Ok(())
+}
+
+fn cmd_bench(mut scenes: Vec<PathBuf>, size: u32, repeat: usize, csv: Option<&Path>) -> Result<()> {
+    if let Some(c) = csv {
+        output::check_output_path(c)?;
+    }
+    if !(1..=16384).contains(&size) {
+        return Err(Error::Usage(format!("--size must be 1 to 16384, found {size}")));
+    }
+    if scenes.is_empty() {
+        let dir = Path::new("scenes");
+        let entries = std::fs::read_dir(dir).map_err(|source| Error::Io { path: dir.into(), source })?;
+        scenes = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().map(|x| x == "toml").unwrap_or(false))
+            .collect();
+        scenes.sort();
+    }
+    let loaded: Vec<(String, scene::Scene)> = scenes
+        .iter()
+        .map(|p| Ok((p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(), load_scene(p)?)))
+        .collect::<Result<_>>()?;
+    let ctx = skylight::gpu::GpuContext::new()?;
+    let adapter = ctx.describe();
+    let bar = progress(loaded.len() as u64, "bench");
+    let mut rows = Vec::new();
+    for (name, s) in &loaded {
+        rows.push(skylight::bench::bench_render(&ctx, name, s, size, repeat)?);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    print!("{}", skylight::bench::format_table(&adapter, &rows));
+    if let Some(c) = csv {
+        output::write_atomic(c, skylight::bench::format_csv(&adapter, &rows).as_bytes())?;
     }
     Ok(())
 }

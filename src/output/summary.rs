@@ -306,11 +306,41 @@ pub fn scene_summary(scene: &Scene) -> String {
             scene.exteriors.len()
         );
     }
+    let classification = crate::classify::classify(scene);
     let _ = writeln!(
         w,
-        "  occluders: {} interior object(s), all tested at every point (no per-face classification in this build)",
+        "  occluders: {} interior object(s); shadow-volume classification of the receiving faces:",
         scene.objects.len()
     );
+    let _ = writeln!(w, "    {}", classification.summary());
+    let _ = writeln!(
+        w,
+        "    (render evaluates each pixel with its face's lists; unlit pairs are skipped, lit pairs need only the window outline; points and grid test every object)"
+    );
+    for (fi, face) in classification.faces.iter().enumerate() {
+        let who = match face.owner {
+            crate::classify::FaceOwner::Room => format!("room face {}", face.face),
+            crate::classify::FaceOwner::Object(k) => {
+                format!("\"{}\" face {}", scene.objects[k as usize].name, face.face)
+            }
+        };
+        let mut parts = Vec::new();
+        for wi in 0..classification.window_count {
+            let e = classification.entry(fi, wi);
+            parts.push(match e.class {
+                crate::classify::FaceClass::Unlit => format!("window[{wi}] unlit"),
+                crate::classify::FaceClass::Lit => {
+                    format!("window[{wi}] lit, {} exterior(s)", e.exteriors.len())
+                }
+                crate::classify::FaceClass::PartlyLit => format!(
+                    "window[{wi}] partly lit, {} occluder(s), {} exterior(s)",
+                    e.occluders.len(),
+                    e.exteriors.len()
+                ),
+            });
+        }
+        let _ = writeln!(w, "    {who}: {}", parts.join("; "));
+    }
     match (&bounces, any_reflectance) {
         (None, _) => {
             let _ = writeln!(

@@ -1,0 +1,157 @@
+//! `skylight bench`: run time against error, measured in one run on one machine.
+//!
+//! For each scene at the requested size: the classification time, the GPU kernels' time
+//! (G-buffer + direct, median of the repeats after one warm-up frame that also compiles
+//! the pipelines), the whole GPU render, the f64 CPU reference render of the same frame, their
+//! ratio, and the GPU's error against the f64 frame (pixels with E > 1 lx).
+
+use crate::classify::classify;
+use crate::gpu::GpuContext;
+use crate::render::{render_cpu, Frame, GpuRenderer, PixelKind};
+use crate::scene::Scene;
+use crate::Result;
+use std::fmt::Write;
+use std::time::{Duration, Instant};
+
+/// One scene's measurements.
+#[derive(Clone, Debug)]
+pub struct RenderBench {
+    /// Scene name (file stem).
+    pub scene: String,
+    /// Image size.
+    pub width: u32,
+    /// Image size.
+    pub height: u32,
+    /// Classification (CPU).
+    pub classify: Duration,
+    /// GPU kernels, median.
+    pub gpu_kernel: Duration,
+    /// GPU render including upload, readback and shading, median.
+    pub gpu_total: Duration,
+    /// CPU f64 reference render.
+    pub cpu_total: Duration,
+    /// Max relative error of the GPU frame against the f64 frame (E > 1 lx).
+    pub max_rel: f64,
+    /// RMS relative error.
+    pub rms_rel: f64,
+    /// Samples recomputed on the CPU after a capacity overflow.
+    pub overflowed: usize,
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+/// Max and RMS relative error of `a` against the reference `b` over surface pixels
+/// with E > 1 lx where both see the same face.
+pub fn frame_error(a: &Frame, b: &Frame) -> (f64, f64) {
+    let mut max: f64 = 0.0;
+    let mut sum2 = 0.0;
+    let mut n = 0usize;
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        if p.kind != q.kind || p.face != q.face || !matches!(p.kind, PixelKind::Room | PixelKind::Object) {
+            continue;
+        }
+        let e = q.direct.total();
+        if e > 1.0 {
+            let r = (p.direct.total() - e).abs() / e;
+            max = max.max(r);
+            sum2 += r * r;
+            n += 1;
+        }
+    }
+    (max, (sum2 / n.max(1) as f64).sqrt())
+}
+
+/// Benchmarks rendering of `scene` at `size`×`size` on `ctx` against the CPU.
+pub fn bench_render(ctx: &GpuContext, name: &str, scene: &Scene, size: u32, repeats: usize) -> Result<RenderBench> {
+    let mut scene = scene.clone();
+    let Some(cam) = scene.camera.as_mut() else {
+        return Err(crate::Error::scene(scene.source.display(), "camera", "bench needs a [camera] section"));
+    };
+    cam.width = size;
+    cam.height = size;
+    let t = Instant::now();
+    let c = classify(&scene);
+    let classify_time = t.elapsed();
+    let renderer = GpuRenderer::new(ctx);
+    let warm = renderer.render(&scene, &c, None)?;
+    let mut kernel = Vec::new();
+    let mut total = Vec::new();
+    let mut last = warm;
+    for _ in 0..repeats.max(1) {
+        let t = Instant::now();
+        last = renderer.render(&scene, &c, None)?;
+        total.push(t.elapsed());
+        kernel.push(last.stats.kernel_time);
+    }
+    let t = Instant::now();
+    let cpu = render_cpu(&scene, &c, || {})?;
+    let cpu_total = t.elapsed();
+    let (max_rel, rms_rel) = frame_error(&last, &cpu);
+    Ok(RenderBench {
+        scene: name.to_string(),
+        width: size,
+        height: size,
+        classify: classify_time,
+        gpu_kernel: median(kernel),
+        gpu_total: median(total),
+        cpu_total,
+        max_rel,
+        rms_rel,
+        overflowed: last.stats.overflowed,
+    })
+}
+
+/// The results as a table for standard output.
+pub fn format_table(adapter: &str, rows: &[RenderBench]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "machine: {} cores; adapter: {adapter}", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let _ = writeln!(
+        s,
+        "{:<16} {:>9} {:>11} {:>11} {:>11} {:>11} {:>9} {:>10} {:>10} {:>9}",
+        "scene", "size", "classify s", "gpu kern s", "gpu total s", "cpu f64 s", "cpu/gpu", "max rel", "rms rel", "overflow"
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{:<16} {:>9} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {:>9.2} {:>10.2e} {:>10.2e} {:>9}",
+            r.scene,
+            format!("{}x{}", r.width, r.height),
+            r.classify.as_secs_f64(),
+            r.gpu_kernel.as_secs_f64(),
+            r.gpu_total.as_secs_f64(),
+            r.cpu_total.as_secs_f64(),
+            r.cpu_total.as_secs_f64() / r.gpu_kernel.as_secs_f64(),
+            r.max_rel,
+            r.rms_rel,
+            r.overflowed
+        );
+    }
+    s
+}
+
+/// The results as CSV.
+pub fn format_csv(adapter: &str, rows: &[RenderBench]) -> String {
+    let mut s = String::from("scene,width,height,adapter,classify_s,gpu_kernel_s,gpu_total_s,cpu_f64_s,cpu_over_gpu,max_rel,rms_rel,overflowed\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},\"{}\",{},{},{},{},{},{},{},{}",
+            r.scene,
+            r.width,
+            r.height,
+            adapter.replace('"', "'"),
+            r.classify.as_secs_f64(),
+            r.gpu_kernel.as_secs_f64(),
+            r.gpu_total.as_secs_f64(),
+            r.cpu_total.as_secs_f64(),
+            r.cpu_total.as_secs_f64() / r.gpu_kernel.as_secs_f64(),
+            r.max_rel,
+            r.rms_rel,
+            r.overflowed
+        );
+    }
+    s
+}
