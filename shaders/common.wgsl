@@ -17,6 +17,8 @@ struct Window {
 // A convex solid: ranges of planes and edges.
 struct Solid {
     inner: vec4<f32>,       // xyz: a point inside; w: luminance
+    bbox_min: vec4<f32>,    // xyz: lower corner of the bounds
+    bbox_max: vec4<f32>,    // xyz: upper corner of the bounds
     first_plane: u32,
     plane_count: u32,
     first_edge: u32,

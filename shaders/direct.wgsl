@@ -18,15 +18,21 @@
 // Fixed per-invocation capacities; a sample that exceeds one is flagged and recomputed on
 // the CPU (never silently wrong).
 const MAX_V: u32 = 12u;          // vertices per convex piece
-const MAX_PIECES: u32 = 48u;     // convex pieces per window
+const MAX_PIECES: u32 = 64u;     // convex pieces per window
+const POOL: u32 = 256u;          // vertices of all pieces of a window together
 const MAX_HP: u32 = 16u;         // silhouette half-planes per solid
 const PI: f32 = 3.14159265358979;
 
 alias Poly = array<vec2<f32>, 12>;
 
-var<private> piece_v: array<Poly, 48>;
-var<private> piece_n: array<u32, 48>;
-var<private> piece_owner: array<i32, 48>;
+// The pieces' vertices live in one pool (piece i: pool[piece_first[i] ..][.. piece_n[i]]),
+// so that capacity goes where the vertices are: private memory is zeroed at every
+// invocation, and a fixed 12 vertices per piece would triple what is zeroed.
+var<private> pool: array<vec2<f32>, 256>;
+var<private> pool_used: u32;
+var<private> piece_first: array<u32, 64>;
+var<private> piece_n: array<u32, 64>;
+var<private> piece_owner: array<i32, 64>;
 var<private> piece_count: u32;
 var<private> hp: array<vec3<f32>, 16>;
 var<private> hp_count: u32;
@@ -87,34 +93,43 @@ fn copy_poly(src: ptr<private, Poly>, dst: ptr<private, Poly>, n: u32) {
 }
 
 fn push_piece(src: ptr<private, Poly>, n: u32, owner: i32) {
-    if (piece_count == MAX_PIECES) { overflow = true; return; }
-    for (var i = 0u; i < n; i++) { piece_v[piece_count][i] = (*src)[i]; }
+    if (piece_count == MAX_PIECES || pool_used + n > POOL) { overflow = true; return; }
+    for (var i = 0u; i < n; i++) { pool[pool_used + i] = (*src)[i]; }
+    piece_first[piece_count] = pool_used;
     piece_n[piece_count] = n;
     piece_owner[piece_count] = owner;
     piece_count++;
+    pool_used += n;
 }
 
 fn load_piece(i: u32) -> u32 {
     let n = piece_n[i];
-    for (var k = 0u; k < n; k++) { poly_a[k] = piece_v[i][k]; }
+    let first = piece_first[i];
+    for (var k = 0u; k < n; k++) { poly_a[k] = pool[first + k]; }
     return n;
 }
 
-// Drops pieces marked dead (count 0), keeping the order of the others.
+// Drops pieces marked dead (count 0) and their vertices, keeping the order of the others
+// (vertices only move towards the front, so copying forward in place is safe).
 fn compact_pieces() {
     var m = 0u;
+    var used = 0u;
     for (var i = 0u; i < piece_count; i++) {
         let n = piece_n[i];
         if (n > 0u) {
-            if (m != i) {
-                for (var k = 0u; k < n; k++) { piece_v[m][k] = piece_v[i][k]; }
-                piece_n[m] = n;
-                piece_owner[m] = piece_owner[i];
+            let first = piece_first[i];
+            if (first != used) {
+                for (var k = 0u; k < n; k++) { pool[used + k] = pool[first + k]; }
             }
+            piece_first[m] = used;
+            piece_n[m] = n;
+            piece_owner[m] = piece_owner[i];
+            used += n;
             m++;
         }
     }
     piece_count = m;
+    pool_used = used;
 }
 
 // The window clipped to P's tangent half-space, left in poly_a; returns its vertex count.
@@ -133,22 +148,31 @@ fn sees_face(s: Solid, f: u32, p: vec3<f32>, tol: f32) -> bool {
     return dot(pl.xyz, p) - pl.w > tol;
 }
 
+fn face_seen(seen: u32, s: Solid, f: u32, p: vec3<f32>, tol: f32) -> bool {
+    if (f < 32u) { return (seen & (1u << f)) != 0u; }
+    return sees_face(s, f, p, tol);
+}
+
 // The visual cone of solid `si` from P as half-planes (in `hp`); returns their count.
 fn silhouette_halfplanes(si: u32, w: Window, p: vec3<f32>) -> u32 {
     let s = solids[si];
     let o_minus_p = w.origin.xyz - p;
     let tol = 1e-5 * params.scale;
+    // Which faces P sees, as bits (solids with more than 32 faces test the rest again).
     var max_dist = -3.0e38;
+    var seen = 0u;
     for (var f = 0u; f < s.plane_count; f++) {
         let pl = planes[s.first_plane + f];
-        max_dist = max(max_dist, dot(pl.xyz, p) - pl.w);
+        let d = dot(pl.xyz, p) - pl.w;
+        max_dist = max(max_dist, d);
+        if (d > tol && f < 32u) { seen |= 1u << f; }
     }
     if (max_dist <= tol) { return tangent_cone_halfplanes(si, w, p, tol, max_dist); }
     let to_inner = s.inner.xyz - p;
     var count = 0u;
     for (var k = 0u; k < s.edge_count; k++) {
         let e = edges[s.first_edge + k];
-        if (sees_face(s, e.face_left, p, tol) == sees_face(s, e.face_right, p, tol)) { continue; }
+        if (face_seen(seen, s, e.face_left, p, tol) == face_seen(seen, s, e.face_right, p, tol)) { continue; }
         let ra = e.a.xyz - p;
         let ed = e.b.xyz - e.a.xyz;
         var normal = cross(ra, ed);
@@ -177,6 +201,34 @@ fn tangent_cone_halfplanes(si: u32, w: Window, p: vec3<f32>, tol: f32, max_dist:
         }
     }
     return count;
+}
+
+// The side planes of the pyramid from P over the visible window (in poly_a), pointing
+// inwards, into `pyramid`.
+var<private> pyramid: array<vec3<f32>, 12>;
+
+fn pyramid_planes(n: u32, w: Window, o_minus_p: vec3<f32>) {
+    let inside = lift(w, poly_centroid(&poly_a, n), o_minus_p);
+    for (var i = 0u; i < n; i++) {
+        let ra = lift(w, poly_a[i], o_minus_p);
+        let rb = lift(w, poly_a[(i + 1u) % n], o_minus_p);
+        var nrm = cross(ra, rb - ra);
+        if (dot(nrm, inside) < 0.0) { nrm = -nrm; }
+        pyramid[i] = nrm;
+    }
+}
+
+// True when solid si's bounds lie wholly outside one side plane of the pyramid.
+fn outside_pyramid(si: u32, p: vec3<f32>, n: u32) -> bool {
+    let s = solids[si];
+    let lo = s.bbox_min.xyz - p;
+    let hi = s.bbox_max.xyz - p;
+    for (var i = 0u; i < n; i++) {
+        let nrm = pyramid[i];
+        let far = select(lo, hi, nrm > vec3<f32>(0.0));
+        if (dot(nrm, far) < 0.0) { return true; }
+    }
+    return false;
 }
 
 // True when poly_a lies entirely on the outer side of one of the half-planes.
@@ -416,7 +468,9 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
     let a2 = area2(&poly_a, nv);
     if (a2 <= 0.0) { return vec3<f32>(0.0); }
     let min_area2 = 1e-9 * a2;
+    pyramid_planes(nv, w, w.origin.xyz - p);
     piece_count = 0u;
+    pool_used = 0u;
     push_piece(&poly_a, nv, -1);
     var occ_count = params.interior_count;
     var ext_count = params.solid_count - params.interior_count;
@@ -424,6 +478,7 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
     for (var k = 0u; k < occ_count; k++) {
         var si = k;
         if (use_list) { si = list_items[list.occ_first + k]; }
+        if (outside_pyramid(si, p, nv)) { continue; }
         let count = silhouette_halfplanes(si, w, p);
         if (count == 0u) { continue; }
         subtract_convex(count, min_area2);
@@ -432,6 +487,7 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
     for (var k = 0u; k < ext_count; k++) {
         var sj = params.interior_count + k;
         if (use_list) { sj = list_items[list.ext_first + k]; }
+        if (outside_pyramid(sj, p, nv)) { continue; }
         let count = silhouette_halfplanes(sj, w, p);
         if (count == 0u) { continue; }
         overlay_exterior(count, sj, w, p, min_area2);

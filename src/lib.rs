@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod output;
 pub mod points;
+pub mod preview;
 pub mod render;
 pub mod scene;
 

@@ -53,6 +53,15 @@ enum Command {
         /// Print timings and counts on standard error.
         #[arg(long)]
         stats: bool,
+        /// Overlay daylight-factor colour bands and a colour scale along the bottom.
+        #[arg(long)]
+        df: bool,
+        /// Band thresholds in percent for --df (ascending).
+        #[arg(long, value_delimiter = ',', value_name = "PERCENT,...")]
+        bands: Option<Vec<f64>>,
+        /// Also write the daylight factor (percent) as a Radiance RGBE picture.
+        #[arg(long, value_name = "OUT.hdr")]
+        hdr_df: Option<PathBuf>,
     },
     /// Run time against error: GPU kernels vs the f64 CPU reference, per scene.
     Bench {
@@ -73,6 +82,8 @@ enum Command {
         /// The scene file (TOML).
         scene: PathBuf,
     },
+    /// Realtime preview window: walk through the room, DF bands, picked values.
+    Preview(skylight::preview::PreviewArgs),
 }
 
 fn main() -> ExitCode {
@@ -95,15 +106,12 @@ fn run(cli: Cli) -> Result<()> {
             backend,
         } => cmd_points(&scene, &points, output.as_deref(), backend),
         Command::Check { scene } => cmd_check(&scene),
+        Command::Preview(args) => skylight::preview::run(args),
         Command::Bench { scenes, size, repeat, csv } => cmd_bench(scenes, size, repeat, csv.as_deref()),
-        Command::Render {
-            scene,
-            output,
-            hdr,
-            backend,
-            exposure,
-            stats,
-        } => cmd_render(&scene, &output, hdr.as_deref(), backend, exposure, stats),
+        Command::Render { scene, output, hdr, backend, exposure, stats, df, bands, hdr_df } => {
+            let outputs = RenderOutputs { png: output, hdr, hdr_df, df, bands };
+            cmd_render(&scene, &outputs, backend, exposure, stats)
+        }
     }
 }
 
@@ -200,34 +208,40 @@ fn cmd_check(scene_path: &Path) -> Result<()> {
     write_output(None, output::scene_summary(&scene).as_bytes())
 }
 
+/// What `render` writes.
+struct RenderOutputs {
+    png: PathBuf,
+    hdr: Option<PathBuf>,
+    hdr_df: Option<PathBuf>,
+    df: bool,
+    bands: Option<Vec<f64>>,
+}
+
 fn cmd_render(
     scene_path: &Path,
-    out: &Path,
-    hdr: Option<&Path>,
+    outs: &RenderOutputs,
     backend: Backend,
     exposure: Option<f64>,
     stats: bool,
 ) -> Result<()> {
-    output::check_output_path(out)?;
-    if let Some(h) = hdr {
-        output::check_output_path(h)?;
+    use skylight::render::{df, tonemap};
+    for p in [Some(&outs.png), outs.hdr.as_ref(), outs.hdr_df.as_ref()].into_iter().flatten() {
+        output::check_output_path(p)?;
     }
     let exposure = match exposure {
-        None => skylight::render::tonemap::Exposure::Auto,
-        Some(w) if w.is_finite() && w > 0.0 => skylight::render::tonemap::Exposure::White(w),
-        Some(w) => {
-            return Err(Error::Usage(format!(
-                "--exposure must be a positive luminance, found {w}"
-            )))
-        }
+        None => tonemap::Exposure::Auto,
+        Some(w) if w.is_finite() && w > 0.0 => tonemap::Exposure::White(w),
+        Some(w) => return Err(Error::Usage(format!("--exposure must be a positive luminance, found {w}"))),
     };
+    let bands = outs.bands.clone().unwrap_or_else(|| df::DEFAULT_BANDS.to_vec());
+    if bands.is_empty() || bands.iter().any(|b| !b.is_finite() || *b < 0.0) || bands.windows(2).any(|w| w[0] >= w[1]) {
+        return Err(Error::Usage(format!(
+            "--bands must be ascending, finite, non-negative percentages, found {bands:?}"
+        )));
+    }
     let scene = load_scene(scene_path)?;
     if scene.camera.is_none() {
-        return Err(Error::scene(
-            scene_path.display(),
-            "camera",
-            "render needs a [camera] section",
-        ));
+        return Err(Error::scene(scene_path.display(), "camera", "render needs a [camera] section"));
     }
     let selection = backend::select(backend)?;
     if let Some(note) = &selection.note {
@@ -247,11 +261,22 @@ fn cmd_render(
         Resolved::Gpu(ctx) => skylight::render::render_gpu(&ctx, &scene, &classification)?,
     };
     frame.stats.classify_time = classify_time;
-    let rgb = skylight::render::tonemap::tonemap(&frame, exposure);
-    skylight::render::tonemap::write_png(out, frame.width, frame.height, &rgb)?;
-    if let Some(h) = hdr {
-        let lux = skylight::render::tonemap::illuminance(&frame);
-        skylight::render::tonemap::write_hdr(h, frame.width, frame.height, &lux)?;
+    let e_h = scene.sky.horizontal_illuminance();
+    let mut rgb = tonemap::tonemap(&frame, exposure);
+    let mut height = frame.height;
+    if outs.df {
+        df::overlay_bands(&frame, &mut rgb, e_h, &bands);
+        let (with, h) = df::with_legend(&rgb, frame.width, frame.height, &bands);
+        rgb = with;
+        height = h;
+    }
+    tonemap::write_png(&outs.png, frame.width, height, &rgb)?;
+    if let Some(h) = &outs.hdr {
+        tonemap::write_hdr(h, frame.width, frame.height, &tonemap::illuminance(&frame))?;
+    }
+    if let Some(h) = &outs.hdr_df {
+        let dfs: Vec<f64> = df::pixel_df(&frame, e_h).into_iter().map(|d| d.unwrap_or(0.0)).collect();
+        tonemap::write_hdr(h, frame.width, frame.height, &dfs)?;
     }
     if stats {
         let s = &frame.stats;

@@ -183,6 +183,41 @@ pub fn tangent_cone_halfplanes(
         .collect()
 }
 
+/// The side planes of the pyramid from P over the visible window (normals through P,
+/// pointing inwards): a solid wholly outside one of them cannot be seen through it.
+pub fn pyramid_planes(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3) -> Vec<DVec3> {
+    let inside = win.lift(poly_centroid(poly), o_minus_p);
+    let m = poly.len();
+    (0..m)
+        .map(|i| {
+            let ra = win.lift(poly[i], o_minus_p);
+            let rb = win.lift(poly[(i + 1) % m], o_minus_p);
+            let nrm = ra.cross(rb - ra);
+            if nrm.dot(inside) < 0.0 {
+                -nrm
+            } else {
+                nrm
+            }
+        })
+        .collect()
+}
+
+/// True when solid `s`'s bounding box lies wholly outside one side plane of the pyramid:
+/// the solid's projection misses the window, so the point does not need it.
+pub fn outside_pyramid(scene: &DirectScene, s: u32, p: DVec3, pyramid: &[DVec3]) -> bool {
+    let solid = &scene.solids[s as usize];
+    let (lo, hi) = (solid.bbox_min - p, solid.bbox_max - p);
+    pyramid.iter().any(|nrm| {
+        // The box corner furthest along the normal.
+        let far = DVec3::new(
+            if nrm.x > 0.0 { hi.x } else { lo.x },
+            if nrm.y > 0.0 { hi.y } else { lo.y },
+            if nrm.z > 0.0 { hi.z } else { lo.z },
+        );
+        nrm.dot(far) < 0.0
+    })
+}
+
 /// True when the polygon lies entirely on the outer side (h ≤ 0) of one of the half-planes,
 /// i.e. it does not overlap their intersection.
 pub fn misses_cone(poly: &[DVec2], hps: &[HalfPlane]) -> bool {
@@ -500,11 +535,15 @@ pub fn evaluate_window(
         return Breakdown::default();
     }
     let min_area2 = 1e-14 * a2;
+    let pyramid = pyramid_planes(&visible, win, win.origin - p);
     let mut pieces = vec![Piece {
         poly: visible,
         owner: None,
     }];
     for &k in occluders {
+        if outside_pyramid(scene, k, p, &pyramid) {
+            continue;
+        }
         let hps = silhouette_halfplanes(scene, k, w, p);
         if hps.is_empty() {
             continue;
@@ -515,6 +554,9 @@ pub fn evaluate_window(
         }
     }
     for &j in exteriors {
+        if outside_pyramid(scene, j, p, &pyramid) {
+            continue;
+        }
         let hps = silhouette_halfplanes(scene, j, w, p);
         if hps.is_empty() {
             continue;

@@ -65,6 +65,10 @@ pub struct PackedSolid {
     pub luminance: f64,
     /// A two-sided polygon (two opposite planes).
     pub flat: bool,
+    /// Lower corner of the axis-aligned bounds.
+    pub bbox_min: DVec3,
+    /// Upper corner of the axis-aligned bounds.
+    pub bbox_max: DVec3,
     /// Receiving-face id of the solid's first face: room faces come first, then each
     /// interior object's faces in order (the order of `classify::receiving_faces`).
     pub face_base: u32,
@@ -189,6 +193,8 @@ impl DirectScene {
             inner_point: s.inner_point,
             luminance,
             flat: s.flat,
+            bbox_min: s.bounds().0,
+            bbox_max: s.bounds().1,
             face_base,
         });
     }

@@ -24,7 +24,7 @@ pub fn storage(
 ) -> wgpu::Buffer {
     let padded;
     let contents = if bytes.is_empty() {
-        padded = vec![0u8; 64];
+        padded = vec![0u8; 256];
         &padded[..]
     } else {
         bytes
@@ -40,7 +40,7 @@ pub fn storage(
 pub fn output_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
-        size: size.max(64),
+        size: size.max(256),
         usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         mapped_at_creation: false,
     })

@@ -33,6 +33,10 @@ pub struct GpuWindow {
 pub struct GpuSolid {
     /// xyz inner point (room-local), w luminance.
     pub inner: [f32; 4],
+    /// Lower corner of the bounds (room-local).
+    pub bbox_min: [f32; 4],
+    /// Upper corner of the bounds (room-local).
+    pub bbox_max: [f32; 4],
     /// First plane.
     pub first_plane: u32,
     /// Plane count.
@@ -230,6 +234,8 @@ impl GpuScene {
             .iter()
             .map(|s| GpuSolid {
                 inner: v4(s.inner_point - origin, s.luminance as f32),
+                bbox_min: v4(s.bbox_min - origin, 0.0),
+                bbox_max: v4(s.bbox_max - origin, 0.0),
                 first_plane: s.first_plane,
                 plane_count: s.plane_count,
                 first_edge: s.first_edge,

@@ -23,7 +23,10 @@ pub fn eye_allowed(scene: &Scene, eye: DVec3, margin: f64) -> bool {
     if d.is_nan() || d >= -margin {
         return false;
     }
-    scene.objects.iter().all(|o| o.solid.plane_distance(eye) >= margin)
+    scene
+        .objects
+        .iter()
+        .all(|o| o.solid.plane_distance(eye) >= margin)
 }
 
 /// The margin [`eye_allowed`] uses for the moves: a thousandth of the room's size.
@@ -58,7 +61,14 @@ pub fn default_camera(scene: &Scene, width: u32, height: u32) -> Camera {
     if (look_at - cam_eye).length() < 1e-6 {
         look_at = cam_eye + DVec3::X;
     }
-    let mut cam = Camera { eye: cam_eye, look_at, up: DVec3::Z, fov_deg: 60.0, width, height };
+    let mut cam = Camera {
+        eye: cam_eye,
+        look_at,
+        up: DVec3::Z,
+        fov_deg: 60.0,
+        width,
+        height,
+    };
     if (cam.look_at - cam.eye).normalize().cross(DVec3::Z).length() < 1e-3 {
         cam.up = DVec3::Y;
     }
@@ -90,22 +100,30 @@ fn turn(v: DVec3, up: DVec3, yaw: f64, pitch: f64) -> DVec3 {
     DQuat::from_axis_angle(axis.normalize(), -pitch) * v1
 }
 
-/// Orbits the eye about `look_at` (yaw about `up`, pitch towards `up`, radians). Refused
-/// (returns false, camera unchanged) when the eye would leave the allowed region or the
-/// view would line up with `up`.
+/// Orbits the eye about `look_at` (yaw about `up`, pitch towards `up`, radians). Where
+/// the eye would leave the room or enter an object it is pulled in towards `look_at`
+/// along the new direction, like a camera boom meeting a wall. Refused (returns false,
+/// camera unchanged) when no valid position is found or the view would line up with `up`.
 pub fn orbit(cam: &mut Camera, scene: &Scene, yaw: f64, pitch: f64) -> bool {
     let up = unit_up(cam);
     let arm = turn(cam.eye - cam.look_at, up, yaw, pitch);
-    let eye = cam.look_at + arm;
-    if !polar_ok(cam.look_at - eye, up) || !eye_allowed(scene, eye, margin(scene)) {
-        // Try the yaw alone, so a pitch at the limit does not block turning.
-        if pitch != 0.0 {
-            return orbit(cam, scene, yaw, 0.0);
+    let m = margin(scene);
+    let min_len = 0.02 * scene.scale();
+    let len = arm.length();
+    let eye = (0..=50)
+        .map(|k| 1.0 - k as f64 / 50.0)
+        .map(|t| cam.look_at + arm * t)
+        .take_while(|e| (*e - cam.look_at).length() >= min_len.min(len))
+        .find(|e| eye_allowed(scene, *e, m));
+    match eye {
+        Some(eye) if polar_ok(cam.look_at - eye, up) => {
+            cam.eye = eye;
+            true
         }
-        return false;
+        // Try the yaw alone, so a pitch at the limit does not block turning.
+        _ if pitch != 0.0 => orbit(cam, scene, yaw, 0.0),
+        _ => false,
     }
-    cam.eye = eye;
-    true
 }
 
 /// Turns the view about the eye (yaw about `up`, pitch up, radians): `look_at` moves on
@@ -173,7 +191,11 @@ pub fn fly(cam: &mut Camera, scene: &Scene, forward_m: f64, right_m: f64, rise_m
 /// A number for a TOML file: at most 4 decimals, no trailing zeros, no `-0`.
 fn num(x: f64) -> String {
     let s = format!("{:.4}", x);
-    let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
     if s == "-0" {
         "0".into()
     } else {
@@ -209,7 +231,10 @@ pub fn project(cam: &Camera, p: DVec3) -> Option<(f64, f64)> {
     }
     let ndc_x = v.dot(fr.right) / z / (fr.tan_half_fov * fr.aspect);
     let ndc_y = v.dot(fr.up) / z / fr.tan_half_fov;
-    Some(((ndc_x + 1.0) * 0.5 * cam.width as f64, (1.0 - ndc_y) * 0.5 * cam.height as f64))
+    Some((
+        (ndc_x + 1.0) * 0.5 * cam.width as f64,
+        (1.0 - ndc_y) * 0.5 * cam.height as f64,
+    ))
 }
 
 #[cfg(test)]
@@ -239,16 +264,19 @@ height = 48
     }
 
     #[test]
-    fn orbit_keeps_distance_and_target() {
+    fn orbit_keeps_target_and_distance_where_it_can() {
         let s = scene();
         let mut c = s.camera.unwrap();
         let c0 = c;
         let r0 = (c.eye - c.look_at).length();
-        // Turning away from the corner: the eye must stay inside the room.
-        let ok = orbit(&mut c, &s, -0.2, 0.05);
-        assert!(ok);
+        // Along the back wall (inside the room): the distance stays.
+        assert!(orbit(&mut c, &s, 0.2, 0.05));
         assert!(((c.eye - c.look_at).length() - r0).abs() < 1e-9);
         assert_eq!(c.look_at, c0.look_at);
+        // Into the corner wall: the eye is pulled in, still inside.
+        let mut c = c0;
+        assert!(orbit(&mut c, &s, -0.2, 0.0));
+        assert!((c.eye - c.look_at).length() < r0);
         assert!(eye_allowed(&s, c.eye, margin(&s)));
     }
 
@@ -292,7 +320,10 @@ height = 48
         let text = format!(
             "[room]\nbox = {{ min = [0, 0, 0], max = [6, 4, 3] }}\nreflectance = 0.5\n[[window]]\npolygon = [[2, 0, 0.9], [4, 0, 0.9], [4, 0, 2.4], [2, 0, 2.4]]\n{block}"
         );
-        let back = crate::scene::parse_str(&text, std::path::Path::new("<t>")).unwrap().camera.unwrap();
+        let back = crate::scene::parse_str(&text, std::path::Path::new("<t>"))
+            .unwrap()
+            .camera
+            .unwrap();
         assert!((back.eye - c.eye).length() < 1e-4);
         assert!((back.look_at - c.look_at).length() < 1e-4);
         assert_eq!((back.width, back.height), (64, 48));

@@ -47,7 +47,8 @@ pub fn action_for_key(key: &str) -> Option<Action> {
 }
 
 /// The keys, one line, for the on-screen help.
-pub const HELP: &str = "drag: orbit  right-drag: look  wheel: zoom  WASD/QE: fly (shift: fast)  click: pick  \
+pub const HELP: &str =
+    "drag: orbit  right-drag: look  wheel: zoom  WASD/QE: fly (shift: fast)  click: pick  \
 B: DF bands  I: indirect  +/-/0: exposure  C: print camera  R: reset  H: hide text  Esc: quit";
 
 /// A movement key.
@@ -155,7 +156,8 @@ impl Mouse {
         let Some((button, start, dragging)) = self.press.as_mut() else {
             return Gesture::None;
         };
-        if !*dragging && ((pos.0 - start.0).powi(2) + (pos.1 - start.1).powi(2)).sqrt() > CLICK_SLOP {
+        if !*dragging && ((pos.0 - start.0).powi(2) + (pos.1 - start.1).powi(2)).sqrt() > CLICK_SLOP
+        {
             *dragging = true;
         }
         match (prev, *dragging) {
@@ -174,7 +176,9 @@ impl Mouse {
     /// A button went up.
     pub fn released(&mut self, button: Button) -> Gesture {
         match self.press.take() {
-            Some((b, start, false)) if b == button && button == Button::Left => Gesture::Click(start.0, start.1),
+            Some((b, start, false)) if b == button && button == Button::Left => {
+                Gesture::Click(start.0, start.1)
+            }
             _ => Gesture::None,
         }
     }

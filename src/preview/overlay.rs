@@ -23,7 +23,9 @@ pub fn upscale(src: &[u8], sw: u32, sh: u32, dw: u32, dh: u32) -> Vec<u8> {
     if sw == 0 || sh == 0 {
         return out;
     }
-    let xs: Vec<usize> = (0..dw).map(|x| ((x as u64 * sw as u64) / dw as u64) as usize).collect();
+    let xs: Vec<usize> = (0..dw)
+        .map(|x| ((x as u64 * sw as u64) / dw as u64) as usize)
+        .collect();
     for y in 0..dh as usize {
         let sy = (y as u64 * sh as u64 / dh as u64) as usize;
         let srow = &src[sy * sw as usize * 3..(sy + 1) * sw as usize * 3];
@@ -42,7 +44,8 @@ pub fn wrap(text: &str, max_chars: usize) -> Vec<String> {
     for para in text.split('\n') {
         let mut line = String::new();
         for word in para.split(' ') {
-            let needed = line.chars().count() + usize::from(!line.is_empty()) + word.chars().count();
+            let needed =
+                line.chars().count() + usize::from(!line.is_empty()) + word.chars().count();
             if needed > max && !line.is_empty() {
                 out.push(std::mem::take(&mut line));
             }
@@ -73,7 +76,13 @@ pub fn text_scale(width: u32) -> u32 {
 
 /// Draws `lines` (text, colour) on shaded strips, from the top (`from_top`) or the bottom
 /// of the image; long lines wrap at the image width.
-pub fn draw_lines(rgb: &mut [u8], width: u32, height: u32, lines: &[(String, [u8; 3])], from_top: bool) {
+pub fn draw_lines(
+    rgb: &mut [u8],
+    width: u32,
+    height: u32,
+    lines: &[(String, [u8; 3])],
+    from_top: bool,
+) {
     let scale = text_scale(width);
     let pad = 3 * scale as i32;
     let max_chars = ((width.saturating_sub(2 * pad as u32)) / (CELL_WIDTH * scale)) as usize;
@@ -83,10 +92,23 @@ pub fn draw_lines(rgb: &mut [u8], width: u32, height: u32, lines: &[(String, [u8
         .collect();
     let lh = line_height(scale) as i32;
     let n = wrapped.len() as i32;
-    let mut y = if from_top { pad } else { height as i32 - pad - n * lh + 2 * scale as i32 };
+    let mut y = if from_top {
+        pad
+    } else {
+        height as i32 - pad - n * lh + 2 * scale as i32
+    };
     for (line, color) in &wrapped {
         let w = text_width(line, scale);
-        shade_rect(rgb, width, height, 0, y - pad / 2, w + 2 * pad as u32, lh as u32, 0.35);
+        shade_rect(
+            rgb,
+            width,
+            height,
+            0,
+            y - pad / 2,
+            w + 2 * pad as u32,
+            lh as u32,
+            0.35,
+        );
         draw_text(rgb, width, height, pad, y, line, *color, scale);
         y += lh;
     }
@@ -106,7 +128,16 @@ pub fn draw_marker(rgb: &mut [u8], width: u32, height: u32, x: f64, y: f64, colo
         (0, gap + 1, s as u32, (arm - gap) as u32),
     ] {
         // A dark outline first, so the marker shows on white walls too.
-        fill_rect(rgb, width, height, cx + dx - 1, cy + dy - 1, w + 2, h + 2, [0, 0, 0]);
+        fill_rect(
+            rgb,
+            width,
+            height,
+            cx + dx - 1,
+            cy + dy - 1,
+            w + 2,
+            h + 2,
+            [0, 0, 0],
+        );
     }
     for (dx, dy, w, h) in [
         (-arm, 0, (arm - gap) as u32, s as u32),
@@ -137,7 +168,10 @@ mod tests {
     fn wrap_keeps_words_and_limits() {
         let l = wrap("scene.toml: window[2]: the polygon is not convex", 20);
         assert!(l.iter().all(|s| s.chars().count() <= 20), "{l:?}");
-        assert_eq!(l.join(" "), "scene.toml: window[2]: the polygon is not convex");
+        assert_eq!(
+            l.join(" "),
+            "scene.toml: window[2]: the polygon is not convex"
+        );
         let long = wrap(&"x".repeat(50), 20);
         assert_eq!(long.len(), 3);
         assert_eq!(wrap("a\nb", 20), vec!["a", "b"]);

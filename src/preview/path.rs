@@ -21,11 +21,12 @@
 //! rendered at reduced resolution (unless `--no-progressive`); give a step `frames = 2`
 //! to get a full-resolution frame after a move.
 
+use super::session::Session;
 use crate::{Error, Result};
 use glam::DVec3;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// One step of a camera path.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -83,7 +84,10 @@ struct RawStep {
     screenshot: Option<PathBuf>,
 }
 
-fn numbers<const N: usize>(key: &str, v: Option<Vec<f64>>) -> std::result::Result<Option<[f64; N]>, String> {
+fn numbers<const N: usize>(
+    key: &str,
+    v: Option<Vec<f64>>,
+) -> std::result::Result<Option<[f64; N]>, String> {
     match v {
         None => Ok(None),
         Some(v) if v.len() == N && v.iter().all(|x| x.is_finite()) => {
@@ -102,17 +106,23 @@ fn convert(raw: RawStep, base: &Path) -> std::result::Result<Step, String> {
         (Some("scene-change"), t) => {
             let t = t.unwrap_or(30.0);
             if !(t.is_finite() && t > 0.0) {
-                return Err(format!("`timeout_s` must be a positive number of seconds, found {t}"));
+                return Err(format!(
+                    "`timeout_s` must be a positive number of seconds, found {t}"
+                ));
             }
             Some(Duration::from_secs_f64(t))
         }
-        (Some(other), _) => return Err(format!("`wait` must be \"scene-change\", found {other:?}")),
+        (Some(other), _) => {
+            return Err(format!("`wait` must be \"scene-change\", found {other:?}"))
+        }
     };
     let v3 = |k: &str, v| numbers::<3>(k, v).map(|o| o.map(DVec3::from_array));
     let v2 = |k: &str, v| numbers::<2>(k, v).map(|o| o.map(|a| (a[0], a[1])));
     let fov_deg = match raw.fov_deg {
         Some(f) if !(f > 0.0 && f < 180.0) => {
-            return Err(format!("`fov_deg` must be between 0 and 180 degrees (both excluded), found {f}"))
+            return Err(format!(
+                "`fov_deg` must be between 0 and 180 degrees (both excluded), found {f}"
+            ))
         }
         f => f,
     };
@@ -124,7 +134,9 @@ fn convert(raw: RawStep, base: &Path) -> std::result::Result<Step, String> {
     let click = v2("click", raw.click)?;
     if let Some((x, y)) = click {
         if x < 0.0 || y < 0.0 {
-            return Err(format!("`click` must be a window pixel (x, y ≥ 0), found [{x}, {y}]"));
+            return Err(format!(
+                "`click` must be a window pixel (x, y ≥ 0), found [{x}, {y}]"
+            ));
         }
     }
     for k in raw.keys.iter().flatten() {
@@ -144,7 +156,9 @@ fn convert(raw: RawStep, base: &Path) -> std::result::Result<Step, String> {
         keys: raw.keys.unwrap_or_default(),
         click,
         frames,
-        screenshot: raw.screenshot.map(|p| if p.is_relative() { base.join(p) } else { p }),
+        screenshot: raw
+            .screenshot
+            .map(|p| if p.is_relative() { base.join(p) } else { p }),
         rerender: false,
     })
 }
@@ -152,8 +166,13 @@ fn convert(raw: RawStep, base: &Path) -> std::result::Result<Step, String> {
 /// Reads a camera path. Relative screenshot paths are relative to the current directory.
 pub fn read_path(path: &Path) -> Result<Vec<Step>> {
     let text = std::fs::read_to_string(path).map_err(|source| match source.kind() {
-        std::io::ErrorKind::NotFound => Error::Usage(format!("{}: camera path file not found", path.display())),
-        _ => Error::Io { path: path.to_path_buf(), source },
+        std::io::ErrorKind::NotFound => {
+            Error::Usage(format!("{}: camera path file not found", path.display()))
+        }
+        _ => Error::Io {
+            path: path.to_path_buf(),
+            source,
+        },
     })?;
     parse_path(&text, path, Path::new(""))
 }
@@ -161,10 +180,18 @@ pub fn read_path(path: &Path) -> Result<Vec<Step>> {
 /// Parses camera-path TOML (`file` names it in messages; relative screenshot paths are
 /// joined to `base`).
 pub fn parse_path(text: &str, file: &Path, base: &Path) -> Result<Vec<Step>> {
-    let input = |location: String, message: String| Error::Input { file: file.display().to_string(), location, message };
-    let raw: RawPath = toml::from_str(text).map_err(|e| input("toml".into(), e.message().to_string()))?;
+    let input = |location: String, message: String| Error::Input {
+        file: file.display().to_string(),
+        location,
+        message,
+    };
+    let raw: RawPath =
+        toml::from_str(text).map_err(|e| input("toml".into(), e.message().to_string()))?;
     if raw.step.is_empty() {
-        return Err(input("step".into(), "a camera path needs at least one [[step]]".into()));
+        return Err(input(
+            "step".into(),
+            "a camera path needs at least one [[step]]".into(),
+        ));
     }
     raw.step
         .into_iter()
@@ -181,10 +208,167 @@ pub fn bench_path(moving: u32, still: u32) -> Vec<Step> {
     for i in 0..moving {
         let phase = (i / 60) % 2;
         let yaw = if phase == 0 { 0.5 } else { -0.5 };
-        steps.push(Step { look: Some((yaw, 0.0)), frames: 1, ..Default::default() });
+        steps.push(Step {
+            look: Some((yaw, 0.0)),
+            frames: 1,
+            ..Default::default()
+        });
     }
-    steps.push(Step { frames: still, rerender: true, ..Default::default() });
+    steps.push(Step {
+        frames: still,
+        rerender: true,
+        ..Default::default()
+    });
     steps
+}
+
+/// What the player wants for the next frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Before {
+    /// Render a frame (afresh when `force`).
+    Render {
+        /// Render even if nothing changed.
+        force: bool,
+    },
+    /// Waiting for the scene file to change: no frame now.
+    Wait,
+    /// The path is done.
+    Finished,
+}
+
+/// Plays a camera path on a [`Session`].
+pub struct Player {
+    steps: Vec<Step>,
+    index: usize,
+    started: bool,
+    frames_left: u32,
+    deadline: Option<Instant>,
+    changed: bool,
+    quit: bool,
+}
+
+impl Player {
+    /// A player at the first step.
+    pub fn new(steps: Vec<Step>) -> Self {
+        Player {
+            steps,
+            index: 0,
+            started: false,
+            frames_left: 0,
+            deadline: None,
+            changed: false,
+            quit: false,
+        }
+    }
+
+    /// Whether the current step is waiting for the scene file.
+    pub fn waiting(&self) -> bool {
+        self.deadline.is_some()
+    }
+
+    /// Whether a scripted key asked to quit.
+    pub fn quit(&self) -> bool {
+        self.quit
+    }
+
+    /// The scene file changed (a reload or a failed one): ends a wait.
+    pub fn scene_changed(&mut self) {
+        if self.deadline.is_some() {
+            self.changed = true;
+        }
+    }
+
+    /// Before a frame: starts the step if it has not started (wait, camera, moves, keys,
+    /// click).
+    pub fn before_frame(&mut self, session: &mut Session, now: Instant) -> Result<Before> {
+        if self.quit || self.index >= self.steps.len() {
+            return Ok(Before::Finished);
+        }
+        let n = self.index + 1;
+        let step = self.steps[self.index].clone();
+        if !self.started {
+            if let Some(timeout) = step.wait {
+                match self.deadline {
+                    None => {
+                        self.deadline = Some(now + timeout);
+                        self.changed = false;
+                        eprintln!(
+                            "preview: camera path step {n}: waiting for {} to change",
+                            session.watcher().path().display()
+                        );
+                        return Ok(Before::Wait);
+                    }
+                    Some(_) if self.changed => {
+                        self.deadline = None;
+                    }
+                    Some(d) if now > d => return Err(Error::Runtime(format!(
+                        "preview: camera path step {n}: the scene file did not change within {} s",
+                        timeout.as_secs_f64()
+                    ))),
+                    Some(_) => return Ok(Before::Wait),
+                }
+            }
+            let step_err =
+                |m: String| Error::Runtime(format!("preview: camera path step {n}: {m}"));
+            if step.eye.is_some()
+                || step.look_at.is_some()
+                || step.up.is_some()
+                || step.fov_deg.is_some()
+            {
+                let c = session.camera();
+                let cam = crate::scene::Camera {
+                    eye: step.eye.unwrap_or(c.eye),
+                    look_at: step.look_at.unwrap_or(c.look_at),
+                    up: step.up.unwrap_or(c.up),
+                    fov_deg: step.fov_deg.unwrap_or(c.fov_deg),
+                    ..c
+                };
+                session.set_camera(cam).map_err(step_err)?;
+            }
+            session.turn_deg(step.orbit, step.look);
+            if let Some(f) = step.fly {
+                session.fly(f.x, f.y, f.z);
+            }
+            for k in &step.keys {
+                if let Some(a) = super::input::action_for_key(k) {
+                    if session.apply(a) {
+                        self.quit = true;
+                        return Ok(Before::Finished);
+                    }
+                }
+            }
+            if let Some((x, y)) = step.click {
+                session.click(x, y);
+            }
+            self.started = true;
+            self.frames_left = step.frames.max(1);
+        }
+        Ok(Before::Render {
+            force: step.rerender,
+        })
+    }
+
+    /// After a frame: counts it, saves the step's screenshot after its last frame.
+    pub fn after_frame(&mut self, session: &Session) -> Result<()> {
+        if !self.started {
+            return Ok(());
+        }
+        self.frames_left = self.frames_left.saturating_sub(1);
+        if self.frames_left == 0 {
+            if let Some(p) = &self.steps[self.index].screenshot {
+                let (w, h) = session.size();
+                crate::render::tonemap::write_png(p, w, h, session.image())?;
+                eprintln!(
+                    "preview: camera path step {}: saved {}",
+                    self.index + 1,
+                    p.display()
+                );
+            }
+            self.index += 1;
+            self.started = false;
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -214,7 +398,10 @@ fly = [0.5, 0, 0]
         assert_eq!(steps[0].frames, 2);
         assert_eq!(steps[0].keys, vec!["b", "+"]);
         assert_eq!(steps[0].click, Some((10.0, 20.0)));
-        assert_eq!(steps[0].screenshot.as_deref(), Some(Path::new("/tmp/a.png")));
+        assert_eq!(
+            steps[0].screenshot.as_deref(),
+            Some(Path::new("/tmp/a.png"))
+        );
         assert_eq!(steps[1].wait, Some(Duration::from_secs(5)));
         assert_eq!(steps[1].orbit, Some((10.0, -2.0)));
         assert_eq!(steps[1].frames, 1);
@@ -231,7 +418,9 @@ fly = [0.5, 0, 0]
             ("", "step"),
         ];
         for (text, loc) in bad {
-            let e = parse_path(text, Path::new("p.toml"), Path::new("")).unwrap_err().to_string();
+            let e = parse_path(text, Path::new("p.toml"), Path::new(""))
+                .unwrap_err()
+                .to_string();
             assert!(e.starts_with(&format!("p.toml: {loc}")), "{text:?}: {e}");
         }
     }

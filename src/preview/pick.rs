@@ -87,13 +87,25 @@ pub fn evaluate(loaded: &Loaded, face: u32, p: DVec3, n: DVec3) -> Picked {
 /// Picks pixel (x, y) of `cam` (its width and height are the window's).
 pub fn pick(loaded: &Loaded, cam: &Camera, x: u32, y: u32) -> Pick {
     let frame = CameraFrame::new(cam);
-    let hit = trace_primary(&loaded.direct, cam, &frame, x.min(cam.width - 1), y.min(cam.height - 1));
+    let hit = trace_primary(
+        &loaded.direct,
+        cam,
+        &frame,
+        x.min(cam.width - 1),
+        y.min(cam.height - 1),
+    );
     let picked = match hit.kind {
         PixelKind::Room | PixelKind::Object => evaluate(loaded, hit.face, hit.p, hit.n),
-        PixelKind::Window => Picked::Window { p: hit.p, luminance: hit.luminance },
+        PixelKind::Window => Picked::Window {
+            p: hit.p,
+            luminance: hit.luminance,
+        },
         PixelKind::Nothing => Picked::Nothing,
     };
-    Pick { pixel: (x, y), picked }
+    Pick {
+        pixel: (x, y),
+        picked,
+    }
 }
 
 /// The same point evaluated again in a reloaded scene; None when it is no longer on the
@@ -109,7 +121,10 @@ pub fn repick(loaded: &Loaded, old: &Pick) -> Option<Pick> {
             if *face >= total_faces {
                 return None;
             }
-            Some(Pick { pixel: old.pixel, picked: evaluate(loaded, *face, *p, *n) })
+            Some(Pick {
+                pixel: old.pixel,
+                picked: evaluate(loaded, *face, *p, *n),
+            })
         }
         _ => None,
     }
@@ -144,7 +159,9 @@ impl Pick {
     /// Short lines for the screen.
     pub fn screen_lines(&self) -> Vec<String> {
         match &self.picked {
-            Picked::Surface { what, p, n, e, df, .. } => vec![
+            Picked::Surface {
+                what, p, n, e, df, ..
+            } => vec![
                 format!(
                     "{what}: P ({:.3}, {:.3}, {:.3}) m  n ({:.2}, {:.2}, {:.2})",
                     p.x, p.y, p.z, n.x, n.y, n.z
@@ -158,7 +175,9 @@ impl Pick {
                     df
                 ),
             ],
-            Picked::Window { luminance, .. } => vec![format!("window: luminance seen {:.1} cd/m²", luminance)],
+            Picked::Window { luminance, .. } => {
+                vec![format!("window: luminance seen {:.1} cd/m²", luminance)]
+            }
             Picked::Nothing => vec!["nothing here".into()],
         }
     }

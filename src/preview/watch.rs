@@ -1,5 +1,5 @@
-//! The scene file, watched: polled every [`POLL_INTERVAL`] for a new modification time or
-//! size (no file-notification crate: a poll of one file's metadata is cheap and works on
+//! The scene file, watched: polled every [`POLL_INTERVAL`] for a new modification time,
+//! size or inode (no file-notification crate: a poll of one file's metadata is cheap and works on
 //! every file system); when either changed and the bytes differ, the file is read and
 //! validated again. A good edit replaces the scene; a bad one is reported and the last good
 //! scene stays.
@@ -33,7 +33,12 @@ impl Loaded {
     pub fn new(scene: Scene, generation: u64) -> Self {
         let direct = DirectScene::new(&scene);
         let classification = classify(&scene);
-        Loaded { scene, direct, classification, generation }
+        Loaded {
+            scene,
+            direct,
+            classification,
+            generation,
+        }
     }
 }
 
@@ -51,11 +56,22 @@ pub enum WatchEvent {
 struct Stamp {
     modified: Option<SystemTime>,
     len: u64,
+    /// The file's identity: editors that save by writing a new file and renaming it over
+    /// the old one change it even within one tick of the modification-time clock.
+    inode: u64,
 }
 
 fn stamp(path: &Path) -> std::io::Result<Stamp> {
     let m = std::fs::metadata(path)?;
-    Ok(Stamp { modified: m.modified().ok(), len: m.len() })
+    #[cfg(unix)]
+    let inode = std::os::unix::fs::MetadataExt::ino(&m);
+    #[cfg(not(unix))]
+    let inode = 0;
+    Ok(Stamp {
+        modified: m.modified().ok(),
+        len: m.len(),
+        inode,
+    })
 }
 
 fn hash(bytes: &[u8]) -> u64 {
