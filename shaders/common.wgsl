@@ -95,8 +95,8 @@ struct Camera {
     ground_luminance: f32,
     sky_model: u32,         // 0 uniform, 1 CIE overcast
     has_ground: u32,
-    _pad0: u32,
-    _pad1: u32,
+    row_offset: u32,        // first image row of this band (large images are tiled)
+    band_rows: u32,         // rows in this band
 }
 
 // What a pixel shows.

@@ -118,10 +118,11 @@ fn outside_luminance(wi: u32, x: vec3<f32>, d: vec3<f32>) -> f32 {
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= camera.width || gid.y >= camera.height) { return; }
+    if (gid.x >= camera.width || gid.y >= camera.band_rows) { return; }
+    // Band-local index: large images are rendered in bands of rows.
     let idx = gid.y * camera.width + gid.x;
     let o = camera.eye.xyz;
-    let d = primary_ray(gid.x, gid.y);
+    let d = primary_ray(gid.x, gid.y + camera.row_offset);
     let exit = room_exit(o, d);
     var t = exit.x;
     var kind = KIND_ROOM;

@@ -50,7 +50,10 @@ pub fn frame_error(a: &Frame, b: &Frame) -> (f64, f64) {
     let mut sum2 = 0.0;
     let mut n = 0usize;
     for (p, q) in a.pixels.iter().zip(&b.pixels) {
-        if p.kind != q.kind || p.face != q.face || !matches!(p.kind, PixelKind::Room | PixelKind::Object) {
+        if p.kind != q.kind
+            || p.face != q.face
+            || !matches!(p.kind, PixelKind::Room | PixelKind::Object)
+        {
             continue;
         }
         let e = q.direct.total();
@@ -65,10 +68,20 @@ pub fn frame_error(a: &Frame, b: &Frame) -> (f64, f64) {
 }
 
 /// Benchmarks rendering of `scene` at `size`×`size` on `ctx` against the CPU.
-pub fn bench_render(ctx: &GpuContext, name: &str, scene: &Scene, size: u32, repeats: usize) -> Result<RenderBench> {
+pub fn bench_render(
+    ctx: &GpuContext,
+    name: &str,
+    scene: &Scene,
+    size: u32,
+    repeats: usize,
+) -> Result<RenderBench> {
     let mut scene = scene.clone();
     let Some(cam) = scene.camera.as_mut() else {
-        return Err(crate::Error::scene(scene.source.display(), "camera", "bench needs a [camera] section"));
+        return Err(crate::Error::scene(
+            scene.source.display(),
+            "camera",
+            "bench needs a [camera] section",
+        ));
     };
     cam.width = size;
     cam.height = size;
@@ -107,11 +120,26 @@ pub fn bench_render(ctx: &GpuContext, name: &str, scene: &Scene, size: u32, repe
 /// The results as a table for standard output.
 pub fn format_table(adapter: &str, rows: &[RenderBench]) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "machine: {} cores; adapter: {adapter}", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let _ = writeln!(
+        s,
+        "machine: {} cores; adapter: {adapter}",
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    );
     let _ = writeln!(
         s,
         "{:<16} {:>9} {:>11} {:>11} {:>11} {:>11} {:>9} {:>10} {:>10} {:>9}",
-        "scene", "size", "classify s", "gpu kern s", "gpu total s", "cpu f64 s", "cpu/gpu", "max rel", "rms rel", "overflow"
+        "scene",
+        "size",
+        "classify s",
+        "gpu kern s",
+        "gpu total s",
+        "cpu f64 s",
+        "cpu/gpu",
+        "max rel",
+        "rms rel",
+        "overflow"
     );
     for r in rows {
         let _ = writeln!(

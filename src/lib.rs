@@ -11,6 +11,7 @@ pub mod direct;
 pub mod error;
 pub mod geometry;
 pub mod gpu;
+pub mod grid;
 pub mod output;
 pub mod points;
 pub mod preview;

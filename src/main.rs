@@ -82,6 +82,8 @@ enum Command {
         /// The scene file (TOML).
         scene: PathBuf,
     },
+    /// Daylight factor on a horizontal work plane: CSV, summary statistics, JSON, plan PNG.
+    Grid(skylight::grid::GridArgs),
     /// Realtime preview window: walk through the room, DF bands, picked values.
     Preview(skylight::preview::PreviewArgs),
 }
@@ -106,10 +108,32 @@ fn run(cli: Cli) -> Result<()> {
             backend,
         } => cmd_points(&scene, &points, output.as_deref(), backend),
         Command::Check { scene } => cmd_check(&scene),
+        Command::Grid(args) => cmd_grid(&args),
         Command::Preview(args) => skylight::preview::run(args),
-        Command::Bench { scenes, size, repeat, csv } => cmd_bench(scenes, size, repeat, csv.as_deref()),
-        Command::Render { scene, output, hdr, backend, exposure, stats, df, bands, hdr_df } => {
-            let outputs = RenderOutputs { png: output, hdr, hdr_df, df, bands };
+        Command::Bench {
+            scenes,
+            size,
+            repeat,
+            csv,
+        } => cmd_bench(scenes, size, repeat, csv.as_deref()),
+        Command::Render {
+            scene,
+            output,
+            hdr,
+            backend,
+            exposure,
+            stats,
+            df,
+            bands,
+            hdr_df,
+        } => {
+            let outputs = RenderOutputs {
+                png: output,
+                hdr,
+                hdr_df,
+                df,
+                bands,
+            };
             cmd_render(&scene, &outputs, backend, exposure, stats)
         }
     }
@@ -203,6 +227,31 @@ fn cmd_points(
     )
 }
 
+fn cmd_grid(args: &skylight::grid::GridArgs) -> Result<()> {
+    use skylight::grid;
+    let opts = grid::Options::from_args(args)?;
+    let scene = load_scene(&args.scene)?;
+    let g = grid::Grid::new(&scene, &opts.plane)?;
+    if let Some(note) = grid::interreflection_note(&scene) {
+        eprintln!("skylight: {note}");
+    }
+    let selection = backend::select(args.backend)?;
+    if let Some(note) = &selection.note {
+        eprintln!("skylight: {note}");
+    }
+    let bar = progress(g.used() as u64, "grid");
+    let values = grid::evaluate(&scene, &g, &selection.resolved, || bar.inc(1))?;
+    bar.finish_and_clear();
+    if values.overflowed > 0 {
+        eprintln!(
+            "skylight: {} of {} grid points exceeded the kernel's capacities and were computed on the CPU",
+            values.overflowed,
+            g.used()
+        );
+    }
+    grid::write_outputs(&scene, &g, &values, &opts)
+}
+
 fn cmd_check(scene_path: &Path) -> Result<()> {
     let scene = load_scene(scene_path)?;
     write_output(None, output::scene_summary(&scene).as_bytes())
@@ -225,23 +274,40 @@ fn cmd_render(
     stats: bool,
 ) -> Result<()> {
     use skylight::render::{df, tonemap};
-    for p in [Some(&outs.png), outs.hdr.as_ref(), outs.hdr_df.as_ref()].into_iter().flatten() {
+    for p in [Some(&outs.png), outs.hdr.as_ref(), outs.hdr_df.as_ref()]
+        .into_iter()
+        .flatten()
+    {
         output::check_output_path(p)?;
     }
     let exposure = match exposure {
         None => tonemap::Exposure::Auto,
         Some(w) if w.is_finite() && w > 0.0 => tonemap::Exposure::White(w),
-        Some(w) => return Err(Error::Usage(format!("--exposure must be a positive luminance, found {w}"))),
+        Some(w) => {
+            return Err(Error::Usage(format!(
+                "--exposure must be a positive luminance, found {w}"
+            )))
+        }
     };
-    let bands = outs.bands.clone().unwrap_or_else(|| df::DEFAULT_BANDS.to_vec());
-    if bands.is_empty() || bands.iter().any(|b| !b.is_finite() || *b < 0.0) || bands.windows(2).any(|w| w[0] >= w[1]) {
+    let bands = outs
+        .bands
+        .clone()
+        .unwrap_or_else(|| df::DEFAULT_BANDS.to_vec());
+    if bands.is_empty()
+        || bands.iter().any(|b| !b.is_finite() || *b < 0.0)
+        || bands.windows(2).any(|w| w[0] >= w[1])
+    {
         return Err(Error::Usage(format!(
             "--bands must be ascending, finite, non-negative percentages, found {bands:?}"
         )));
     }
     let scene = load_scene(scene_path)?;
     if scene.camera.is_none() {
-        return Err(Error::scene(scene_path.display(), "camera", "render needs a [camera] section"));
+        return Err(Error::scene(
+            scene_path.display(),
+            "camera",
+            "render needs a [camera] section",
+        ));
     }
     let selection = backend::select(backend)?;
     if let Some(note) = &selection.note {
@@ -275,7 +341,10 @@ fn cmd_render(
         tonemap::write_hdr(h, frame.width, frame.height, &tonemap::illuminance(&frame))?;
     }
     if let Some(h) = &outs.hdr_df {
-        let dfs: Vec<f64> = df::pixel_df(&frame, e_h).into_iter().map(|d| d.unwrap_or(0.0)).collect();
+        let dfs: Vec<f64> = df::pixel_df(&frame, e_h)
+            .into_iter()
+            .map(|d| d.unwrap_or(0.0))
+            .collect();
         tonemap::write_hdr(h, frame.width, frame.height, &dfs)?;
     }
     if stats {
@@ -299,11 +368,16 @@ fn cmd_bench(mut scenes: Vec<PathBuf>, size: u32, repeat: usize, csv: Option<&Pa
         output::check_output_path(c)?;
     }
     if !(1..=16384).contains(&size) {
-        return Err(Error::Usage(format!("--size must be 1 to 16384, found {size}")));
+        return Err(Error::Usage(format!(
+            "--size must be 1 to 16384, found {size}"
+        )));
     }
     if scenes.is_empty() {
         let dir = Path::new("scenes");
-        let entries = std::fs::read_dir(dir).map_err(|source| Error::Io { path: dir.into(), source })?;
+        let entries = std::fs::read_dir(dir).map_err(|source| Error::Io {
+            path: dir.into(),
+            source,
+        })?;
         scenes = entries
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().map(|x| x == "toml").unwrap_or(false))
@@ -312,7 +386,14 @@ fn cmd_bench(mut scenes: Vec<PathBuf>, size: u32, repeat: usize, csv: Option<&Pa
     }
     let loaded: Vec<(String, scene::Scene)> = scenes
         .iter()
-        .map(|p| Ok((p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(), load_scene(p)?)))
+        .map(|p| {
+            Ok((
+                p.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                load_scene(p)?,
+            ))
+        })
         .collect::<Result<_>>()?;
     let ctx = skylight::gpu::GpuContext::new()?;
     let adapter = ctx.describe();

@@ -33,7 +33,9 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn in_ci() -> bool {
-    std::env::var("CI").map(|v| v == "true" || v == "1").unwrap_or(false)
+    std::env::var("CI")
+        .map(|v| v == "true" || v == "1")
+        .unwrap_or(false)
 }
 
 /// A display for the preview: the session's own, or an Xvfb this test started.
@@ -65,18 +67,33 @@ fn display_or_skip(test: &str) -> Option<Display> {
     gpu_support::gpu_or_skip(test)?;
     if let Ok(d) = std::env::var("DISPLAY") {
         if !d.is_empty() {
-            return Some(Display { name: d, xvfb: None });
+            return Some(Display {
+                name: d,
+                xvfb: None,
+            });
         }
     }
     if !has_xvfb() {
         if in_ci() {
-            panic!("{test}: CI=true but Xvfb is missing — ci/test installs it (apt-get install xvfb)");
+            panic!(
+                "{test}: CI=true but Xvfb is missing — ci/test installs it (apt-get install xvfb)"
+            );
         }
-        eprintln!("\n!!!!!!!! {test}: SKIPPED — no DISPLAY and no Xvfb (apt-get install xvfb) !!!!!!!!\n");
+        eprintln!(
+            "\n!!!!!!!! {test}: SKIPPED — no DISPLAY and no Xvfb (apt-get install xvfb) !!!!!!!!\n"
+        );
         return None;
     }
     let mut child = Command::new("Xvfb")
-        .args(["-displayfd", "1", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
+        .args([
+            "-displayfd",
+            "1",
+            "-screen",
+            "0",
+            "1280x1024x24",
+            "-nolisten",
+            "tcp",
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -99,7 +116,10 @@ fn display_or_skip(test: &str) -> Option<Display> {
         let _ = child.kill();
         panic!("{test}: Xvfb did not report a display number");
     }
-    Some(Display { name: format!(":{number}"), xvfb: Some(child) })
+    Some(Display {
+        name: format!(":{number}"),
+        xvfb: Some(child),
+    })
 }
 
 /// The preview's command on `display`.
@@ -115,7 +135,11 @@ fn preview(display: &Display, args: &[&std::ffi::OsStr]) -> Command {
 
 /// Runs to completion, killed after `limit`.
 fn output_within(mut cmd: Command, limit: Duration) -> Output {
-    let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("run skylight");
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run skylight");
     let start = Instant::now();
     loop {
         if child.try_wait().unwrap().is_some() {
@@ -141,12 +165,20 @@ fn text(b: &[u8]) -> String {
 }
 
 fn check_ok(o: &Output) {
-    assert_eq!(o.status.code(), Some(0), "stdout:\n{}\nstderr:\n{}", text(&o.stdout), text(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "stdout:\n{}\nstderr:\n{}",
+        text(&o.stdout),
+        text(&o.stderr)
+    );
     assert!(!text(&o.stderr).contains("panicked"), "{}", text(&o.stderr));
 }
 
 fn png(path: &Path) -> (u32, u32, Vec<u8>) {
-    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb8();
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
     (img.width(), img.height(), img.into_raw())
 }
 
@@ -154,21 +186,47 @@ fn png(path: &Path) -> (u32, u32, Vec<u8>) {
 fn compare(a: &[u8], b: &[u8], tol: u8) -> (f64, f64) {
     assert_eq!(a.len(), b.len());
     let n = a.len() / 3;
-    let close = a.chunks(3).zip(b.chunks(3)).filter(|(p, q)| p.iter().zip(q.iter()).all(|(x, y)| x.abs_diff(*y) <= tol)).count();
-    let mad = a.iter().zip(b).map(|(x, y)| x.abs_diff(*y) as f64).sum::<f64>() / a.len() as f64;
+    let close = a
+        .chunks(3)
+        .zip(b.chunks(3))
+        .filter(|(p, q)| p.iter().zip(q.iter()).all(|(x, y)| x.abs_diff(*y) <= tol))
+        .count();
+    let mad = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| x.abs_diff(*y) as f64)
+        .sum::<f64>()
+        / a.len() as f64;
     (close as f64 / n as f64, mad)
 }
 
 fn assert_matches(a: &[u8], b: &[u8], what: &str) {
     let (close, mad) = compare(a, b, 2);
-    assert!(close >= 0.99 && mad < 0.5, "{what}: {:.3} % of pixels within 2 levels, mean difference {mad:.3}", 100.0 * close);
+    assert!(
+        close >= 0.99 && mad < 0.5,
+        "{what}: {:.3} % of pixels within 2 levels, mean difference {mad:.3}",
+        100.0 * close
+    );
 }
 
 /// A copy of a repository scene with its camera at `w` × `h` (and `edit` applied).
-fn scene_copy(dir: &Path, name: &str, from: &str, w: u32, h: u32, edit: &dyn Fn(String) -> String) -> PathBuf {
+fn scene_copy(
+    dir: &Path,
+    name: &str,
+    from: &str,
+    w: u32,
+    h: u32,
+    edit: &dyn Fn(String) -> String,
+) -> PathBuf {
     let t = std::fs::read_to_string(repo(from)).unwrap();
-    assert!(t.contains("width = 512\nheight = 512"), "{from}: camera size not found");
-    let t = edit(t.replace("width = 512\nheight = 512", &format!("width = {w}\nheight = {h}")));
+    assert!(
+        t.contains("width = 512\nheight = 512"),
+        "{from}: camera size not found"
+    );
+    let t = edit(t.replace(
+        "width = 512\nheight = 512",
+        &format!("width = {w}\nheight = {h}"),
+    ));
     let p = dir.join(name);
     std::fs::write(&p, t).unwrap();
     p
@@ -183,7 +241,12 @@ fn save(path: &Path, text: &str) {
 
 fn render(scene: &Path, out: &Path, exposure: &str) {
     let o = Command::new(BIN)
-        .args(["render".as_ref(), scene.as_os_str(), "-o".as_ref(), out.as_os_str()])
+        .args([
+            "render".as_ref(),
+            scene.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ])
         .args(["--backend", "gpu", "--exposure", exposure])
         .output()
         .unwrap();
@@ -197,7 +260,12 @@ fn os(s: &str) -> &std::ffi::OsStr {
 #[test]
 fn without_a_display_exits_1_with_a_message() {
     let o = Command::new(BIN)
-        .args(["preview".as_ref(), repo("scenes/simple-room.toml").as_os_str(), os("--frames"), os("1")])
+        .args([
+            "preview".as_ref(),
+            repo("scenes/simple-room.toml").as_os_str(),
+            os("--frames"),
+            os("1"),
+        ])
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
         .env_remove("WAYLAND_SOCKET")
@@ -216,18 +284,36 @@ fn bad_arguments_exit_2() {
         vec![os("preview"), s.as_os_str(), os("--frames"), os("0")],
         vec![os("preview"), os("no-such-scene.toml")],
         vec![os("preview"), s.as_os_str(), os("--exposure"), os("-3")],
-        vec![os("preview"), s.as_os_str(), os("--camera-path"), os("no-such-path.toml")],
+        vec![
+            os("preview"),
+            s.as_os_str(),
+            os("--camera-path"),
+            os("no-such-path.toml"),
+        ],
     ] {
-        let o = Command::new(BIN).args(&args).env_remove("DISPLAY").output().unwrap();
+        let o = Command::new(BIN)
+            .args(&args)
+            .env_remove("DISPLAY")
+            .output()
+            .unwrap();
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
     }
 }
 
 #[test]
 fn screenshot_matches_render_of_the_same_camera() {
-    let Some(display) = display_or_skip("screenshot_matches_render_of_the_same_camera") else { return };
+    let Some(display) = display_or_skip("screenshot_matches_render_of_the_same_camera") else {
+        return;
+    };
     let dir = scratch("matches-render");
-    let scene = scene_copy(&dir, "room.toml", "scenes/computer-room.toml", 256, 192, &|t| t);
+    let scene = scene_copy(
+        &dir,
+        "room.toml",
+        "scenes/computer-room.toml",
+        256,
+        192,
+        &|t| t,
+    );
     let reference = dir.join("render.png");
     render(&scene, &reference, "40");
     let (rw, rh, r) = png(&reference);
@@ -237,7 +323,14 @@ fn screenshot_matches_render_of_the_same_camera() {
     let shot = dir.join("preview.png");
     let mut cmd = preview(
         &display,
-        &[scene.as_os_str(), os("--frames"), os("3"), os("--screenshot"), shot.as_os_str(), os("--no-hud")],
+        &[
+            scene.as_os_str(),
+            os("--frames"),
+            os("3"),
+            os("--screenshot"),
+            shot.as_os_str(),
+            os("--no-hud"),
+        ],
     );
     cmd.args(["--exposure", "40"]);
     let o = output_within(cmd, LIMIT);
@@ -248,33 +341,76 @@ fn screenshot_matches_render_of_the_same_camera() {
 
     // With it: the text changes the top and bottom strips only.
     let shot2 = dir.join("preview-hud.png");
-    let mut cmd = preview(&display, &[scene.as_os_str(), os("--frames"), os("2"), os("--screenshot"), shot2.as_os_str()]);
+    let mut cmd = preview(
+        &display,
+        &[
+            scene.as_os_str(),
+            os("--frames"),
+            os("2"),
+            os("--screenshot"),
+            shot2.as_os_str(),
+        ],
+    );
     cmd.args(["--exposure", "40"]);
     check_ok(&output_within(cmd, LIMIT));
     let (_, _, q) = png(&shot2);
     let row = (w * 3) as usize;
-    let (top, bottom) = (60usize, 150usize);
-    assert_ne!(&q[..top * row], &r[..top * row], "no on-screen text at the top");
-    assert_matches(&q[top * row..bottom * row], &r[top * row..bottom * row], "middle of preview (with text) vs render");
+    // Three status lines at the top (the keys are left out in windows this small).
+    let (top, bottom) = (40usize, h as usize);
+    assert_ne!(
+        &q[..top * row],
+        &r[..top * row],
+        "no on-screen text at the top"
+    );
+    assert_matches(
+        &q[top * row..bottom * row],
+        &r[top * row..bottom * row],
+        "middle of preview (with text) vs render",
+    );
 }
 
 #[test]
 fn df_bands_change_the_image_by_flag_and_by_key() {
-    let Some(display) = display_or_skip("df_bands_change_the_image_by_flag_and_by_key") else { return };
+    let Some(display) = display_or_skip("df_bands_change_the_image_by_flag_and_by_key") else {
+        return;
+    };
     let dir = scratch("bands");
-    let scene = scene_copy(&dir, "room.toml", "scenes/computer-room.toml", 160, 120, &|t| t);
+    let scene = scene_copy(
+        &dir,
+        "room.toml",
+        "scenes/computer-room.toml",
+        160,
+        120,
+        &|t| t,
+    );
     let shot = |name: &str, extra: &[&str]| -> Vec<u8> {
         let out = dir.join(name);
-        let mut cmd =
-            preview(&display, &[scene.as_os_str(), os("--frames"), os("2"), os("--screenshot"), out.as_os_str(), os("--no-hud")]);
+        let mut cmd = preview(
+            &display,
+            &[
+                scene.as_os_str(),
+                os("--frames"),
+                os("2"),
+                os("--screenshot"),
+                out.as_os_str(),
+                os("--no-hud"),
+            ],
+        );
         cmd.args(["--exposure", "40"]).args(extra);
         check_ok(&output_within(cmd, LIMIT));
         png(&out).2
     };
     let plain = shot("plain.png", &[]);
     let flag = shot("df-flag.png", &["--df"]);
-    let differing = plain.chunks(3).zip(flag.chunks(3)).filter(|(a, b)| a != b).count();
-    assert!(differing > plain.len() / 3 / 10, "bands changed only {differing} pixels");
+    let differing = plain
+        .chunks(3)
+        .zip(flag.chunks(3))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        differing > plain.len() / 3 / 10,
+        "bands changed only {differing} pixels"
+    );
 
     // The same through the key (camera path), and back off with a second press.
     let path = dir.join("keys.toml");
@@ -289,7 +425,15 @@ fn df_bands_change_the_image_by_flag_and_by_key() {
         ),
     )
     .unwrap();
-    let mut cmd = preview(&display, &[scene.as_os_str(), os("--camera-path"), path.as_os_str(), os("--no-hud")]);
+    let mut cmd = preview(
+        &display,
+        &[
+            scene.as_os_str(),
+            os("--camera-path"),
+            path.as_os_str(),
+            os("--no-hud"),
+        ],
+    );
     cmd.args(["--exposure", "40"]);
     let o = output_within(cmd, LIMIT);
     check_ok(&o);
@@ -300,11 +444,26 @@ fn df_bands_change_the_image_by_flag_and_by_key() {
 
 #[test]
 fn scene_reload_and_broken_edit_keep_the_last_good_scene() {
-    let Some(display) = display_or_skip("scene_reload_and_broken_edit_keep_the_last_good_scene") else { return };
+    let Some(display) = display_or_skip("scene_reload_and_broken_edit_keep_the_last_good_scene")
+    else {
+        return;
+    };
     let dir = scratch("reload");
-    let scene = scene_copy(&dir, "room.toml", "scenes/simple-room.toml", 160, 120, &|t| t);
+    let scene = scene_copy(
+        &dir,
+        "room.toml",
+        "scenes/simple-room.toml",
+        160,
+        120,
+        &|t| t,
+    );
     // Scene B: a wider window (and the render of it, for comparison).
-    let widen = |t: String| t.replace("[[2, 0, 0.9], [4, 0, 0.9], [4, 0, 2.4], [2, 0, 2.4]]", "[[1, 0, 0.9], [5, 0, 0.9], [5, 0, 2.4], [1, 0, 2.4]]");
+    let widen = |t: String| {
+        t.replace(
+            "[[2, 0, 0.9], [4, 0, 0.9], [4, 0, 2.4], [2, 0, 2.4]]",
+            "[[1, 0, 0.9], [5, 0, 0.9], [5, 0, 2.4], [1, 0, 2.4]]",
+        )
+    };
     let b_text = widen(std::fs::read_to_string(&scene).unwrap());
     assert_ne!(b_text, std::fs::read_to_string(&scene).unwrap());
     let b_file = dir.join("b.toml");
@@ -312,7 +471,10 @@ fn scene_reload_and_broken_edit_keep_the_last_good_scene() {
     let b_render = dir.join("b-render.png");
     render(&b_file, &b_render, "60");
 
-    let shots: Vec<PathBuf> = ["a.png", "b.png", "c.png", "c-hud.png"].iter().map(|n| dir.join(n)).collect();
+    let shots: Vec<PathBuf> = ["a.png", "b.png", "c.png", "c-hud.png"]
+        .iter()
+        .map(|n| dir.join(n))
+        .collect();
     let q = |p: &Path| format!("{:?}", p.display().to_string());
     let path = dir.join("path.toml");
     std::fs::write(
@@ -329,9 +491,21 @@ fn scene_reload_and_broken_edit_keep_the_last_good_scene() {
         ),
     )
     .unwrap();
-    let mut cmd = preview(&display, &[scene.as_os_str(), os("--camera-path"), path.as_os_str(), os("--no-hud")]);
+    let mut cmd = preview(
+        &display,
+        &[
+            scene.as_os_str(),
+            os("--camera-path"),
+            path.as_os_str(),
+            os("--no-hud"),
+        ],
+    );
     cmd.args(["--exposure", "60"]);
-    let mut child = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut child = cmd
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
     let stderr = child.stderr.take().unwrap();
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
@@ -343,7 +517,11 @@ fn scene_reload_and_broken_edit_keep_the_last_good_scene() {
     let mut log = Vec::new();
     let mut waits = 0;
     while child.try_wait().unwrap().is_none() {
-        assert!(start.elapsed() < LIMIT, "preview ran too long:\n{}", log.join("\n"));
+        assert!(
+            start.elapsed() < LIMIT,
+            "preview ran too long:\n{}",
+            log.join("\n")
+        );
         while let Ok(line) = rx.try_recv() {
             if line.contains("waiting for") {
                 waits += 1;
@@ -371,33 +549,68 @@ fn scene_reload_and_broken_edit_keep_the_last_good_scene() {
 
     let [a, b, c, c_hud] = [0, 1, 2, 3].map(|i| png(&shots[i]).2);
     let (close, _) = compare(&a, &b, 2);
-    assert!(close < 0.9, "the reloaded scene does not show: {:.1} % of pixels unchanged", 100.0 * close);
-    assert_matches(&b, &png(&b_render).2, "frame after the reload vs render of the new scene");
+    assert!(
+        close < 0.9,
+        "the reloaded scene does not show: {:.1} % of pixels unchanged",
+        100.0 * close
+    );
+    assert_matches(
+        &b,
+        &png(&b_render).2,
+        "frame after the reload vs render of the new scene",
+    );
     assert_eq!(c, b, "after a broken edit the last good scene stays");
     // The error is on screen (red text) once the text is shown.
-    let red = c_hud.chunks(3).filter(|p| p[0] > 200 && p[1] < 120 && p[2] < 120).count();
+    let red = c_hud
+        .chunks(3)
+        .filter(|p| p[0] > 200 && p[1] < 120 && p[2] < 120)
+        .count();
     assert!(red > 30, "no error text on screen ({red} red pixels)");
 }
 
 #[test]
 fn click_prints_the_exact_value_and_camera_prints_as_toml() {
-    let Some(display) = display_or_skip("click_prints_the_exact_value_and_camera_prints_as_toml") else { return };
+    let Some(display) = display_or_skip("click_prints_the_exact_value_and_camera_prints_as_toml")
+    else {
+        return;
+    };
     let dir = scratch("pick");
-    let scene = scene_copy(&dir, "room.toml", "scenes/computer-room.toml", 200, 150, &|t| t);
+    let scene = scene_copy(
+        &dir,
+        "room.toml",
+        "scenes/computer-room.toml",
+        200,
+        150,
+        &|t| t,
+    );
     let path = dir.join("path.toml");
     let shot = dir.join("pick.png");
     std::fs::write(
         &path,
-        format!("[[step]]\nkeys = [\"c\"]\nclick = [100, 30]\nscreenshot = {:?}\n", shot.display().to_string()),
+        format!(
+            "[[step]]\nkeys = [\"c\"]\nclick = [100, 30]\nscreenshot = {:?}\n",
+            shot.display().to_string()
+        ),
     )
     .unwrap();
-    let cmd = preview(&display, &[scene.as_os_str(), os("--camera-path"), path.as_os_str()]);
+    let cmd = preview(
+        &display,
+        &[scene.as_os_str(), os("--camera-path"), path.as_os_str()],
+    );
     let o = output_within(cmd, LIMIT);
     check_ok(&o);
     let out = text(&o.stdout);
     // The unmoved camera is the scene's.
-    assert!(out.contains("[camera]\neye = [5.5, 3.5, 1.6]\nlook_at = [2, 0, 1.2]\nup = [0, 0, 1]\nfov_deg = 60\nwidth = 200\nheight = 150"), "{out}");
-    let line = out.lines().find(|l| l.starts_with("pick:")).unwrap_or_else(|| panic!("no pick line: {out}"));
+    let cam = skylight::scene::load(&scene).unwrap().camera.unwrap();
+    assert_eq!((cam.width, cam.height), (200, 150));
+    assert!(
+        out.contains(&skylight::preview::camera::to_toml(&cam)),
+        "{out}"
+    );
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("pick:"))
+        .unwrap_or_else(|| panic!("no pick line: {out}"));
     let nums = |after: &str| -> Vec<f64> {
         let s = &line[line.find(after).unwrap() + after.len()..];
         let s = &s[..s.find(')').unwrap()];
@@ -410,35 +623,72 @@ fn click_prints_the_exact_value_and_camera_prints_as_toml() {
     };
     let (e, df) = (field("E = "), field("DF = "));
     assert!(e > 0.0, "{line}");
-    assert!((df - 100.0 * e / (std::f64::consts::PI * 1000.0)).abs() < 1e-3, "{line}");
+    assert!(
+        (df - 100.0 * e / (std::f64::consts::PI * 1000.0)).abs() < 1e-3,
+        "{line}"
+    );
 
     // The same point through `points` on the CPU reference.
     let csv = dir.join("p.csv");
-    std::fs::write(&csv, format!("x,y,z,nx,ny,nz\n{},{},{},{},{},{}\n", p[0], p[1], p[2], n[0], n[1], n[2])).unwrap();
+    std::fs::write(
+        &csv,
+        format!(
+            "x,y,z,nx,ny,nz\n{},{},{},{},{},{}\n",
+            p[0], p[1], p[2], n[0], n[1], n[2]
+        ),
+    )
+    .unwrap();
     let o = Command::new(BIN)
-        .args(["points".as_ref(), scene.as_os_str(), "--points".as_ref(), csv.as_os_str(), "--backend".as_ref(), "cpu".as_ref()])
+        .args([
+            "points".as_ref(),
+            scene.as_os_str(),
+            "--points".as_ref(),
+            csv.as_os_str(),
+            "--backend".as_ref(),
+            "cpu".as_ref(),
+        ])
         .output()
         .unwrap();
     check_ok(&o);
     let row = text(&o.stdout).lines().nth(1).unwrap().to_string();
     let direct: f64 = row.split(',').nth(6).unwrap().parse().unwrap();
-    assert!((direct - e).abs() <= 1e-3 * direct.max(1.0), "pick E {e} vs points {direct} ({line})");
+    assert!(
+        (direct - e).abs() <= 1e-3 * direct.max(1.0),
+        "pick E {e} vs points {direct} ({line})"
+    );
 
     // The pick is on screen.
     let (_, _, img) = png(&shot);
-    let yellow = img.chunks(3).filter(|p| p[0] > 230 && p[1] > 200 && p[2] < 90).count();
-    assert!(yellow > 30, "no pick text or marker on screen ({yellow} pixels)");
+    let yellow = img
+        .chunks(3)
+        .filter(|p| p[0] > 230 && p[1] > 200 && p[2] < 90)
+        .count();
+    assert!(
+        yellow > 30,
+        "no pick text or marker on screen ({yellow} pixels)"
+    );
 }
 
 #[test]
 fn bench_reports_moving_and_still_fps() {
-    let Some(display) = display_or_skip("bench_reports_moving_and_still_fps") else { return };
-    let mut cmd = preview(&display, &[repo("scenes/simple-room.toml").as_os_str(), os("--bench")]);
+    let Some(display) = display_or_skip("bench_reports_moving_and_still_fps") else {
+        return;
+    };
+    let mut cmd = preview(
+        &display,
+        &[repo("scenes/simple-room.toml").as_os_str(), os("--bench")],
+    );
     cmd.args(["--width", "128", "--height", "128"]);
     let o = output_within(cmd, LIMIT);
     check_ok(&o);
     let out = text(&o.stdout);
-    let line = out.lines().find(|l| l.starts_with("bench:")).unwrap_or_else(|| panic!("{out}"));
-    assert!(line.contains("128x128") && line.contains("moving") && line.contains("still"), "{line}");
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("bench:"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(
+        line.contains("128x128") && line.contains("moving") && line.contains("still"),
+        "{line}"
+    );
     assert!(!line.contains("NaN") && !line.contains("inf"), "{line}");
 }

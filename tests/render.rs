@@ -238,3 +238,28 @@ height = 48
         "floor under the desk centre should be in umbra"
     );
 }
+
+/// Large images are rendered in bands of rows (to stay inside the device's buffer
+/// limits): banding must not change a single pixel.
+#[test]
+fn banded_rendering_matches_one_band() {
+    let Some(ctx) = gpu_support::gpu_or_skip("banded_rendering_matches_one_band") else {
+        return;
+    };
+    let (_, scene) = scenes()
+        .into_iter()
+        .find(|s| s.0 == "computer-room")
+        .unwrap();
+    let c = classify(&scene);
+    let mut renderer = GpuRenderer::new(&ctx);
+    let whole = renderer.render(&scene, &c, None).unwrap();
+    renderer.max_band_rows = Some(7);
+    let banded = renderer.render(&scene, &c, None).unwrap();
+    assert_eq!(whole.pixels.len(), banded.pixels.len());
+    for (i, (a, b)) in whole.pixels.iter().zip(&banded.pixels).enumerate() {
+        assert_eq!(
+            a, b,
+            "pixel {i} differs between one band and bands of 7 rows"
+        );
+    }
+}

@@ -12,6 +12,9 @@ pub struct GpuContext {
     pub info: wgpu::AdapterInfo,
     /// The device's limits.
     pub limits: wgpu::Limits,
+    /// The first error the device reported (validation, out of memory, device lost):
+    /// wgpu's default is to panic; we record it and turn it into [`Error::Gpu`].
+    errors: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
 impl GpuContext {
@@ -49,12 +52,45 @@ impl GpuContext {
             })
             .await
             .map_err(|e| Error::Gpu(format!("could not open a device on {}: {e}", info.name)))?;
-        Ok(GpuContext {
+        Ok(Self::from_device(device, queue, info, limits))
+    }
+
+    /// Wraps an opened device, recording its uncaptured errors and its loss (instead of
+    /// wgpu's default panic) so that [`GpuContext::check`] reports them as errors.
+    pub fn from_device(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        info: wgpu::AdapterInfo,
+        limits: wgpu::Limits,
+    ) -> Self {
+        let errors = std::sync::Arc::new(std::sync::Mutex::new(None::<String>));
+        let sink = errors.clone();
+        device.on_uncaptured_error(std::sync::Arc::new(move |e: wgpu::Error| {
+            if let Ok(mut slot) = sink.lock() {
+                slot.get_or_insert_with(|| e.to_string());
+            }
+        }));
+        let lost = errors.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut slot) = lost.lock() {
+                slot.get_or_insert_with(|| format!("device lost ({reason:?}): {message}"));
+            }
+        });
+        GpuContext {
             device,
             queue,
             info,
             limits,
-        })
+            errors,
+        }
+    }
+
+    /// The error the device reported since it was opened, if any.
+    pub fn check(&self) -> Result<()> {
+        match self.errors.lock().ok().and_then(|slot| slot.clone()) {
+            Some(e) => Err(Error::Gpu(e)),
+            None => Ok(()),
+        }
     }
 
     /// "name (backend, driver)" for messages.

@@ -34,7 +34,8 @@ impl GbufferKernel {
     }
 
     /// Submits primary visibility for `camera` into `samples` and `pixels`
-    /// (width × height entries each). Does not wait.
+    /// (width × band_rows entries each, for the band of rows the camera names). Does not
+    /// wait.
     pub fn dispatch(
         &self,
         ctx: &GpuContext,
@@ -79,7 +80,7 @@ impl GbufferKernel {
             let mut pass = encoder.begin_compute_pass(&Default::default());
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bind_group, &[]);
-            pass.dispatch_workgroups(camera.width.div_ceil(8), camera.height.div_ceil(8), 1);
+            pass.dispatch_workgroups(camera.width.div_ceil(8), camera.band_rows.div_ceil(8), 1);
         }
         ctx.queue.submit([encoder.finish()]);
     }

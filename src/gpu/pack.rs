@@ -161,8 +161,10 @@ pub struct GpuCamera {
     pub sky_model: u32,
     /// 1 when the scene has a ground.
     pub has_ground: u32,
-    /// Padding.
-    pub _pad: [u32; 2],
+    /// First image row of this band.
+    pub row_offset: u32,
+    /// Rows in this band.
+    pub band_rows: u32,
 }
 
 /// Keep in sync with `struct PixelInfo` in shaders/common.wgsl.
@@ -303,7 +305,8 @@ impl GpuScene {
             ground_luminance: self.params.ground_luminance,
             sky_model: self.params.sky_model,
             has_ground: ground as u32,
-            _pad: [0; 2],
+            row_offset: 0,
+            band_rows: cam.height,
         }
     }
 

@@ -52,12 +52,7 @@ impl GpuContext {
                     Error::Gpu(format!("could not open a device on {}: {e}", info.name))
                 })?;
             Ok((
-                GpuContext {
-                    device,
-                    queue,
-                    info,
-                    limits,
-                },
+                GpuContext::from_device(device, queue, info, limits),
                 adapter,
             ))
         })

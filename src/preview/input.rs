@@ -46,10 +46,11 @@ pub fn action_for_key(key: &str) -> Option<Action> {
     })
 }
 
-/// The keys, one line, for the on-screen help.
-pub const HELP: &str =
-    "drag: orbit  right-drag: look  wheel: zoom  WASD/QE: fly (shift: fast)  click: pick  \
-B: DF bands  I: indirect  +/-/0: exposure  C: print camera  R: reset  H: hide text  Esc: quit";
+/// The keys, for the on-screen help (shown when the window is wide enough).
+pub const HELP: [&str; 2] = [
+    "drag: orbit  right-drag: look  wheel: zoom  WASD QE: fly  click: pick",
+    "B: DF bands  I: indirect  + - 0: exposure  C: camera  R: reset  H: text",
+];
 
 /// A movement key.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

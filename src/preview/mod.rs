@@ -34,7 +34,7 @@ use input::{Button, Gesture, Held, Mouse, MoveKey};
 use path::Player;
 use session::{FrameInfo, Session, Settings};
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
@@ -167,7 +167,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
         mouse: Mouse::default(),
         last_tick: Instant::now(),
         bench: Vec::new(),
-        gpu_errors: Arc::new(Mutex::new(None)),
+        gpu_error_shown: false,
         presented: false,
     };
     event_loop
@@ -207,7 +207,7 @@ struct App {
     mouse: Mouse,
     last_tick: Instant,
     bench: Vec<(FrameInfo, Duration)>,
-    gpu_errors: Arc<Mutex<Option<String>>>,
+    gpu_error_shown: bool,
     presented: bool,
 }
 
@@ -236,14 +236,6 @@ impl App {
             .create_surface(window.clone())
             .map_err(|e| Error::Gpu(format!("could not draw to the window: {e}")))?;
         let (ctx, adapter) = GpuContext::for_surface(&instance, &surface)?;
-        let errors = self.gpu_errors.clone();
-        ctx.device
-            .on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-                eprintln!("skylight: preview: GPU error: {e}");
-                if let Ok(mut slot) = errors.lock() {
-                    *slot = Some(e.to_string());
-                }
-            }));
         // The device lives as long as the process: the renderer borrows it for every frame.
         let ctx: &'static GpuContext = Box::leak(Box::new(ctx));
         let renderer = GpuRenderer::new(ctx);
@@ -306,10 +298,14 @@ impl App {
         }
         let frame_time = t0.elapsed();
         self.session.set_frame_time(frame_time);
-        if let Ok(mut slot) = self.gpu_errors.lock() {
-            if let Some(e) = slot.take() {
-                self.session.set_gpu_error(Some(e));
+        // Errors the device reported (GpuContext records them instead of panicking).
+        if let Err(e) = gfx.ctx.check() {
+            let msg = e.to_string();
+            if !self.gpu_error_shown {
+                eprintln!("skylight: preview: {msg}");
+                self.gpu_error_shown = true;
             }
+            self.session.set_gpu_error(Some(msg));
         }
         self.frames += 1;
         if self.args.stats {

@@ -74,8 +74,25 @@ pub fn text_scale(width: u32) -> u32 {
     }
 }
 
+/// How many characters of on-screen text fit across an image `width` pixels wide.
+pub fn max_chars(width: u32) -> usize {
+    let scale = text_scale(width);
+    (width.saturating_sub(6 * scale) / (CELL_WIDTH * scale)) as usize
+}
+
+/// `line` cut to `max` characters (the last one a `~` when it was cut).
+pub fn truncate(line: &str, max: usize) -> String {
+    if line.chars().count() <= max {
+        return line.to_string();
+    }
+    let mut s: String = line.chars().take(max.saturating_sub(1)).collect();
+    s.push('~');
+    s
+}
+
 /// Draws `lines` (text, colour) on shaded strips, from the top (`from_top`) or the bottom
-/// of the image; long lines wrap at the image width.
+/// of the image; lines longer than the image is wide are cut (wrap them first with
+/// [`wrap`] and [`max_chars`] where every word matters).
 pub fn draw_lines(
     rgb: &mut [u8],
     width: u32,
@@ -85,20 +102,17 @@ pub fn draw_lines(
 ) {
     let scale = text_scale(width);
     let pad = 3 * scale as i32;
-    let max_chars = ((width.saturating_sub(2 * pad as u32)) / (CELL_WIDTH * scale)) as usize;
-    let wrapped: Vec<(String, [u8; 3])> = lines
-        .iter()
-        .flat_map(|(t, c)| wrap(t, max_chars).into_iter().map(move |l| (l, *c)))
-        .collect();
+    let max = max_chars(width);
     let lh = line_height(scale) as i32;
-    let n = wrapped.len() as i32;
+    let n = lines.len() as i32;
     let mut y = if from_top {
         pad
     } else {
         height as i32 - pad - n * lh + 2 * scale as i32
     };
-    for (line, color) in &wrapped {
-        let w = text_width(line, scale);
+    for (line, color) in lines {
+        let line = truncate(line, max);
+        let w = text_width(&line, scale);
         shade_rect(
             rgb,
             width,
@@ -109,7 +123,7 @@ pub fn draw_lines(
             lh as u32,
             0.35,
         );
-        draw_text(rgb, width, height, pad, y, line, *color, scale);
+        draw_text(rgb, width, height, pad, y, &line, *color, scale);
         y += lh;
     }
 }
@@ -166,6 +180,8 @@ mod tests {
 
     #[test]
     fn wrap_keeps_words_and_limits() {
+        assert_eq!(truncate("abcdef", 4), "abc~");
+        assert_eq!(truncate("abc", 4), "abc");
         let l = wrap("scene.toml: window[2]: the polygon is not convex", 20);
         assert!(l.iter().all(|s| s.chars().count() <= 20), "{l:?}");
         assert_eq!(

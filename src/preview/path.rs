@@ -301,10 +301,12 @@ impl Player {
                     Some(_) if self.changed => {
                         self.deadline = None;
                     }
-                    Some(d) if now > d => return Err(Error::Runtime(format!(
+                    Some(d) if now > d => {
+                        return Err(Error::Runtime(format!(
                         "preview: camera path step {n}: the scene file did not change within {} s",
                         timeout.as_secs_f64()
-                    ))),
+                    )))
+                    }
                     Some(_) => return Ok(Before::Wait),
                 }
             }

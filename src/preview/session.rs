@@ -444,6 +444,7 @@ impl Session {
             match src.render(&self.loaded, cam) {
                 Ok(frame) => {
                     render_time = t0.elapsed();
+                    eprintln!("DEBUG stats {:?} cam {:?}", frame.stats, cam);
                     rendered = true;
                     if moving {
                         self.adapt(render_time);
@@ -532,37 +533,29 @@ impl Session {
         if self.hud {
             let top = self.hud_lines();
             overlay::draw_lines(&mut self.image, w, h, &top, true);
-            overlay::draw_lines(
-                &mut self.image,
-                w,
-                h,
-                &[(HELP.to_string(), overlay::DIM)],
-                false,
-            );
+            // The keys, when they fit without hiding the picture.
+            if overlay::max_chars(w) >= HELP[0].len().max(HELP[1].len()) && h >= 240 {
+                let help: Vec<(String, [u8; 3])> =
+                    HELP.iter().map(|l| (l.to_string(), overlay::DIM)).collect();
+                overlay::draw_lines(&mut self.image, w, h, &help, false);
+            }
         }
     }
 
     fn hud_lines(&self) -> Vec<(String, [u8; 3])> {
         let (w, h) = self.size();
+        let max = overlay::max_chars(w);
         let mut lines = Vec::new();
         let ms = |d: Option<Duration>| {
             d.map(|d| format!("{:.1} ms", d.as_secs_f64() * 1e3))
                 .unwrap_or("-".into())
         };
         let res = match &self.cache {
-            Some(c) if !c.full => format!(
-                "{w}x{h} (moving: rendering {}x{})",
-                c.frame.width, c.frame.height
-            ),
+            Some(c) if !c.full => format!("{w}x{h} (moving: {}x{})", c.frame.width, c.frame.height),
             _ => format!("{w}x{h}"),
         };
         lines.push((
-            format!(
-                "frame {}  render {}  {res}  {}",
-                ms(self.frame_time),
-                ms(self.render_time),
-                self.settings.adapter
-            ),
+            format!("{}  {res}  {}", ms(self.frame_time), self.settings.adapter),
             overlay::TEXT,
         ));
         let s = &self.loaded.scene;
@@ -570,9 +563,10 @@ impl Session {
             .name
             .clone()
             .unwrap_or_else(|| self.watcher.path().display().to_string());
+        lines.push((name, overlay::TEXT));
         let exposure = match self.exposure {
-            Exposure::Auto => format!("auto, white {} cd/m²", sig(self.last_white)),
-            Exposure::White(w) => format!("white {} cd/m²", sig(w)),
+            Exposure::Auto => format!("auto ({} cd/m² white)", sig(self.last_white)),
+            Exposure::White(w) => format!("{} cd/m² white", sig(w)),
         };
         let bands = if self.bands {
             let list: Vec<String> = df::DEFAULT_BANDS
@@ -583,33 +577,43 @@ impl Session {
         } else {
             "DF bands off".into()
         };
+        let light = if self.indirect {
+            "with indirect"
+        } else {
+            "direct only"
+        };
         lines.push((
-            format!("{name}  exposure {exposure}  {bands}"),
+            format!("exposure {exposure}  {bands}  {light}"),
             overlay::TEXT,
         ));
+        let mut wrapped = |text: String, color: [u8; 3], at_most: usize| {
+            for l in overlay::wrap(&text, max).into_iter().take(at_most) {
+                lines.push((l, color));
+            }
+        };
         if self.indirect {
-            lines.push((
-                "with indirect: no interreflection solution (direct light only shown)".into(),
+            wrapped(
+                "indirect: no interreflection solution (direct light only shown)".into(),
                 overlay::ERROR,
-            ));
-        } else {
-            lines.push(("direct light only".into(), overlay::DIM));
+                2,
+            );
         }
         if let Some(e) = &self.watcher.error {
-            lines.push((
+            wrapped(
                 format!("scene error (showing the last good scene): {e}"),
                 overlay::ERROR,
-            ));
+                4,
+            );
         }
         if let Some(e) = &self.render_error {
-            lines.push((format!("render error: {e}"), overlay::ERROR));
+            wrapped(format!("render error: {e}"), overlay::ERROR, 3);
         }
         if let Some(e) = &self.gpu_error {
-            lines.push((format!("GPU error: {e}"), overlay::ERROR));
+            wrapped(format!("GPU error: {e}"), overlay::ERROR, 3);
         }
         if let Some(p) = &self.pick {
             for l in p.screen_lines() {
-                lines.push((l, overlay::PICK));
+                wrapped(l, overlay::PICK, 2);
             }
         }
         lines

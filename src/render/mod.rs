@@ -15,6 +15,7 @@ use crate::gpu::pack::{scene_origin, GpuPixel, GpuSample};
 use crate::gpu::{DirectKernel, GpuContext, GpuScene};
 use crate::scene::{Camera, Scene};
 use crate::{Error, Result};
+use bytemuck::Zeroable;
 use glam::DVec3;
 use std::time::{Duration, Instant};
 
@@ -149,6 +150,9 @@ fn camera_of(scene: &Scene) -> Result<Camera> {
 /// The compiled kernels for rendering (compile once, render many frames).
 pub struct GpuRenderer<'a> {
     ctx: &'a GpuContext,
+    /// At most this many image rows per dispatch band (None: as many as the device's
+    /// buffer limits allow). Tests set it to check that banding changes nothing.
+    pub max_band_rows: Option<u32>,
     gbuffer: crate::gpu::gbuffer::GbufferKernel,
     direct: DirectKernel,
 }
@@ -157,6 +161,7 @@ impl<'a> GpuRenderer<'a> {
     /// Compiles the G-buffer and direct kernels.
     pub fn new(ctx: &'a GpuContext) -> Self {
         GpuRenderer {
+            max_band_rows: None,
             ctx,
             gbuffer: crate::gpu::gbuffer::GbufferKernel::new(ctx),
             direct: DirectKernel::new(ctx),
@@ -202,34 +207,59 @@ fn render_with(
     let ds = DirectScene::new(scene);
     let packed = GpuScene::new(&ds, scene_origin(scene));
     let lists = lists::gpu_lists(classification);
-    let count = (cam.width * cam.height) as usize;
     let kernel_start = Instant::now();
     let bufs = SceneBuffers::upload(ctx, &packed);
     let list_bufs = ListBuffers::upload(ctx, &lists.lists, &lists.items);
-    let samples = output_buffer(
-        &ctx.device,
-        "samples",
-        (count * std::mem::size_of::<GpuSample>()) as u64,
-    );
-    let pixels_buf = output_buffer(
-        &ctx.device,
-        "pixels",
-        (count * std::mem::size_of::<GpuPixel>()) as u64,
-    );
-    let gcam = packed.camera(&cam, scene.ground_reflectance.is_some());
-    r.gbuffer.dispatch(ctx, &bufs, &gcam, &samples, &pixels_buf);
-    let results = output_buffer(&ctx.device, "results", (count * 16) as u64);
-    r.direct.dispatch(
-        ctx,
-        &packed,
-        &bufs,
-        &list_bufs,
-        &samples,
-        count as u32,
-        &results,
-    );
-    let results: Vec<[f32; 4]> = read_buffer(ctx, &results, count)?;
-    let gpix: Vec<GpuPixel> = read_buffer(ctx, &pixels_buf, count)?;
+    // Bands of rows small enough for the device's buffer limits (and for one dispatch).
+    let row_bytes = cam.width as u64 * std::mem::size_of::<GpuSample>() as u64;
+    let limit = ctx
+        .limits
+        .max_storage_buffer_binding_size
+        .min(ctx.limits.max_buffer_size);
+    let mut band_rows = ((limit / row_bytes.max(1)) as u32).clamp(1, 65_535 * 8);
+    if let Some(cap) = r.max_band_rows {
+        band_rows = band_rows.min(cap.max(1));
+    }
+    let mut gpix: Vec<GpuPixel> = Vec::with_capacity((cam.width * cam.height) as usize);
+    let mut results: Vec<[f32; 4]> = Vec::with_capacity(gpix.capacity());
+    let mut samples_cpu: Vec<GpuSample> = Vec::new();
+    let mut row = 0;
+    while row < cam.height {
+        let rows = band_rows.min(cam.height - row);
+        let count = (cam.width * rows) as usize;
+        let samples = output_buffer(
+            &ctx.device,
+            "samples",
+            (count * std::mem::size_of::<GpuSample>()) as u64,
+        );
+        let pixels_buf = output_buffer(
+            &ctx.device,
+            "pixels",
+            (count * std::mem::size_of::<GpuPixel>()) as u64,
+        );
+        let mut gcam = packed.camera(&cam, scene.ground_reflectance.is_some());
+        gcam.row_offset = row;
+        gcam.band_rows = rows;
+        r.gbuffer.dispatch(ctx, &bufs, &gcam, &samples, &pixels_buf);
+        let out = output_buffer(&ctx.device, "results", (count * 16) as u64);
+        r.direct.dispatch(
+            ctx,
+            &packed,
+            &bufs,
+            &list_bufs,
+            &samples,
+            count as u32,
+            &out,
+        );
+        let band_results: Vec<[f32; 4]> = read_buffer(ctx, &out, count)?;
+        if band_results.iter().any(|r| r[3] != 0.0) {
+            samples_cpu.resize(gpix.len(), GpuSample::zeroed());
+            samples_cpu.extend(read_buffer::<GpuSample>(ctx, &samples, count)?);
+        }
+        results.extend(band_results);
+        gpix.extend(read_buffer::<GpuPixel>(ctx, &pixels_buf, count)?);
+        row += rows;
+    }
     let kernel_time = kernel_start.elapsed();
     let mut pixels: Vec<Pixel> = gpix
         .iter()
@@ -253,7 +283,7 @@ fn render_with(
         .map(|(i, _)| i)
         .collect();
     if !overflowed.is_empty() {
-        let gs: Vec<GpuSample> = read_buffer(ctx, &samples, count)?;
+        let gs = samples_cpu;
         use rayon::prelude::*;
         let redone: Vec<(usize, Breakdown)> = overflowed
             .par_iter()
