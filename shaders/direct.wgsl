@@ -88,6 +88,43 @@ fn clip_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, sign: f32, dst:
     return m;
 }
 
+// Splits src by h in one pass: the part with h >= 0 into `inside`, the part with h <= 0
+// into `outside` (vertices on the line go to both); returns (inside count, outside count),
+// 0 for a side with fewer than 3 vertices.
+fn split_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, inside: ptr<private, Poly>, outside: ptr<private, Poly>) -> vec2<u32> {
+    var ni = 0u;
+    var no = 0u;
+    var a = (*src)[n - 1u];
+    var sa = hp_eval(h, a);
+    for (var i = 0u; i < n; i++) {
+        let b = (*src)[i];
+        let sb = hp_eval(h, b);
+        if ((sa > 0.0 && sb < 0.0) || (sa < 0.0 && sb > 0.0)) {
+            if (ni == MAX_V || no == MAX_V) { overflow = true; return vec2<u32>(0u); }
+            let x = a + (b - a) * (sa / (sa - sb));
+            (*inside)[ni] = x;
+            ni++;
+            (*outside)[no] = x;
+            no++;
+        }
+        if (sb >= 0.0) {
+            if (ni == MAX_V) { overflow = true; return vec2<u32>(0u); }
+            (*inside)[ni] = b;
+            ni++;
+        }
+        if (sb <= 0.0) {
+            if (no == MAX_V) { overflow = true; return vec2<u32>(0u); }
+            (*outside)[no] = b;
+            no++;
+        }
+        a = b;
+        sa = sb;
+    }
+    if (ni < 3u) { ni = 0u; }
+    if (no < 3u) { no = 0u; }
+    return vec2<u32>(ni, no);
+}
+
 fn copy_poly(src: ptr<private, Poly>, dst: ptr<private, Poly>, n: u32) {
     for (var i = 0u; i < n; i++) { (*dst)[i] = (*src)[i]; }
 }
@@ -251,13 +288,19 @@ fn subtract_convex(count: u32, min_area2: f32) {
         if (misses_cone(n, count)) { continue; }
         let owner = piece_owner[i];
         piece_n[i] = 0u;
+        // The rest inside the cone so far alternates between poly_a and poly_c.
         for (var k = 0u; k < count; k++) {
-            let m = clip_halfplane(&poly_a, n, hp[k], -1.0, &poly_b);
-            if (m > 0u && area2(&poly_b, m) > min_area2) { push_piece(&poly_b, m, owner); }
-            n = clip_halfplane(&poly_a, n, hp[k], 1.0, &poly_c);
+            var m = vec2<u32>(0u);
+            if (k % 2u == 0u) {
+                m = split_halfplane(&poly_a, n, hp[k], &poly_c, &poly_b);
+            } else {
+                m = split_halfplane(&poly_c, n, hp[k], &poly_a, &poly_b);
+            }
+            if (m.y > 0u && area2(&poly_b, m.y) > min_area2) { push_piece(&poly_b, m.y, owner); }
+            n = m.x;
             if (n == 0u) { break; }
-            copy_poly(&poly_c, &poly_a, n);
         }
+        // What is left inside every half-plane is hidden by the object.
     }
     compact_pieces();
 }

@@ -79,7 +79,13 @@ pub struct GridArgs {
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
     /// DF thresholds (percent) for the fraction of the plane at or above each.
-    #[arg(long, value_delimiter = ',', value_name = "PERCENT,...", default_values_t = DEFAULT_THRESHOLDS.to_vec(), allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "PERCENT,...",
+        default_value = "1,2,5",
+        allow_negative_numbers = true
+    )]
     pub thresholds: Vec<f64>,
     /// DF band thresholds (percent, increasing) for the PNG's colours
     /// [default: 0.5,1,2,3,5,7,10, as `render --df`].

@@ -15,6 +15,7 @@ pub mod grid;
 pub mod output;
 pub mod points;
 pub mod preview;
+pub mod radiosity;
 pub mod render;
 pub mod scene;
 

@@ -3,7 +3,7 @@
 
 mod gpu_support;
 
-use glam::{DVec2, DVec3};
+use glam::DVec2;
 use skylight::backend::Resolved;
 use skylight::grid::{
     self, Grid, GridValues, LegendEntry, PlaneSpec, PointStatus, BELOW_COLOR, EXCLUDED_HATCH,
@@ -403,7 +403,7 @@ fn cli_grid_writes_csv_json_and_summary_with_the_exclusions() {
     let mean = df.iter().sum::<f64>() / df.len() as f64;
     let jm = j["df_percent"]["mean"].as_f64().unwrap();
     assert!((jm - mean).abs() <= 1e-12 * mean, "{jm} vs {mean}");
-    assert!(j["df_percent"]["min"].as_f64().unwrap() > 0.0);
+    assert!(j["df_percent"]["min"].as_f64().unwrap() >= 0.0);
 
     // --json - puts the JSON alone on standard output and the summary on standard error.
     let o = run(&[

@@ -95,6 +95,40 @@ pub fn clip_halfplane(poly: &[DVec2], h: HalfPlane, keep_inside: bool) -> Vec<DV
     out
 }
 
+/// Splits a convex polygon by `h` in one pass: (part with h ≥ 0, part with h ≤ 0);
+/// vertices on the line go to both, a side with fewer than 3 vertices is empty. The same
+/// result as [`clip_halfplane`] to each side.
+pub fn split_halfplane(poly: &[DVec2], h: HalfPlane) -> (Vec<DVec2>, Vec<DVec2>) {
+    let n = poly.len();
+    let mut inside = Vec::with_capacity(n + 1);
+    let mut outside = Vec::with_capacity(n + 1);
+    let mut a = poly[n - 1];
+    let mut sa = h.eval(a);
+    for &b in poly {
+        let sb = h.eval(b);
+        if (sa > 0.0 && sb < 0.0) || (sa < 0.0 && sb > 0.0) {
+            let x = a + (b - a) * (sa / (sa - sb));
+            inside.push(x);
+            outside.push(x);
+        }
+        if sb >= 0.0 {
+            inside.push(b);
+        }
+        if sb <= 0.0 {
+            outside.push(b);
+        }
+        a = b;
+        sa = sb;
+    }
+    if inside.len() < 3 {
+        inside.clear();
+    }
+    if outside.len() < 3 {
+        outside.clear();
+    }
+    (inside, outside)
+}
+
 /// The window clipped to P's tangent half-space, in (u, v); empty when P is not on the
 /// room side of the window plane or the window lies below P's horizon.
 pub fn window_tangent_clip(scene: &DirectScene, w: usize, p: DVec3, n: DVec3) -> Vec<DVec2> {
@@ -234,14 +268,14 @@ pub fn subtract_convex(pieces: Vec<Piece>, hps: &[HalfPlane], min_area2: f64) ->
         }
         let mut rest = piece.poly;
         for h in hps {
-            let outside = clip_halfplane(&rest, *h, false);
+            let (inside, outside) = split_halfplane(&rest, *h);
             if area2(&outside) > min_area2 {
                 out.push(Piece {
                     poly: outside,
                     owner: piece.owner,
                 });
             }
-            rest = clip_halfplane(&rest, *h, true);
+            rest = inside;
             if rest.is_empty() {
                 break;
             }

@@ -1,0 +1,450 @@
+//! Form factors between patches with occlusion, by the direct kernel's exact
+//! point-to-polygon machinery, and their balancing to exact reciprocity and closure.
+//!
+//! # Point factors
+//!
+//! F_ij = C(c_i → patch j): the configuration factor of patch j seen from patch i's area
+//! centroid c_i (normal n_i), with patch j's occluders ([`super::pack`]); F_i→win the same
+//! for the scene's windows. For a point, the visible patches and windows partition the
+//! hemisphere, so Σ_j F_ij + F_i→win = 1 in a closed room up to round-off (the measured
+//! raw closure error is in [`FormFactorStats::raw_closure_error`]).
+//!
+//! # Balancing
+//!
+//! The true patch-to-patch factor is the area mean of the point factor over patch i;
+//! taking the centroid value is a one-point quadrature, and its error shows up as a
+//! violation of reciprocity A_i F_ij = A_j F_ji. We restore reciprocity and closure
+//! together with the least change that a diagonal scaling can make:
+//!
+//! 1. G_ij = (A_i F_ij + A_j F_ji) / 2 (symmetric: the mean of the two estimates of the
+//!    exchange area);
+//! 2. d_i > 0 from the symmetric Sinkhorn iteration d_i ← √(d_i t_i / Σ_j G_ij d_j) so that
+//!    G'_ij = d_i d_j G_ij has row sums t_i = A_i (1 − F_i→win);
+//! 3. F'_ij = G'_ij / A_i: reciprocal by construction, closed to the iteration's residual
+//!    (about 1e-15).
+//!
+//! The change the balancing makes ([`FormFactorStats::balance_max_row_change`] and
+//! friends) is the measured quadrature error of the centroid factors; see
+//! `docs/interreflection.md`.
+
+use super::pack::PatchScene;
+use super::patches::Patches;
+use crate::direct::{
+    area2, configuration_factor, outside_pyramid, pyramid_planes, silhouette_halfplanes,
+    subtract_convex, window_tangent_clip, DirectScene, Piece,
+};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+/// Configuration factor of window `w` of `ds` seen from P (unit normal `n`) with the given
+/// interior occluders: [`crate::direct::evaluate_window`] without exterior objects and
+/// without the sky/ground split (with sky = ground luminance 1/π and transmittance 1 the
+/// two are equal; see the unit test).
+pub fn polygon_factor(ds: &DirectScene, w: usize, p: DVec3, n: DVec3, occluders: &[u32]) -> f64 {
+    let win = &ds.windows[w];
+    let visible = window_tangent_clip(ds, w, p, n);
+    let a2 = area2(&visible);
+    if visible.is_empty() || a2 <= 0.0 {
+        return 0.0;
+    }
+    let min_area2 = 1e-14 * a2;
+    let o_minus_p = win.origin - p;
+    let pyramid = pyramid_planes(&visible, win, o_minus_p);
+    let mut pieces = vec![Piece {
+        poly: visible,
+        owner: None,
+    }];
+    for &k in occluders {
+        if outside_pyramid(ds, k, p, &pyramid) {
+            continue;
+        }
+        let hps = silhouette_halfplanes(ds, k, w, p);
+        if hps.is_empty() {
+            continue;
+        }
+        pieces = subtract_convex(pieces, &hps, min_area2);
+        if pieces.is_empty() {
+            return 0.0;
+        }
+    }
+    pieces
+        .iter()
+        .map(|pc| configuration_factor(&pc.poly, win, o_minus_p, n))
+        .sum()
+}
+
+/// Culling tolerance for a point of height `h` above a plane: the kernel's own
+/// (`window_tangent_clip` returns nothing within 1e-12 × (scale + |P|)).
+fn plane_tol(scale: f64, p: DVec3) -> f64 {
+    1e-12 * (scale + p.length())
+}
+
+/// True when polygon `poly` lies wholly on or behind the tangent plane of (p, n).
+pub fn behind_tangent(poly: &[DVec3], p: DVec3, n: DVec3, tol: f64) -> bool {
+    poly.iter().all(|v| n.dot(*v - p) <= tol)
+}
+
+/// Raw (centroid) factors: row-major N × N, and F_i→win.
+pub struct RawFactors {
+    /// F_ij, row-major.
+    pub f: Vec<f64>,
+    /// F_i→windows.
+    pub to_windows: Vec<f64>,
+    /// Directed pairs culled before any work (back-facing, same plane).
+    pub culled: u64,
+    /// Directed pairs evaluated with the kernel.
+    pub evaluated: u64,
+    /// Evaluated pairs with a non-zero factor.
+    pub nonzero: u64,
+    /// Wall time.
+    pub time: Duration,
+}
+
+/// Which faces can see each other at all: `vis[f * nf + g]` is false when face g lies
+/// wholly on or behind face f's plane or f behind g's (then no patch pair can exchange).
+fn face_visibility(patches: &Patches) -> Vec<bool> {
+    let nf = patches.faces.len();
+    let tol = patches.tolerance;
+    let mut vis = vec![false; nf * nf];
+    let pts: Vec<Vec<DVec3>> = patches
+        .faces
+        .iter()
+        .map(|g| g.polygon_uv.iter().map(|q| g.frame.point(*q)).collect())
+        .collect();
+    for f in 0..nf {
+        for g in 0..nf {
+            let ff = &patches.faces[f].frame;
+            let gf = &patches.faces[g].frame;
+            let g_in_front = pts[g].iter().any(|v| ff.height(*v) > tol);
+            let f_in_front = pts[f].iter().any(|v| gf.height(*v) > tol);
+            vis[f * nf + g] = f != g && g_in_front && f_in_front;
+        }
+    }
+    vis
+}
+
+/// Computes the centroid factors F_ij and F_i→win, in parallel over i.
+pub fn raw_factors(
+    patches: &Patches,
+    ps: &PatchScene,
+    windows: &DirectScene,
+    progress: &(dyn Fn(&str, u64, u64) + Sync),
+) -> RawFactors {
+    let start = Instant::now();
+    let n = patches.len();
+    let nf = patches.faces.len();
+    let vis = face_visibility(patches);
+    let scale = ps.ds.scale;
+    let all_interior = windows.all_interior();
+    let done = AtomicU64::new(0);
+    let rows: Vec<(Vec<f64>, f64, u64, u64, u64)> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let pi = &patches.patches[i];
+            let (c, nrm) = (pi.centroid, pi.normal);
+            let tol = plane_tol(scale, c);
+            let mut row = vec![0.0; n];
+            let (mut culled, mut evaluated, mut nonzero) = (0u64, 0u64, 0u64);
+            for (g, grid) in patches.faces.iter().enumerate() {
+                let range =
+                    grid.first_patch as usize..(grid.first_patch + grid.patch_count) as usize;
+                if !vis[pi.face as usize * nf + g] || grid.frame.height(c) <= tol {
+                    culled += range.len() as u64;
+                    continue;
+                }
+                let occ = &ps.face_occluders[g];
+                for j in range {
+                    if behind_tangent(&patches.patches[j].polygon, c, nrm, tol) {
+                        culled += 1;
+                        continue;
+                    }
+                    evaluated += 1;
+                    let v = polygon_factor(&ps.ds, j, c, nrm, occ);
+                    if v != 0.0 {
+                        nonzero += 1;
+                    }
+                    row[j] = v;
+                }
+            }
+            let fw: f64 = (0..windows.windows.len())
+                .map(|w| polygon_factor(windows, w, c, nrm, &all_interior))
+                .sum();
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if d % 64 == 0 || d == n as u64 {
+                progress("form factors", d, n as u64);
+            }
+            (row, fw, culled, evaluated, nonzero)
+        })
+        .collect();
+    let mut f = Vec::with_capacity(n * n);
+    let mut to_windows = Vec::with_capacity(n);
+    let (mut culled, mut evaluated, mut nonzero) = (0, 0, 0);
+    for (row, fw, c, e, z) in rows {
+        f.extend_from_slice(&row);
+        to_windows.push(fw);
+        culled += c;
+        evaluated += e;
+        nonzero += z;
+    }
+    RawFactors {
+        f,
+        to_windows,
+        culled,
+        evaluated,
+        nonzero,
+        time: start.elapsed(),
+    }
+}
+
+/// What the form-factor step measured.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FormFactorStats {
+    /// Patches.
+    pub patches: usize,
+    /// Directed pairs N².
+    pub pairs: u64,
+    /// Directed pairs culled before any work.
+    pub culled: u64,
+    /// Directed pairs evaluated.
+    pub evaluated: u64,
+    /// Evaluated pairs with a non-zero factor.
+    pub nonzero: u64,
+    /// Occluders clipped to a patch plane (objects cut by a face's plane).
+    pub clipped_occluders: usize,
+    /// Time of the point factors.
+    pub form_factor_time: Duration,
+    /// Time of the balancing.
+    pub balance_time: Duration,
+    /// Sinkhorn iterations.
+    pub balance_iterations: u32,
+    /// Largest relative row-sum residual left by the iteration.
+    pub balance_residual: f64,
+    /// Rows that could not be balanced (no exchange at all but a non-zero target); their
+    /// factors are left at zero.
+    pub unbalanced_rows: usize,
+    /// max_i |Σ_j F_ij + F_i→win − 1| of the centroid factors.
+    pub raw_closure_error: f64,
+    /// max over pairs of |A_i F_ij − A_j F_ji| / max(A_i F_ij, A_j F_ji), centroid factors
+    /// (pairs where both are 0 skipped; 1 where only one direction sees the other).
+    pub raw_reciprocity_max: f64,
+    /// Σ_ij |A_i F_ij − A_j F_ji| / Σ_ij (A_i F_ij + A_j F_ji): the exchange-weighted mean
+    /// relative reciprocity error of the centroid factors.
+    pub raw_reciprocity_weighted: f64,
+    /// max |F'_ij − F_ij| / F_ij over pairs with F_ij ≥ 1e-3.
+    pub balance_max_rel_change: f64,
+    /// max_i Σ_j |F'_ij − F_ij|: the largest fraction of a patch's hemisphere the
+    /// balancing moved.
+    pub balance_max_row_change: f64,
+    /// Area-weighted mean over i of Σ_j |F'_ij − F_ij|.
+    pub balance_mean_row_change: f64,
+    /// max_i |Σ_j F'_ij + F_i→win − 1| after balancing (rows with a target).
+    pub closure_error: f64,
+    /// max over pairs of |A_i F'_ij − A_j F'_ji| / (A_i F'_ij) after balancing.
+    pub reciprocity_error: f64,
+}
+
+/// Balanced form factors F' (dense, row-major) and F_i→win.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FormFactors {
+    /// Number of patches.
+    pub n: usize,
+    /// F'_ij, row-major.
+    pub f: Vec<f64>,
+    /// F_i→windows (centroid value).
+    pub to_windows: Vec<f64>,
+    /// Measurements.
+    pub stats: FormFactorStats,
+}
+
+impl FormFactors {
+    /// F'_ij.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.f[i * self.n + j]
+    }
+
+    /// Row i of F'.
+    pub fn row(&self, i: usize) -> &[f64] {
+        &self.f[i * self.n..(i + 1) * self.n]
+    }
+
+    /// y = F' x, in parallel over rows.
+    pub fn apply(&self, x: &[f64]) -> Vec<f64> {
+        (0..self.n)
+            .into_par_iter()
+            .map(|i| {
+                let row = self.row(i);
+                row.iter().zip(x).map(|(a, b)| a * b).sum()
+            })
+            .collect()
+    }
+}
+
+/// Balances raw centroid factors (see the module notes) and measures the change.
+pub fn balance(
+    raw: RawFactors,
+    area: &[f64],
+    progress: &(dyn Fn(&str, u64, u64) + Sync),
+) -> FormFactors {
+    let start = Instant::now();
+    let n = area.len();
+    let rf = &raw.f;
+    // Raw measurements.
+    let mut raw_closure: f64 = 0.0;
+    for i in 0..n {
+        let s: f64 = rf[i * n..(i + 1) * n].iter().sum::<f64>() + raw.to_windows[i];
+        raw_closure = raw_closure.max((s - 1.0).abs());
+    }
+    let (mut rec_max, mut rec_num, mut rec_den): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        for j in i + 1..n {
+            let a = area[i] * rf[i * n + j];
+            let b = area[j] * rf[j * n + i];
+            let m = a.max(b);
+            if m > 0.0 {
+                rec_max = rec_max.max((a - b).abs() / m);
+                rec_num += 2.0 * (a - b).abs();
+                rec_den += 2.0 * (a + b);
+            }
+        }
+    }
+    // G (symmetric) and targets.
+    let mut g = vec![0.0; n * n];
+    g.par_chunks_mut(n).enumerate().for_each(|(i, row)| {
+        for j in 0..n {
+            row[j] = 0.5 * (area[i] * rf[i * n + j] + area[j] * rf[j * n + i]);
+        }
+    });
+    let target: Vec<f64> = (0..n)
+        .map(|i| area[i] * (1.0 - raw.to_windows[i]).max(0.0))
+        .collect();
+    let row_sums = |d: &[f64]| -> Vec<f64> {
+        g.par_chunks(n)
+            .map(|row| row.iter().zip(d).map(|(a, b)| a * b).sum())
+            .collect()
+    };
+    let mut d = vec![1.0; n];
+    let s0 = row_sums(&d);
+    let mut unbalanced = 0;
+    for i in 0..n {
+        if target[i] <= 0.0 || s0[i] <= 0.0 {
+            if target[i] > 0.0 {
+                unbalanced += 1;
+            }
+            d[i] = 0.0;
+        }
+    }
+    let mut iterations = 0u32;
+    let mut residual = f64::INFINITY;
+    let mut best = f64::INFINITY;
+    let mut stall = 0;
+    const MAX_ITER: u32 = 20_000;
+    while iterations < MAX_ITER {
+        let s = row_sums(&d);
+        residual = 0.0;
+        for i in 0..n {
+            if d[i] > 0.0 {
+                residual = residual.max((d[i] * s[i] / target[i] - 1.0).abs());
+            }
+        }
+        if residual < 1e-14 {
+            break;
+        }
+        // Stop when rounding stops the progress.
+        if residual < best * 0.999 {
+            best = residual;
+            stall = 0;
+        } else {
+            stall += 1;
+            if stall > 50 && residual < 1e-11 {
+                break;
+            }
+        }
+        for i in 0..n {
+            if d[i] > 0.0 && s[i] > 0.0 {
+                d[i] = (d[i] * target[i] / s[i]).sqrt();
+            }
+        }
+        iterations += 1;
+        if iterations % 16 == 0 {
+            progress("balancing", iterations as u64, MAX_ITER as u64);
+        }
+    }
+    // F'_ij = d_i d_j G_ij / A_i, in place of G.
+    g.par_chunks_mut(n).enumerate().for_each(|(i, row)| {
+        for j in 0..n {
+            row[j] = if area[i] > 0.0 {
+                d[i] * d[j] * row[j] / area[i]
+            } else {
+                0.0
+            };
+        }
+    });
+    let f = g;
+    // Changes and the balanced errors.
+    let per_row: Vec<(f64, f64, f64, f64, f64)> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let (mut rel, mut row_change, mut sum, mut rec) = (0.0f64, 0.0, 0.0, 0.0f64);
+            for j in 0..n {
+                let (a, b) = (rf[i * n + j], f[i * n + j]);
+                row_change += (a - b).abs();
+                sum += b;
+                if a >= 1e-3 {
+                    rel = rel.max((a - b).abs() / a);
+                }
+                let x = area[i] * b;
+                if x > 0.0 {
+                    rec = rec.max((x - area[j] * f[j * n + i]).abs() / x);
+                }
+            }
+            let closure = if d[i] > 0.0 {
+                (sum + raw.to_windows[i] - 1.0).abs()
+            } else {
+                0.0
+            };
+            (rel, row_change, closure, rec, area[i] * row_change)
+        })
+        .collect();
+    let total_area: f64 = area.iter().sum();
+    let mut st = FormFactorStats {
+        patches: n,
+        pairs: (n * n) as u64,
+        culled: raw.culled,
+        evaluated: raw.evaluated,
+        nonzero: raw.nonzero,
+        form_factor_time: raw.time,
+        balance_iterations: iterations,
+        balance_residual: if n == 0 { 0.0 } else { residual },
+        unbalanced_rows: unbalanced,
+        raw_closure_error: raw_closure,
+        raw_reciprocity_max: rec_max,
+        raw_reciprocity_weighted: if rec_den > 0.0 {
+            rec_num / rec_den
+        } else {
+            0.0
+        },
+        ..Default::default()
+    };
+    let mut weighted = 0.0;
+    for (rel, row, clo, rec, w) in per_row {
+        st.balance_max_rel_change = st.balance_max_rel_change.max(rel);
+        st.balance_max_row_change = st.balance_max_row_change.max(row);
+        st.closure_error = st.closure_error.max(clo);
+        st.reciprocity_error = st.reciprocity_error.max(rec);
+        weighted += w;
+    }
+    st.balance_mean_row_change = if total_area > 0.0 {
+        weighted / total_area
+    } else {
+        0.0
+    };
+    st.balance_time = start.elapsed();
+    FormFactors {
+        n,
+        f,
+        to_windows: raw.to_windows,
+        stats: st,
+    }
+}
