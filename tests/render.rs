@@ -263,3 +263,61 @@ fn banded_rendering_matches_one_band() {
         );
     }
 }
+
+/// `render --df`: every tinted surface pixel and every legend box uses the colour of its
+/// band, in order (read back from the written PNG).
+#[test]
+fn df_legend_colours_match_the_image_bands() {
+    use skylight::render::df::{
+        band_color, band_of, overlay_bands, with_legend, DEFAULT_BANDS, LEGEND_HEIGHT,
+    };
+    let (_, scene) = scenes()
+        .into_iter()
+        .find(|s| s.0 == "computer-room")
+        .unwrap();
+    let f = render_cpu(&scene, &classify(&scene), || {}).unwrap();
+    let e_h = scene.sky.horizontal_illuminance();
+    // Tint a black image so that a tinted pixel is exactly half the band colour.
+    let mut rgb = vec![0u8; f.pixels.len() * 3];
+    overlay_bands(&f, &mut rgb, e_h, DEFAULT_BANDS);
+    let (img, h) = with_legend(&rgb, f.width, f.height, DEFAULT_BANDS);
+    assert_eq!(h, f.height + LEGEND_HEIGHT);
+    let path = failure_dir().join("df-legend-check.png");
+    skylight::render::tonemap::write_png(&path, f.width, h, &img).unwrap();
+    let back = image::open(&path).unwrap().to_rgb8();
+    let n = DEFAULT_BANDS.len();
+    let mut checked = 0;
+    for (i, p) in f.pixels.iter().enumerate() {
+        if !is_surface(p.kind) {
+            continue;
+        }
+        let df = 100.0 * p.direct.total() / e_h;
+        let px = back.get_pixel(i as u32 % f.width, i as u32 / f.width).0;
+        let expected = match band_of(df, DEFAULT_BANDS) {
+            Some(k) => band_color(k, n).map(|c| c / 2),
+            None => [0, 0, 0],
+        };
+        // Band boundaries are drawn darker (a quarter); everything else is the band colour.
+        let boundary = expected.map(|c| c / 4);
+        assert!(
+            px == expected || px == boundary,
+            "pixel {i}: {px:?}, band colour {expected:?}"
+        );
+        checked += 1;
+    }
+    assert!(checked > 1000);
+    // The legend: box k's centre has band k's colour, boxes left to right.
+    let y = f.height + 6 + 7;
+    let mut seen = Vec::new();
+    for x in 0..f.width {
+        let c = back.get_pixel(x, y).0;
+        if (0..n).any(|k| band_color(k, n) == c) && seen.last() != Some(&c) {
+            seen.push(c);
+        }
+    }
+    let expected: Vec<[u8; 3]> = (0..n).map(|k| band_color(k, n)).collect();
+    assert_eq!(
+        seen, expected,
+        "legend boxes are not the band colours in order"
+    );
+}

@@ -84,9 +84,11 @@ pub struct PreviewArgs {
 
 /// Frames of the `--bench` sweep, and how many of the first are left out of the average
 /// while the resolution adapts.
-const BENCH_MOVING: u32 = 150;
-const BENCH_WARMUP: usize = 30;
+const BENCH_TURNING: u32 = 120;
+const BENCH_WALKING: u32 = 40;
 const BENCH_STILL: u32 = 3;
+/// Moving frames of each phase left out while the resolution adapts.
+const BENCH_WARMUP: usize = 10;
 
 /// Runs the preview until the window closes or the automation is done.
 pub fn run(args: PreviewArgs) -> Result<()> {
@@ -121,7 +123,7 @@ pub fn run(args: PreviewArgs) -> Result<()> {
             ))
         }
         (Some(p), false) => Some(path::read_path(p)?),
-        (None, true) => Some(path::bench_path(BENCH_MOVING, BENCH_STILL)),
+        (None, true) => Some(path::bench_path(BENCH_TURNING, BENCH_WALKING, BENCH_STILL)),
         (None, false) => None,
     };
     for s in steps.iter().flatten() {
@@ -206,7 +208,7 @@ struct App {
     held: Held,
     mouse: Mouse,
     last_tick: Instant,
-    bench: Vec<(FrameInfo, Duration)>,
+    bench: Vec<(&'static str, FrameInfo, Duration)>,
     gpu_error_shown: bool,
     presented: bool,
 }
@@ -321,7 +323,8 @@ impl App {
             );
         }
         if self.args.bench {
-            self.bench.push((info, frame_time));
+            let label = self.player.as_ref().and_then(|p| p.label()).unwrap_or("");
+            self.bench.push((label, info, frame_time));
         }
         if let Some(player) = &mut self.player {
             player.after_frame(&self.session)?;
@@ -394,43 +397,52 @@ impl App {
     }
 }
 
-fn bench_report(args: &PreviewArgs, session: &Session, frames: &[(FrameInfo, Duration)]) -> String {
-    let moving: Vec<&(FrameInfo, Duration)> = frames
-        .iter()
-        .filter(|(i, _)| i.moving)
-        .skip(BENCH_WARMUP)
-        .collect();
-    let still: Vec<&(FrameInfo, Duration)> = frames
-        .iter()
-        .filter(|(i, _)| !i.moving && i.rendered)
-        .collect();
-    let mean = |v: &[&(FrameInfo, Duration)]| {
+fn bench_report(
+    args: &PreviewArgs,
+    session: &Session,
+    frames: &[(&str, FrameInfo, Duration)],
+) -> String {
+    // Per phase: mean frame time and mean rendered size; moving phases skip the frames in
+    // which the resolution adapts, the still phase counts only full renders.
+    let phase = |label: &str| -> String {
+        let v: Vec<&(&str, FrameInfo, Duration)> = frames
+            .iter()
+            .filter(|(l, i, _)| *l == label && (i.moving || (label == "still" && i.rendered)))
+            .skip(if label == "still" { 0 } else { BENCH_WARMUP })
+            .collect();
         if v.is_empty() {
-            f64::NAN
+            return format!("{label}: no frames");
+        }
+        let n = v.len() as f64;
+        let t = v.iter().map(|(_, _, d)| d.as_secs_f64()).sum::<f64>() / n;
+        let px = v
+            .iter()
+            .map(|(_, i, _)| (i.render_size.0 * i.render_size.1) as f64)
+            .sum::<f64>()
+            / n;
+        let side = px.sqrt().round() as u32;
+        if label == "still" {
+            format!(
+                "still {:.2} fps ({:.3} s/frame at full resolution)",
+                1.0 / t,
+                t
+            )
         } else {
-            v.iter().map(|(_, d)| d.as_secs_f64()).sum::<f64>() / v.len() as f64
+            format!(
+                "{label} {:.1} fps ({:.1} ms/frame, rendering about {side}x{side})",
+                1.0 / t,
+                t * 1e3
+            )
         }
     };
-    let (mt, st) = (mean(&moving), mean(&still));
-    let mean_px = if moving.is_empty() {
-        0.0
-    } else {
-        moving
-            .iter()
-            .map(|(i, _)| (i.render_size.0 * i.render_size.1) as f64)
-            .sum::<f64>()
-            / moving.len() as f64
-    };
-    let side = mean_px.sqrt().round() as u32;
     let (w, h) = session.size();
     format!(
-        "bench: {} at {w}x{h} on {}: moving {:.1} fps ({:.1} ms/frame, rendering about {side}x{side}), still {:.2} fps ({:.3} s/frame at full resolution)",
+        "bench: {} at {w}x{h} on {}: {}, {}, {}",
         args.scene.display(),
         session.adapter(),
-        1.0 / mt,
-        mt * 1e3,
-        1.0 / st,
-        st
+        phase("turning"),
+        phase("walking"),
+        phase("still")
     )
 }
 

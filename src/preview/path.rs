@@ -57,6 +57,8 @@ pub struct Step {
     pub screenshot: Option<PathBuf>,
     /// Render every frame of the step afresh even when nothing changed (benchmarks).
     pub rerender: bool,
+    /// A name for the step's frames (benchmark phases).
+    pub label: Option<&'static str>,
 }
 
 #[derive(Deserialize)]
@@ -160,6 +162,7 @@ fn convert(raw: RawStep, base: &Path) -> std::result::Result<Step, String> {
             .screenshot
             .map(|p| if p.is_relative() { base.join(p) } else { p }),
         rerender: false,
+        label: None,
     })
 }
 
@@ -200,23 +203,31 @@ pub fn parse_path(text: &str, file: &Path, base: &Path) -> Result<Vec<Step>> {
         .collect()
 }
 
-/// The camera path of `--bench`: `moving` frames turning the view back and forth (a
-/// quarter-degree-per-frame sweep of ±15°), then `still` frames of the same view rendered
-/// afresh at full resolution.
-pub fn bench_path(moving: u32, still: u32) -> Vec<Step> {
+/// The camera path of `--bench`, in three labelled phases: `turning` frames turning the
+/// view back and forth about the eye (half a degree a frame, ±15°), `walking` frames
+/// flying forward 5 mm a frame (every frame a new eye position), then `still` frames of
+/// the same view rendered afresh at full resolution.
+pub fn bench_path(turning: u32, walking: u32, still: u32) -> Vec<Step> {
     let mut steps = Vec::new();
-    for i in 0..moving {
-        let phase = (i / 60) % 2;
-        let yaw = if phase == 0 { 0.5 } else { -0.5 };
+    for i in 0..turning {
+        let yaw = if (i / 30) % 2 == 0 { 0.5 } else { -0.5 };
         steps.push(Step {
             look: Some((yaw, 0.0)),
-            frames: 1,
+            label: Some("turning"),
+            ..Default::default()
+        });
+    }
+    for _ in 0..walking {
+        steps.push(Step {
+            fly: Some(DVec3::new(0.005, 0.0, 0.0)),
+            label: Some("walking"),
             ..Default::default()
         });
     }
     steps.push(Step {
         frames: still,
         rerender: true,
+        label: Some("still"),
         ..Default::default()
     });
     steps
@@ -264,6 +275,12 @@ impl Player {
     /// Whether the current step is waiting for the scene file.
     pub fn waiting(&self) -> bool {
         self.deadline.is_some()
+    }
+
+    /// The label of the step being played (between [`Player::before_frame`] and
+    /// [`Player::after_frame`]).
+    pub fn label(&self) -> Option<&'static str> {
+        self.steps.get(self.index).and_then(|s| s.label)
     }
 
     /// Whether a scripted key asked to quit.
@@ -428,10 +445,15 @@ fly = [0.5, 0, 0]
     }
 
     #[test]
-    fn bench_path_moves_then_holds() {
-        let p = bench_path(10, 3);
-        assert_eq!(p.len(), 11);
-        assert!(p[..10].iter().all(|s| s.look.is_some() && !s.rerender));
-        assert!(p[10].rerender && p[10].frames == 3);
+    fn bench_path_turns_walks_then_holds() {
+        let p = bench_path(10, 4, 3);
+        assert_eq!(p.len(), 15);
+        assert!(p[..10]
+            .iter()
+            .all(|s| s.look.is_some() && s.label == Some("turning")));
+        assert!(p[10..14]
+            .iter()
+            .all(|s| s.fly.is_some() && s.label == Some("walking")));
+        assert!(p[14].rerender && p[14].frames == 3 && p[14].label == Some("still"));
     }
 }

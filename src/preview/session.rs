@@ -609,7 +609,7 @@ impl Session {
             wrapped(format!("render error: {e}"), overlay::ERROR, 3);
         }
         if let Some(e) = &self.gpu_error {
-            wrapped(format!("GPU error: {e}"), overlay::ERROR, 3);
+            wrapped(e.clone(), overlay::ERROR, 3);
         }
         if let Some(p) = &self.pick {
             for l in p.screen_lines() {
