@@ -742,7 +742,10 @@ fn cache_reuses_solutions_by_content() {
 
 #[test]
 fn debug_closure() {
-    let scene = furnished_room();
+    let base = furnished_room();
+    for drop in 0..6usize {
+    let mut scene = base.clone();
+    if drop < 5 { scene.objects = vec![base.objects[drop].clone()]; }
     let patches_sz = 0.4;
     let faces = skylight::classify::receiving_faces(&scene);
     let patches = skylight::radiosity::patches::build_patches(&scene, &faces, patches_sz);
@@ -750,14 +753,12 @@ fn debug_closure() {
     let win = skylight::radiosity::pack::window_scene(&scene);
     let raw = formfactor::raw_factors(&patches, &ps, &win, &quiet);
     let n = patches.len();
+    let mut worst = (0.0, 0);
     for i in 0..n {
         let s: f64 = raw.f[i * n..(i + 1) * n].iter().sum::<f64>() + raw.to_windows[i];
-        if (s - 1.0).abs() > 1e-6 {
-            let p = &patches.patches[i];
-            println!(
-                "patch {i} face {} owner {:?} centroid {:.4} n {:.3} sum {s}",
-                p.face, p.owner, p.centroid, p.normal
-            );
-        }
+        if (s - 1.0).abs() > worst.0 { worst = ((s-1.0).abs(), i); }
+    }
+    let p = &patches.patches[worst.1];
+    println!("only {drop}: worst {:e} patch {} owner {:?} c {:.3} n {:.3}", worst.0, worst.1, p.owner, p.centroid, p.normal);
     }
 }
