@@ -686,9 +686,10 @@ fn bench_reports_moving_and_still_fps() {
         .lines()
         .find(|l| l.starts_with("bench:"))
         .unwrap_or_else(|| panic!("{out}"));
-    assert!(
-        line.contains("128x128") && line.contains("moving") && line.contains("still"),
-        "{line}"
-    );
-    assert!(!line.contains("NaN") && !line.contains("inf"), "{line}");
+    for part in ["128x128", "turning", "walking", "still", "fps"] {
+        assert!(line.contains(part), "{part} missing: {line}");
+    }
+    for bad in ["NaN", "inf", "no frames"] {
+        assert!(!line.contains(bad), "{line}");
+    }
 }

@@ -356,13 +356,15 @@ impl Tracer {
         Tracer { polys, groups }
     }
 
-    /// Exitance of the first patch hit by the ray (0 through a window or from behind).
+    /// Exitance of the first patch hit by the ray (0 when it leaves through a window).
     fn trace(&self, o: DVec3, dir: DVec3) -> f64 {
         let mut best = (f64::INFINITY, 0.0);
         let slack = 1e-9;
         for g in &self.groups {
+            // Patches emit to their front only; a two-sided board's back patches lie in
+            // the same plane as its front ones, so back-facing planes are skipped.
             let den = g.n.dot(dir);
-            if den == 0.0 {
+            if den >= 0.0 {
                 continue;
             }
             let t = (g.d - g.n.dot(o)) / den;
@@ -382,7 +384,7 @@ impl Tracer {
                     (b - a).cross(x - a).dot(p.n) >= -1e-12
                 });
                 if inside {
-                    best = (t, if den < 0.0 { p.m } else { 0.0 });
+                    best = (t, p.m);
                     break;
                 }
             }
@@ -743,9 +745,8 @@ fn cache_reuses_solutions_by_content() {
 #[test]
 fn debug_closure() {
     let base = furnished_room();
-    for drop in 0..6usize {
     let mut scene = base.clone();
-    if drop < 5 { scene.objects = vec![base.objects[drop].clone()]; }
+    scene.objects = vec![base.objects[3].clone()];
     let patches_sz = 0.4;
     let faces = skylight::classify::receiving_faces(&scene);
     let patches = skylight::radiosity::patches::build_patches(&scene, &faces, patches_sz);
@@ -753,12 +754,17 @@ fn debug_closure() {
     let win = skylight::radiosity::pack::window_scene(&scene);
     let raw = formfactor::raw_factors(&patches, &ps, &win, &quiet);
     let n = patches.len();
-    let mut worst = (0.0, 0);
-    for i in 0..n {
-        let s: f64 = raw.f[i * n..(i + 1) * n].iter().sum::<f64>() + raw.to_windows[i];
-        if (s - 1.0).abs() > worst.0 { worst = ((s-1.0).abs(), i); }
+    let i = 275;
+    let p = &patches.patches[i];
+    println!("patch c {:.4} n {:.3}", p.centroid, p.normal);
+    for g in &patches.faces {
+        let s: f64 = (g.first_patch..g.first_patch + g.patch_count)
+            .map(|j| raw.f[i * n + j as usize])
+            .sum();
+        println!(
+            "face {} owner {:?} normal {:.3} patches {} occ {:?} sum {s}",
+            g.face, g.owner, g.frame.normal, g.patch_count, ps.face_occluders[g.face as usize]
+        );
     }
-    let p = &patches.patches[worst.1];
-    println!("only {drop}: worst {:e} patch {} owner {:?} c {:.3} n {:.3}", worst.0, worst.1, p.owner, p.centroid, p.normal);
-    }
+    println!("win {}", raw.to_windows[i]);
 }

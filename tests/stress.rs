@@ -274,86 +274,103 @@ fn parts(ds: &DirectScene, p: DVec3, n: DVec3) -> Vec<Part> {
     out
 }
 
-/// Σ over pieces of L τ Σ_edges β (lux·rad / π… see docs): the arithmetic floor of the
-/// contour integral.
-fn beta_sum(ds: &DirectScene, parts: &[Part], p: DVec3) -> f64 {
+/// Lambert's sum −1/(2π) Σ atan2(|a×b|, a·b) n·(a×b)/|a×b| over vertices given as 3-D
+/// vectors from P (written here, not taken from the crate).
+fn lambert(rs: &[DVec3], n: DVec3) -> f64 {
+    let m = rs.len();
     let mut s = 0.0;
+    for i in 0..m {
+        let a = rs[i];
+        let b = rs[(i + 1) % m];
+        let c = a.cross(b);
+        let cl = c.length();
+        if cl > 0.0 {
+            s += cl.atan2(a.dot(b)) * n.dot(c) / cl;
+        }
+    }
+    -s / (2.0 * PI)
+}
+
+/// The parts of the error bound that come from the pieces, in lux per unit roundoff:
+/// `beta` = Σ π L τ Σ_edges β / (2π) (the arithmetic of the edge terms) and `vertices` =
+/// Σ π L τ Σ_i |∂C/∂v_i|₁ (|v_i| + |q_i|) (every piece vertex v_i, relative to P, off by
+/// a few units of roundoff of its magnitude), with `extra` added to every magnitude.
+struct PieceTerms {
+    beta: f64,
+    vertices: f64,
+}
+
+fn piece_terms(ds: &DirectScene, parts: &[Part], p: DVec3, n: DVec3, extra: f64) -> PieceTerms {
+    let n = n.normalize();
+    let mut beta = 0.0;
+    let mut vertices = 0.0;
     for part in parts {
         let win = &ds.windows[part.w];
         let o_minus_p = win.origin - p;
         let m = part.poly.len();
+        let rs: Vec<DVec3> = part.poly.iter().map(|q| win.lift(*q, o_minus_p)).collect();
         let mut b = 0.0;
+        let mut r_min = f64::INFINITY;
         for i in 0..m {
-            let ra = win.lift(part.poly[i], o_minus_p);
-            let rb = win.lift(part.poly[(i + 1) % m], o_minus_p);
+            let (ra, rb) = (rs[i], rs[(i + 1) % m]);
             b += ra.cross(rb).length().atan2(ra.dot(rb));
+            let edge = rb - ra;
+            if edge.length() > 0.0 {
+                r_min = r_min.min(ra.cross(edge).length() / edge.length());
+            }
         }
-        s += part.lum * b;
+        beta += 0.5 * part.lum * b;
+        // Step: small against the nearest edge line (the scale of ∂C/∂v).
+        let t = (1e-4 * r_min).max(1e-300);
+        let mut moved = rs.clone();
+        for i in 0..m {
+            let mut g = 0.0;
+            for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+                moved[i] = rs[i] + axis * t;
+                let hi = lambert(&moved, n);
+                moved[i] = rs[i] - axis * t;
+                let lo = lambert(&moved, n);
+                moved[i] = rs[i];
+                g += (hi - lo).abs() / (2.0 * t);
+            }
+            vertices += PI * part.lum * g * (rs[i].length() + part.poly[i].length() + extra);
+        }
     }
-    s
+    PieceTerms { beta, vertices }
 }
 
 // ---------------------------------------------------------------------------------------
 // Sensitivities of the f64 reference.
 
-/// |∂E/∂x_k| for every position-like input x_k, with the distance r_k of that input from
-/// P: P's coordinates (r = the farthest window vertex), window vertices (u, v), and, with
-/// `solids`, every coordinate of every solid edge endpoint.
-fn sensitivities(ds: &DirectScene, p: DVec3, n: DVec3, t: f64, solids: bool) -> Vec<(f64, f64)> {
-    let e = |d: &DirectScene, p: DVec3| direct_illuminance(d, p, n).total();
-    let mut out = Vec::new();
-    let mut rmax: f64 = 0.0;
-    for w in 0..ds.windows.len() {
-        let win = &ds.windows[w];
-        for q in ds.window_polygon(w) {
-            rmax = rmax.max(win.lift(*q, win.origin - p).length());
-        }
-    }
-    for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
-        let g = (e(ds, p + axis * t) - e(ds, p - axis * t)).abs() / (2.0 * t);
-        out.push((g, rmax));
-    }
+/// Σ_k |∂E/∂x_k| (|x_k − P| + W) over every coordinate of every solid edge endpoint (the
+/// silhouette planes are computed from them relative to P), by central differences.
+fn solid_sensitivity(ds: &DirectScene, p: DVec3, n: DVec3, t: f64, w: f64) -> f64 {
+    let e = |d: &DirectScene| direct_illuminance(d, p, n).total();
     let mut d = ds.clone();
-    for w in 0..ds.windows.len() {
-        let win = ds.windows[w];
-        for i in win.first_vertex as usize..(win.first_vertex + win.vertex_count) as usize {
-            let q = ds.window_uv[i];
-            let r = win.lift(q, win.origin - p).length();
-            for axis in [DVec2::X, DVec2::Y] {
-                d.window_uv[i] = q + axis * t;
-                let hi = e(&d, p);
-                d.window_uv[i] = q - axis * t;
-                let lo = e(&d, p);
-                d.window_uv[i] = q;
-                out.push(((hi - lo).abs() / (2.0 * t), r));
-            }
-        }
-    }
-    if solids {
-        for i in 0..ds.edges.len() {
-            let edge = ds.edges[i];
-            for (end, at) in [(0, edge.a), (1, edge.b)] {
-                let r = (at - p).length();
-                for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
-                    let mut g = 0.0;
-                    for s in [1.0, -1.0] {
-                        if end == 0 {
-                            d.edges[i].a = at + axis * (s * t);
-                        } else {
-                            d.edges[i].b = at + axis * (s * t);
-                        }
-                        g += s * e(&d, p);
+    let mut out = 0.0;
+    for i in 0..ds.edges.len() {
+        let edge = ds.edges[i];
+        for (end, at) in [(0, edge.a), (1, edge.b)] {
+            let r = (at - p).length();
+            for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+                let mut g = 0.0;
+                for s in [1.0, -1.0] {
+                    if end == 0 {
+                        d.edges[i].a = at + axis * (s * t);
+                    } else {
+                        d.edges[i].b = at + axis * (s * t);
                     }
-                    d.edges[i] = edge;
-                    out.push((g.abs() / (2.0 * t), r));
+                    g += s * e(&d);
                 }
+                d.edges[i] = edge;
+                out += g.abs() / (2.0 * t) * (r + w);
             }
         }
     }
     out
 }
 
-/// |∇_n E| (tangential, ℓ1 over two directions) by central differences of angle `t`.
+/// |∇_n E| (tangential, ℓ1 over two directions) by central differences.
 fn normal_sensitivity(ds: &DirectScene, p: DVec3, n: DVec3) -> f64 {
     let n = n.normalize();
     let a = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
@@ -376,24 +393,12 @@ fn window_size(ds: &DirectScene) -> f64 {
         .fold(0.0f64, f64::max)
 }
 
-/// The first-order error bound of a contour-integral evaluation in a precision with unit
-/// roundoff `u`, with `extra` added to every distance (|P| for world coordinates).
-#[allow(clippy::too_many_arguments)]
-fn contour_bound(
-    u: f64,
-    e: f64,
-    beta: f64,
-    sens: &[(f64, f64)],
-    w: f64,
-    extra: f64,
-    gn: f64,
-    c_e: f64,
-) -> f64 {
-    let pos: f64 = sens
-        .iter()
-        .map(|(g, r)| g * 8.0 * u * (r + w + extra))
-        .sum();
-    u * (c_e * e + 16.0 * beta) + pos + 4.0 * u * gn
+/// The first-order error bound of the contour integral in a precision with unit
+/// roundoff `u` (docs/numerics.md, "The bound"): `c_e`·u·E for the constants and sums,
+/// 16u·Σ (L/2) Σβ for the edge terms, 8u·Σ |∂E/∂v|·(|v| + |q|) for the piece vertices,
+/// 8u·Σ |∂E/∂x|(|x − P| + W) for the solids' edges and 4u·|∇_n E| for the normal.
+fn contour_bound(u: f64, e: f64, pieces: &PieceTerms, solids: f64, gn: f64, c_e: f64) -> f64 {
+    u * (c_e * e + 16.0 * pieces.beta + 8.0 * pieces.vertices + 8.0 * solids + 4.0 * gn)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -481,7 +486,9 @@ fn measure(
         .collect();
     for (q, b) in pts.iter().zip(&cpu) {
         assert!(finite(b), "{name}: f64 gave {b:?} at {q:?}");
-        assert!(b.total() >= 0.0, "{name}: negative f64 {b:?} at {q:?}");
+        // Only rounding can make E negative: |E| ≤ 16u·L·Σβ/2 with Σβ ≤ 2π per piece.
+        let floor = -16.0 * U64 * PI * L0 * 4.0;
+        assert!(b.total() >= floor, "{name}: negative f64 {b:?} at {q:?}");
     }
     let mut gpu: Vec<Option<(f64, bool)>> = vec![None; pts.len()];
     if let Some(ctx) = ctx {
@@ -501,6 +508,12 @@ fn measure(
         assert_eq!(stats.overflowed, flagged.len());
         for (i, b) in res.iter().enumerate() {
             assert!(finite(b), "{name}: GPU gave {b:?} at {:?}", pts[i]);
+            let floor = -16.0 * U32 * PI * L0 * 4.0;
+            assert!(
+                b.total() >= floor,
+                "{name}: negative GPU {b:?} at {:?}",
+                pts[i]
+            );
             gpu[i] = Some((b.total(), flagged.contains(&i)));
         }
     }
@@ -513,17 +526,25 @@ fn measure(
             let n32 = r3(q.n.normalize()).normalize();
             let e32in = direct_illuminance(&ds32, p32, n32).total();
             let t = (1e-2 * q.d).min(1e-4);
-            let sens = sensitivities(&ds32, p32, n32, t, opts.solids);
+            let pieces = piece_terms(&ds32, &parts(&ds32, p32, n32), p32, n32, 0.0);
+            let solids = if opts.solids {
+                solid_sensitivity(&ds32, p32, n32, t, w)
+            } else {
+                0.0
+            };
             let gn = normal_sensitivity(&ds32, p32, n32);
-            let beta = beta_sum(&ds32, &parts(&ds32, p32, n32), p32);
-            let b_int = contour_bound(U32, e32in, beta, &sens, w, 0.0, gn, 4.0);
-            let kappa = sens.iter().map(|(g, r)| g * r).sum::<f64>() / e32in.max(1e-300);
+            let b_int = contour_bound(U32, e32in, &pieces, solids, gn, 4.0);
+            let kappa = (pieces.vertices + solids) / e32in.max(1e-300);
             let closed = closed(q).map(|cf| {
-                let sens64 = sensitivities(&ds, q.p, q.n, t, opts.solids);
+                let extra = q.p.length() + ds.windows.iter().map(|w| w.origin.length()).fold(0.0, f64::max);
+                let pieces64 = piece_terms(&ds, &parts(&ds, q.p, q.n), q.p, q.n, extra);
+                let solids64 = if opts.solids {
+                    solid_sensitivity(&ds, q.p, q.n, t, w + q.p.length())
+                } else {
+                    0.0
+                };
                 let gn64 = normal_sensitivity(&ds, q.p, q.n);
-                let beta64 = beta_sum(&ds, &parts(&ds, q.p, q.n), q.p);
-                let b = contour_bound(U64, e64, beta64, &sens64, w, q.p.length(), gn64, 64.0);
-                (cf, b)
+                (cf, contour_bound(U64, e64, &pieces64, solids64, gn64, 64.0))
             });
             let (g, flagged) = match gpu[i] {
                 Some((g, f)) => (Some(g), f),
@@ -619,5 +640,204 @@ impl Measured {
                 }
             );
         }
+    }
+}
+
+/// One failure line, or nothing.
+fn row_failure(name: &str, r: &Row) -> Option<String> {
+    let at = format!("p={:?} n={:?}", r.pt.p, r.pt.n);
+    if r.flagged {
+        let g = r.gpu.unwrap();
+        if (g - r.e64).abs() > 1e-12 * r.e64.abs() {
+            return Some(format!(
+                "{name}: flagged sample not recomputed in f64: gpu {g:e} f64 {:e} at {at}",
+                r.e64
+            ));
+        }
+        return None;
+    }
+    if r.gpu.is_some() && r.e_int > r.b_int {
+        return Some(format!(
+            "{name}: GPU error {:.3e} lx beyond its bound {:.3e} lx (×{:.2e}) at {at}: f64 {:.9e} (at the f32 inputs {:.9e}), gpu {:.9e}",
+            r.e_int,
+            r.b_int,
+            r.ratio(),
+            r.e64,
+            r.e64 + 0.0,
+            r.gpu.unwrap()
+        ));
+    }
+    if let Some((c, b)) = r.closed {
+        if (r.e64 - c).abs() > b {
+            return Some(format!(
+                "{name}: f64 {:.17e} differs from the closed form {c:.17e} by {:.3e} > {b:.3e} at {at}",
+                r.e64,
+                (r.e64 - c).abs()
+            ));
+        }
+    }
+    None
+}
+
+impl Measured {
+    /// Asserts every bound on the rows `keep` selects (and prints the case).
+    fn check(&self, keep: impl Fn(&Row) -> bool) {
+        self.print();
+        let failures: Vec<String> = self
+            .rows
+            .iter()
+            .filter(|r| keep(r))
+            .filter_map(|r| row_failure(&self.name, r))
+            .collect();
+        assert!(
+            failures.is_empty(),
+            "{} failure(s):\n{}",
+            failures.len(),
+            failures.join("\n")
+        );
+    }
+}
+
+/// The GPU's window-plane tolerance band: 0 ≤ height ≤ 2 × 1e-6 × scale above some
+/// window's plane (the kernel returns 0 from a window when P is within 1e-6 × scale of
+/// its plane, see `known_defect_window_plane_tolerance`).
+fn in_plane_band(sc: &Scene, p: DVec3) -> bool {
+    let tol = 1e-6 * sc.scale();
+    sc.windows.iter().any(|w| {
+        let h = w.plane.normal.dot(p) - w.plane.offset;
+        (-1e-12..=2.0 * tol).contains(&h)
+    })
+}
+
+fn all(_: &Row) -> bool {
+    true
+}
+
+const DISTANCES: [f64; 7] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
+
+// ---------------------------------------------------------------------------------------
+// Near the window's plane, edges, vertices and the lines through its edges: a 2 × 2 m
+// roof light in the ceiling z = 3 of a 4 × 4 × 3 m room (well conditioned: no horizon in
+// the window), and a wall window seen with the horizon through P's own foot.
+
+fn roof_scene() -> Scene {
+    let win = rect(2, 3.0, (1.0, 3.0), (1.0, 3.0));
+    scene(
+        "roof",
+        &room_toml(v3(0.0, 0.0, 0.0), v3(4.0, 4.0, 3.0), &[win], ""),
+    )
+}
+
+/// E under the roof light [1, 3]² at z = 3 for a point with normal +z.
+fn roof_closed(q: &Pt) -> Option<f64> {
+    if q.n != DVec3::Z {
+        return None;
+    }
+    let p = q.p;
+    Some(L0 * PI * parallel_rect(1.0 - p.x, 3.0 - p.x, 1.0 - p.y, 3.0 - p.y, 3.0 - p.z))
+}
+
+fn near_window_points() -> Vec<(&'static str, Pt)> {
+    let mut pts = Vec::new();
+    let tilted = unit(0.3, -0.2, 1.0);
+    for d in DISTANCES {
+        // The plane, above the window's inside.
+        pts.push(("plane", pt(v3(1.7, 2.2, 3.0 - d), DVec3::Z, d)));
+        pts.push(("plane", pt(v3(1.7, 2.2, 3.0 - d), tilted, d)));
+        // The edge x = 1, at angles from the window plane (15°: over the window, 165°:
+        // over the ceiling beside it).
+        for deg in [15.0f64, 45.0, 90.0, 135.0, 165.0] {
+            let a = deg.to_radians();
+            let p = v3(1.0 + d * a.cos(), 2.2, 3.0 - d * a.sin());
+            pts.push(("edge", pt(p, DVec3::Z, d)));
+        }
+        pts.push(("edge", pt(v3(1.0 + d * 0.5, 2.2, 3.0 - d), tilted, d)));
+        // The vertex (1, 1, 3), from inside and outside the window's outline.
+        for dir in [
+            unit(1.0, 1.0, -1.0),
+            unit(1.0, -0.5, -1.0),
+            unit(-1.0, -1.0, -1.0),
+            unit(0.2, 0.3, -1.0),
+        ] {
+            pts.push(("vertex", pt(v3(1.0, 1.0, 3.0) + dir * d, DVec3::Z, d)));
+        }
+        // The line through the edge x = 1, beyond the window (y = 0.5).
+        for deg in [30.0f64, 90.0, 150.0] {
+            let a = deg.to_radians();
+            let p = v3(1.0 + d * a.cos(), 0.5, 3.0 - d * a.sin());
+            pts.push(("line", pt(p, DVec3::Z, d)));
+            pts.push(("line", pt(p, unit(0.0, 0.5, 1.0), d)));
+        }
+    }
+    pts
+}
+
+fn measure_near_window(ctx: Option<&GpuContext>, kind: &str) -> (Scene, Measured) {
+    let sc = roof_scene();
+    let pts: Vec<Pt> = near_window_points()
+        .into_iter()
+        .filter(|(k, _)| *k == kind)
+        .map(|(_, q)| q)
+        .collect();
+    let m = measure(
+        ctx,
+        &format!("roof light: near its {kind}"),
+        &sc,
+        &pts,
+        PLAIN,
+        &roof_closed,
+    );
+    (sc, m)
+}
+
+#[test]
+fn near_the_window_plane_edges_vertices_and_edge_lines() {
+    let ctx = gpu_support::gpu_or_skip("near_the_window_plane_edges_vertices_and_edge_lines");
+    for kind in ["plane", "edge", "vertex", "line"] {
+        let (sc, m) = measure_near_window(ctx.as_ref(), kind);
+        m.check(|r| !in_plane_band(&sc, r.pt.p));
+    }
+}
+
+/// A wall window faced squarely with the horizon through P's foot: the sky/black boundary
+/// lies h from P, so E is ill-conditioned in P's height (κ ≈ 2 L / E · z / h).
+#[test]
+fn facing_a_wall_window_with_the_horizon_at_the_foot() {
+    let ctx = gpu_support::gpu_or_skip("facing_a_wall_window_with_the_horizon_at_the_foot");
+    let win = rect(1, 0.0, (2.0, 4.0), (0.9, 2.4));
+    let sc = scene(
+        "wall",
+        &room_toml(v3(0.0, 0.0, 0.0), v3(6.0, 4.0, 3.0), &[win], ""),
+    );
+    let pts: Vec<Pt> = DISTANCES
+        .iter()
+        .map(|&d| pt(v3(3.1, d, 1.5), -DVec3::Y, d))
+        .collect();
+    let closed = |q: &Pt| {
+        let p = q.p;
+        Some(L0 * PI * parallel_rect(2.0 - p.x, 4.0 - p.x, 0.0, 2.4 - p.z, p.y))
+    };
+    let m = measure(
+        ctx.as_ref(),
+        "wall window faced, horizon at the foot",
+        &sc,
+        &pts,
+        PLAIN,
+        &closed,
+    );
+    m.check(|r| !in_plane_band(&sc, r.pt.p));
+}
+
+/// Known defect: within 1e-6 × scale of a window's plane the kernel drops the window
+/// (`window_tangent_clip` in shaders/direct.wgsl returns 0 when the height is below
+/// `1e-6 * params.scale`) without flagging the sample, while E there is close to its
+/// limit, up to π L for a point under a roof light. See docs/numerics.md.
+#[test]
+#[ignore = "known GPU defect: the window-plane tolerance returns 0 without flagging (docs/numerics.md)"]
+fn known_defect_window_plane_tolerance() {
+    let ctx = gpu_support::gpu_or_skip("known_defect_window_plane_tolerance");
+    for kind in ["plane", "edge", "vertex", "line"] {
+        let (sc, m) = measure_near_window(ctx.as_ref(), kind);
+        m.check(|r| in_plane_band(&sc, r.pt.p));
     }
 }

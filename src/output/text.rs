@@ -112,12 +112,13 @@ fn clip(
     let y0 = y.max(0);
     let x1 = (x + w).min(width as i64);
     let y1 = (y + h).min(rows as i64);
-    (x0 < x1 && y0 < y1).then(|| (x0 as usize..x1 as usize, y0 as usize..y1 as usize))
+    (x0 < x1 && y0 < y1).then_some((x0 as usize..x1 as usize, y0 as usize..y1 as usize))
 }
 
 /// Draws `text` into `rgb` (RGB8, `width` × `height`, row-major) with its top-left corner
 /// at `(x, y)`, in `color`, each font pixel `scale` × `scale` image pixels. See the module
 /// documentation for layout and clipping.
+#[allow(clippy::too_many_arguments)]
 pub fn draw_text(
     rgb: &mut [u8],
     width: u32,
@@ -215,8 +216,8 @@ pub fn shade_rect(
     if let Some((xs, ys)) = clip(x as i64, y as i64, w as i64, h as i64, width, rows) {
         for yy in ys {
             let row = yy * width as usize * 3;
-            for i in row + xs.start * 3..row + xs.end * 3 {
-                rgb[i] = (rgb[i] as f32 * f + 0.5) as u8;
+            for v in &mut rgb[row + xs.start * 3..row + xs.end * 3] {
+                *v = (*v as f32 * f + 0.5) as u8;
             }
         }
     }

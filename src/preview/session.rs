@@ -270,7 +270,10 @@ impl Session {
     /// Replaces parts of the camera (camera paths); the result must be a valid camera.
     pub fn set_camera(&mut self, cam: Camera) -> std::result::Result<(), String> {
         let dir = cam.look_at - cam.eye;
-        if !(dir.length() > 1e-9) || dir.normalize().cross(cam.up.normalize()).length() < 1e-6 {
+        if dir.length().is_nan()
+            || dir.length() <= 1e-9
+            || dir.normalize().cross(cam.up.normalize()).length() < 1e-6
+        {
             return Err(
                 "look_at must differ from eye and up must not be parallel to the view".into(),
             );

@@ -13,9 +13,9 @@
 //! x. Per receiving face (all its patches share the plane) each interior object is
 //! therefore:
 //!
-//! * wholly in front (every vertex at height ≥ −tol): used as it is;
 //! * wholly behind or on the plane (every vertex at height ≤ tol; the face's own object
-//!   always is): left out;
+//!   always is, a flat polygon included): left out;
+//! * otherwise wholly in front (every vertex at height ≥ −tol): used as it is;
 //! * cut by the plane: replaced by its part in front ([`clip_solid`]), a new convex solid
 //!   appended to the scene's solids.
 //!
@@ -138,11 +138,12 @@ pub fn clip_solid(s: &ConvexSolid, n: DVec3, o: DVec3, tol: f64, face_base: u32)
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(h(*v)), hi.max(h(*v)))
         });
-    if lo >= -tol {
-        return Clipped::Whole;
-    }
+    // On the plane (the face's own object, a flat polygon in it) or behind: cannot hide.
     if hi <= tol {
         return Clipped::Behind;
+    }
+    if lo >= -tol {
+        return Clipped::Whole;
     }
     if s.flat {
         let poly = clip_poly_3d(&s.face_points(0), h);

@@ -15,7 +15,6 @@ use crate::gpu::pack::{scene_origin, GpuPixel, GpuSample};
 use crate::gpu::{DirectKernel, GpuContext, GpuScene};
 use crate::scene::{Camera, Scene};
 use crate::{Error, Result};
-use bytemuck::Zeroable;
 use glam::DVec3;
 use std::time::{Duration, Instant};
 
@@ -63,6 +62,10 @@ pub struct Pixel {
     pub indirect: f64,
     /// Surface luminance (ρE/π) or, through a window, the luminance seen (cd/m²).
     pub luminance: f64,
+    /// The visible point (world coordinates; surfaces only).
+    pub position: DVec3,
+    /// The receiving normal there (surfaces only).
+    pub normal: DVec3,
 }
 
 /// What a camera ray hit.
@@ -252,10 +255,7 @@ fn render_with(
             &out,
         );
         let band_results: Vec<[f32; 4]> = read_buffer(ctx, &out, count)?;
-        if band_results.iter().any(|r| r[3] != 0.0) {
-            samples_cpu.resize(gpix.len(), GpuSample::zeroed());
-            samples_cpu.extend(read_buffer::<GpuSample>(ctx, &samples, count)?);
-        }
+        samples_cpu.extend(read_buffer::<GpuSample>(ctx, &samples, count)?);
         results.extend(band_results);
         gpix.extend(read_buffer::<GpuPixel>(ctx, &pixels_buf, count)?);
         row += rows;
@@ -264,7 +264,8 @@ fn render_with(
     let mut pixels: Vec<Pixel> = gpix
         .iter()
         .zip(&results)
-        .map(|(g, r)| Pixel {
+        .zip(&samples_cpu)
+        .map(|((g, r), smp)| Pixel {
             kind: PixelKind::from_code(g.kind),
             face: g.face,
             direct: Breakdown {
@@ -274,6 +275,8 @@ fn render_with(
             },
             indirect: 0.0,
             luminance: g.luminance as f64,
+            position: DVec3::new(smp.p[0] as f64, smp.p[1] as f64, smp.p[2] as f64) + packed.origin,
+            normal: DVec3::new(smp.n[0] as f64, smp.n[1] as f64, smp.n[2] as f64),
         })
         .collect();
     let overflowed: Vec<usize> = results
@@ -367,6 +370,8 @@ pub fn render_cpu(
                         kind: hit.kind,
                         face: hit.face,
                         luminance: hit.luminance,
+                        position: hit.p,
+                        normal: hit.n,
                         ..Default::default()
                     };
                     if matches!(hit.kind, PixelKind::Room | PixelKind::Object) {
