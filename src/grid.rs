@@ -33,7 +33,7 @@ use crate::output::text::{draw_text, fill_rect, text_width};
 use crate::output::{check_output_path, write_atomic};
 use crate::points::{compute_points_with, PointResult, SamplePoint};
 use crate::render::df::{band_color, band_of, format_threshold, DEFAULT_BANDS};
-use crate::scene::{Bounces, Scene};
+use crate::scene::Scene;
 use crate::{Error, Result};
 use glam::{DVec2, DVec3};
 use std::fmt::Write as _;
@@ -539,6 +539,8 @@ pub struct GridValues {
     pub backend: &'static str,
     /// Points the GPU kernel handed back to the CPU (capacity overflow).
     pub overflowed: usize,
+    /// True when the scene's interreflection was added (indirect_lux non-zero).
+    pub indirect_included: bool,
 }
 
 impl GridValues {
@@ -552,17 +554,15 @@ impl GridValues {
     }
 }
 
-/// A line for standard error when the scene asks for interreflection, which the grid does
-/// not include yet.
-pub fn interreflection_note(scene: &Scene) -> Option<String> {
-    let what = match scene.interreflection.bounces {
-        Bounces::Fixed(0) => return None,
-        Bounces::Fixed(n) => format!("{n} bounces"),
-        Bounces::Converge => "bounces = \"converge\"".into(),
-    };
-    Some(format!(
-        "the scene asks for interreflection ({what}), which is not computed yet: indirect_lux is 0 and the grid's DF counts direct light only"
-    ))
+/// A line for standard error saying how the indirect light was included.
+pub fn interreflection_note(solution: &crate::radiosity::Solution) -> Option<String> {
+    solution.is_active().then(|| {
+        let st = solution.stats();
+        format!(
+            "indirect light: interreflection over {} patches, {} bounce orders, exact gather at every grid point",
+            st.patches, st.orders
+        )
+    })
 }
 
 /// Computes the used points: on the GPU kernel (with the CPU reference for samples that
@@ -571,6 +571,7 @@ pub fn evaluate(
     scene: &Scene,
     grid: &Grid,
     resolved: &Resolved,
+    solution: &crate::radiosity::Solution,
     tick: impl Fn() + Sync,
 ) -> Result<GridValues> {
     let used: Vec<usize> = (0..grid.points.len())
@@ -600,6 +601,9 @@ pub fn evaluate(
             (r, true, "gpu", stats.overflowed)
         }
     };
+    let mut computed = computed;
+    let pts: Vec<(DVec3, DVec3)> = used.iter().map(|&k| (grid.points[k].p, DVec3::Z)).collect();
+    crate::points::add_indirect(solution, e_h, &pts, &mut computed);
     let mut results = vec![None; grid.points.len()];
     for (k, r) in used.into_iter().zip(computed) {
         results[k] = Some(r);
@@ -609,6 +613,7 @@ pub fn evaluate(
         single,
         backend,
         overflowed,
+        indirect_included: solution.is_active(),
     })
 }
 
@@ -752,8 +757,13 @@ pub fn format_summary(
     );
     let _ = writeln!(
         s,
-        "sky:         E_h = {} lux (DF = 100 · E / E_h; indirect light not included)",
-        scene.sky.horizontal_illuminance()
+        "sky:         E_h = {} lux (DF = 100 · E / E_h; indirect light {})",
+        scene.sky.horizontal_illuminance(),
+        if values.indirect_included {
+            "included"
+        } else {
+            "none: the scene has no interreflection"
+        }
     );
     match stats {
         None => {
@@ -822,7 +832,7 @@ pub fn format_json(
             "excluded": grid.excluded(),
         },
         "e_h_lux": scene.sky.horizontal_illuminance(),
-        "indirect_included": false,
+        "indirect_included": values.indirect_included,
         "df_percent": {
             "mean": st(|s| s.mean),
             "median": st(|s| s.median),

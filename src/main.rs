@@ -62,6 +62,26 @@ enum Command {
         /// Also write the daylight factor (percent) as a Radiance RGBE picture.
         #[arg(long, value_name = "OUT.hdr")]
         hdr_df: Option<PathBuf>,
+        /// How the interreflected light of a pixel is found: from its patch's corners
+        /// (the seed paper's interpolation), or by the exact gather at every pixel (slow).
+        #[arg(long, value_enum, default_value_t = skylight::render::IndirectMode::Interpolated)]
+        indirect: skylight::render::IndirectMode,
+    },
+    /// The seed paper's figure 5: the computer room (a) without and (b) with the outdoor
+    /// building, eave and ground, and (c), (d) their daylight-factor bands.
+    Figure5 {
+        /// Scene of case (a).
+        #[arg(long, default_value = "scenes/computer-room-a.toml")]
+        a: PathBuf,
+        /// Scene of case (b).
+        #[arg(long, default_value = "scenes/computer-room.toml")]
+        b: PathBuf,
+        /// Directory for fig5a.png … fig5d.png (must exist).
+        #[arg(long, default_value = ".")]
+        out: PathBuf,
+        /// Where to compute.
+        #[arg(long, value_enum, default_value_t = Backend::Auto)]
+        backend: Backend,
     },
     /// Run time against error: GPU kernels vs the f64 CPU reference, per scene.
     Bench {
@@ -108,6 +128,7 @@ fn run(cli: Cli) -> Result<()> {
             backend,
         } => cmd_points(&scene, &points, output.as_deref(), backend),
         Command::Check { scene } => cmd_check(&scene),
+        Command::Figure5 { a, b, out, backend } => cmd_figure5(&a, &b, &out, backend),
         Command::Grid(args) => cmd_grid(&args),
         Command::Preview(args) => skylight::preview::run(args),
         Command::Bench {
@@ -126,8 +147,10 @@ fn run(cli: Cli) -> Result<()> {
             df,
             bands,
             hdr_df,
+            indirect,
         } => {
             let outputs = RenderOutputs {
+                indirect,
                 png: output,
                 hdr,
                 hdr_df,
@@ -147,6 +170,21 @@ fn load_scene(path: &Path) -> Result<scene::Scene> {
         }
         e => e,
     })
+}
+
+/// The scene's interreflection solution (cached per scene content), with a progress bar.
+fn solve_interreflection(
+    scene: &scene::Scene,
+) -> Result<std::sync::Arc<skylight::radiosity::Solution>> {
+    let bar = progress(0, "interreflection");
+    let report = |stage: &str, done: u64, total: u64| {
+        bar.set_message(stage.to_string());
+        bar.set_length(total);
+        bar.set_position(done);
+    };
+    let s = skylight::radiosity::Solution::cached(scene, report);
+    bar.finish_and_clear();
+    s
 }
 
 /// A progress bar on standard error, drawn only when standard error is a terminal.
@@ -193,7 +231,7 @@ fn cmd_points(
     if let Some(note) = &selection.note {
         eprintln!("skylight: {note}");
     }
-    let (results, single) = match selection.resolved {
+    let (mut results, single) = match selection.resolved {
         Resolved::Cpu => {
             let bar = progress(pts.points.len() as u64, "points");
             let r = points::compute_points_with(&scene, &pts.points, || bar.inc(1));
@@ -221,6 +259,14 @@ fn cmd_points(
             )
         }
     };
+    let solution = solve_interreflection(&scene)?;
+    let pairs: Vec<_> = pts.points.iter().map(|p| (p.p, p.n)).collect();
+    points::add_indirect(
+        &solution,
+        scene.sky.horizontal_illuminance(),
+        &pairs,
+        &mut results,
+    );
     write_output(
         out,
         points::format_results(&pts.points, &results, single).as_bytes(),
@@ -232,15 +278,16 @@ fn cmd_grid(args: &skylight::grid::GridArgs) -> Result<()> {
     let opts = grid::Options::from_args(args)?;
     let scene = load_scene(&args.scene)?;
     let g = grid::Grid::new(&scene, &opts.plane)?;
-    if let Some(note) = grid::interreflection_note(&scene) {
-        eprintln!("skylight: {note}");
-    }
     let selection = backend::select(args.backend)?;
     if let Some(note) = &selection.note {
         eprintln!("skylight: {note}");
     }
+    let solution = solve_interreflection(&scene)?;
+    if let Some(note) = grid::interreflection_note(&solution) {
+        eprintln!("skylight: {note}");
+    }
     let bar = progress(g.used() as u64, "grid");
-    let values = grid::evaluate(&scene, &g, &selection.resolved, || bar.inc(1))?;
+    let values = grid::evaluate(&scene, &g, &selection.resolved, &solution, || bar.inc(1))?;
     bar.finish_and_clear();
     if values.overflowed > 0 {
         eprintln!(
@@ -264,6 +311,7 @@ struct RenderOutputs {
     hdr_df: Option<PathBuf>,
     df: bool,
     bands: Option<Vec<f64>>,
+    indirect: skylight::render::IndirectMode,
 }
 
 fn cmd_render(
@@ -313,29 +361,22 @@ fn cmd_render(
     if let Some(note) = &selection.note {
         eprintln!("skylight: {note}");
     }
-    let t0 = std::time::Instant::now();
-    let classification = skylight::classify::classify(&scene);
-    let classify_time = t0.elapsed();
-    let mut frame = match selection.resolved {
-        Resolved::Cpu => {
-            let height = scene.camera.map(|c| c.height).unwrap_or(0);
-            let bar = progress(height as u64, "render (cpu)");
-            let f = skylight::render::render_cpu(&scene, &classification, || bar.inc(1))?;
-            bar.finish_and_clear();
-            f
-        }
-        Resolved::Gpu(ctx) => skylight::render::render_gpu(&ctx, &scene, &classification)?,
+    let engine = match &selection.resolved {
+        Resolved::Cpu => skylight::render::job::Engine::Cpu,
+        Resolved::Gpu(ctx) => skylight::render::job::Engine::Gpu(ctx),
     };
-    frame.stats.classify_time = classify_time;
+    let bar = progress(0, "render");
+    let report = |stage: &str, done: u64, total: u64| {
+        bar.set_message(stage.to_string());
+        bar.set_length(total);
+        bar.set_position(done);
+    };
+    let rendered = skylight::render::job::render_scene(&scene, &engine, outs.indirect, &report)?;
+    bar.finish_and_clear();
+    let frame = rendered.frame;
     let e_h = scene.sky.horizontal_illuminance();
-    let mut rgb = tonemap::tonemap(&frame, exposure);
-    let mut height = frame.height;
-    if outs.df {
-        df::overlay_bands(&frame, &mut rgb, e_h, &bands);
-        let (with, h) = df::with_legend(&rgb, frame.width, frame.height, &bands);
-        rgb = with;
-        height = h;
-    }
+    let (rgb, height) =
+        skylight::render::job::image(&frame, e_h, exposure, outs.df.then_some(&bands[..]));
     tonemap::write_png(&outs.png, frame.width, height, &rgb)?;
     if let Some(h) = &outs.hdr {
         tonemap::write_hdr(h, frame.width, frame.height, &tonemap::illuminance(&frame))?;
@@ -408,5 +449,80 @@ fn cmd_bench(mut scenes: Vec<PathBuf>, size: u32, repeat: usize, csv: Option<&Pa
     if let Some(c) = csv {
         output::write_atomic(c, skylight::bench::format_csv(&adapter, &rows).as_bytes())?;
     }
+    Ok(())
+}
+
+fn cmd_figure5(a: &Path, b: &Path, out: &Path, backend: Backend) -> Result<()> {
+    use skylight::render::job;
+    let names = ["fig5a.png", "fig5b.png", "fig5c.png", "fig5d.png"];
+    for n in names {
+        output::check_output_path(&out.join(n))?;
+    }
+    let scenes = [load_scene(a)?, load_scene(b)?];
+    for (s, p) in scenes.iter().zip([a, b]) {
+        if s.camera.is_none() {
+            return Err(Error::scene(
+                p.display(),
+                "camera",
+                "figure5 needs a [camera] section",
+            ));
+        }
+    }
+    let selection = backend::select(backend)?;
+    if let Some(note) = &selection.note {
+        eprintln!("skylight: {note}");
+    }
+    let engine = match &selection.resolved {
+        Resolved::Cpu => job::Engine::Cpu,
+        Resolved::Gpu(ctx) => job::Engine::Gpu(ctx),
+    };
+    let bar = progress(0, "figure 5");
+    let report = |stage: &str, done: u64, total: u64| {
+        bar.set_message(stage.to_string());
+        bar.set_length(total);
+        bar.set_position(done);
+    };
+    let mut ceiling = Vec::new();
+    for (k, scene) in scenes.iter().enumerate() {
+        let r = job::render_scene(
+            scene,
+            &engine,
+            skylight::render::IndirectMode::Interpolated,
+            &report,
+        )?;
+        let e_h = scene.sky.horizontal_illuminance();
+        let exposure = skylight::render::tonemap::Exposure::Auto;
+        let bands = skylight::render::df::DEFAULT_BANDS;
+        let (shaded, h) = job::image(&r.frame, e_h, exposure, None);
+        skylight::render::tonemap::write_png(&out.join(names[k]), r.frame.width, h, &shaded)?;
+        let (banded, h) = job::image(&r.frame, e_h, exposure, Some(bands));
+        skylight::render::tonemap::write_png(&out.join(names[k + 2]), r.frame.width, h, &banded)?;
+        let mean = job::mean_df(&r.frame, e_h);
+        let label = ["a", "b"][k];
+        let stats = r.solution.stats();
+        println!(
+            "({label}) {}: mean DF {mean:.3} % over the surfaces in view; interreflection: {} patches, {} bounces",
+            scene.name.as_deref().unwrap_or("scene"),
+            stats.patches,
+            stats.orders
+        );
+        println!(
+            "({}) daylight-factor bands of ({label}): mean DF {mean:.3} %",
+            ["c", "d"][k]
+        );
+        ceiling.push(job::mean_ceiling_luminance(scene, &r.frame));
+    }
+    bar.finish_and_clear();
+    if let [Some(ca), Some(cb)] = ceiling[..] {
+        println!(
+            "mean ceiling luminance: (a) {ca:.2} cd/m², (b) {cb:.2} cd/m² — (b) is {} on the ceiling than (a){}",
+            if cb < ca { "darker" } else { "brighter" },
+            if cb < ca { ", as the paper reports" } else { ", unlike the paper's figure" }
+        );
+    }
+    println!(
+        "wrote {}",
+        names.map(|n| out.join(n).display().to_string()).join(", ")
+    );
     Ok(())
 }

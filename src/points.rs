@@ -220,6 +220,26 @@ pub fn compute_points_with<F: Fn() + Sync>(
         .collect()
 }
 
+/// Adds the interreflection solution's indirect illuminance at each point (the exact
+/// gather Σ_j M_j C_j(P) with occlusion, in parallel) and updates totals and daylight
+/// factors. Does nothing for an inactive solution.
+pub fn add_indirect(
+    solution: &crate::radiosity::Solution,
+    e_h: f64,
+    pts: &[(glam::DVec3, glam::DVec3)],
+    results: &mut [PointResult],
+) {
+    if !solution.is_active() {
+        return;
+    }
+    results
+        .par_iter_mut()
+        .zip(pts.par_iter())
+        .for_each(|(r, (p, n))| {
+            *r = PointResult::new(r.direct, solution.indirect_exact(*p, *n), e_h);
+        });
+}
+
 /// The output CSV: header, then one line per point (`pts` and `results` in the same order).
 /// Results print with enough digits to round-trip an f64 (CPU), or an f32 when `single`
 /// (GPU results carry f32 precision; more digits would pretend otherwise).

@@ -58,11 +58,13 @@ fn points_to_stdout_has_header_and_one_row_per_point() {
     assert_eq!(lines.next(), Some(HEADER));
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), n_in);
+    // The computer room has interreflection (4 bounces): every point gets indirect light.
     for r in rows {
         let v: Vec<f64> = r.split(',').map(|f| f.parse().unwrap()).collect();
         assert_eq!(v.len(), 10);
         assert!(v.iter().all(|x| x.is_finite()));
-        assert!(v[6] >= 0.0 && v[7] == 0.0 && v[8] == v[6] + v[7], "{r}");
+        assert!(v[6] >= 0.0 && v[7] > 0.0, "{r}");
+        assert!((v[8] - (v[6] + v[7])).abs() <= 1e-12 * v[8], "{r}");
         let df = 100.0 * v[8] / (std::f64::consts::PI * 1000.0);
         assert!((v[9] - df).abs() <= 1e-12 * df.max(1.0), "{r}");
     }

@@ -8,6 +8,7 @@ use skylight::backend::Resolved;
 use skylight::grid::{
     self, Grid, GridValues, LegendEntry, PlaneSpec, PointStatus, BELOW_COLOR, EXCLUDED_HATCH,
 };
+use skylight::radiosity::Solution;
 use skylight::render::df::{band_color, band_of, DEFAULT_BANDS};
 use skylight::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -40,7 +41,7 @@ fn text(b: &[u8]) -> String {
 }
 
 fn cpu(scene: &Scene, g: &Grid) -> GridValues {
-    grid::evaluate(scene, g, &Resolved::Cpu, || {}).unwrap()
+    grid::evaluate(scene, g, &Resolved::Cpu, &Solution::trivial(), || {}).unwrap()
 }
 
 /// A 3 m × 2 m × 2.5 m room, one window in the wall y = 0, a cabinet cut by the work
@@ -421,7 +422,7 @@ fn cli_grid_writes_csv_json_and_summary_with_the_exclusions() {
 }
 
 #[test]
-fn cli_grid_says_that_interreflection_is_not_included() {
+fn cli_grid_includes_interreflection() {
     let o = run(&[
         "grid",
         repo("scenes/computer-room.toml").to_str().unwrap(),
@@ -433,8 +434,13 @@ fn cli_grid_says_that_interreflection_is_not_included() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let err = text(&o.stderr);
     assert!(
-        err.contains("interreflection") && err.contains("indirect_lux is 0"),
+        err.contains("indirect light: interreflection over"),
         "{err}"
+    );
+    assert!(
+        text(&o.stdout).contains("indirect light included"),
+        "{}",
+        text(&o.stdout)
     );
 }
 
@@ -619,7 +625,7 @@ fn gpu_grid_agrees_with_cpu() {
         let s = skylight::scene::load(&repo(file)).unwrap();
         let g = Grid::new(&s, &spec).unwrap();
         let c = cpu(&s, &g);
-        let v = grid::evaluate(&s, &g, &gpu, || {}).unwrap();
+        let v = grid::evaluate(&s, &g, &gpu, &Solution::trivial(), || {}).unwrap();
         assert!(v.single && v.backend == "gpu");
         for ((p, a), b) in g.points.iter().zip(&c.results).zip(&v.results) {
             assert_eq!(a.is_some(), b.is_some());

@@ -411,6 +411,22 @@ fn df_bands_change_the_image_by_flag_and_by_key() {
         differing > plain.len() / 3 / 10,
         "bands changed only {differing} pixels"
     );
+    // The bands of `render --df` (its picture is the frame with a colour scale below).
+    let rdf = dir.join("render-df.png");
+    let o = Command::new(BIN)
+        .args([
+            "render".as_ref(),
+            scene.as_os_str(),
+            "-o".as_ref(),
+            rdf.as_os_str(),
+        ])
+        .args(["--backend", "gpu", "--exposure", "40", "--df"])
+        .output()
+        .unwrap();
+    check_ok(&o);
+    let (rw, rh, r) = png(&rdf);
+    assert!(rw == 160 && rh > 120, "{rw}x{rh}");
+    assert_matches(&flag, &r[..160 * 120 * 3], "preview --df vs render --df");
 
     // The same through the key (camera path), and back off with a second press.
     let path = dir.join("keys.toml");

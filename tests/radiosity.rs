@@ -4,6 +4,7 @@
 //! mode against the exact gather (measured).
 
 mod common;
+mod gpu_support;
 
 use common::*;
 use glam::DVec3;
@@ -437,7 +438,7 @@ fn random_point_in(poly: &[DVec3], rng: &mut SplitMix64) -> DVec3 {
 #[test]
 fn path_tracer_agrees_with_the_exact_gather() {
     let mut rng = SplitMix64::new(20240611);
-    let rays = 20_000;
+    let rays = 40_000;
     let mut checked = 0;
     let mut worst: f64 = 0.0;
     for (name, scene, size) in [
@@ -490,22 +491,39 @@ fn path_tracer_agrees_with_the_exact_gather() {
 
 #[test]
 fn exact_gather_at_a_centroid_is_the_point_factor_sum() {
-    // Σ_j M_j F_ij with the raw point factors is what the gather computes at centroid i;
-    // with the balanced factors the patch value differs by the balancing change only.
+    // The gather at patch i's centroid is Σ_j M_j F_ij with the raw point factors; the
+    // patch's own E_ind uses the balanced factors, and the two differ by what the
+    // balancing moved (measured here).
     let scene = furnished_room();
     let sol = solve(&scene, Bounces::Fixed(2), 0.5, false);
-    let patches = sol.patches().unwrap();
-    let mut worst: f64 = 0.0;
-    for i in (0..patches.len()).step_by(7) {
-        let p = &patches.patches[i];
+    let enc = sol.enclosure().unwrap();
+    let raw = formfactor::raw_factors(
+        &enc.patches,
+        &enc.scene,
+        &pack::window_scene(&scene),
+        &quiet,
+    );
+    let n = enc.patches.len();
+    let m = sol.exitance();
+    let (mut worst_raw, mut worst_bal, mut mean_bal, mut count): (f64, f64, f64, usize) =
+        (0.0, 0.0, 0.0, 0);
+    for i in (0..n).step_by(5) {
+        let p = &enc.patches.patches[i];
         let g = sol.indirect_exact(p.centroid, p.normal);
+        let by_raw: f64 = (0..n).map(|j| raw.f[i * n + j] * m[j]).sum();
         let e = sol.patch_indirect()[i];
-        if e > 1.0 {
-            worst = worst.max((g - e).abs() / e);
-        }
+        worst_raw = worst_raw.max((g - by_raw).abs() / by_raw.max(1e-300));
+        let rel = (g - e).abs() / e;
+        worst_bal = worst_bal.max(rel);
+        mean_bal += rel;
+        count += 1;
     }
-    println!("exact gather at centroids vs patch E_ind: max relative difference {worst:.3e}");
-    assert!(worst < 0.5);
+    println!(
+        "gather at centroids: vs Σ_j M_j F_ij (raw) max relative {worst_raw:.1e}; vs the patch \
+         values (balanced F'): mean relative {:.3e}, max {worst_bal:.3e}",
+        mean_bal / count as f64
+    );
+    assert!(worst_raw < 1e-12);
 }
 
 #[test]
@@ -577,7 +595,8 @@ fn interpolated_mode_against_exact_gather() {
     // A loose sanity bound (the interpolation is an approximation; the numbers above are
     // the measurement): bilinear over 0.5 m cells should stay within 10 % on average.
     assert!(sum / (count as f64) < 0.10);
-    // At shared grid nodes inside a face the interpolation reproduces the exact gather.
+    // At shared grid nodes inside a face the interpolation reproduces the exact gather (up
+    // to the corner points' nudge of 1e-6 × room diameter towards each patch's centroid).
     let floor = &patches.faces[0];
     let (a, b) = (floor.nu() / 2, floor.nv() / 2);
     let q = glam::DVec2::new(floor.us[a], floor.vs[b]);
@@ -587,7 +606,7 @@ fn interpolated_mode_against_exact_gather() {
         sol.indirect_exact(x, floor.frame.normal),
     );
     println!("floor node {x:.3}: interpolated {i:.6}, exact {e:.6}");
-    assert!((i - e).abs() <= 1e-9 * e.max(1.0));
+    assert!((i - e).abs() <= 1e-5 * e.max(1.0));
     // Continuity across a cell boundary: just left and right of a grid line.
     let y = floor
         .frame
@@ -743,28 +762,159 @@ fn cache_reuses_solutions_by_content() {
 }
 
 #[test]
-fn debug_closure() {
-    let base = furnished_room();
-    let mut scene = base.clone();
-    scene.objects = vec![base.objects[3].clone()];
-    let patches_sz = 0.4;
-    let faces = skylight::classify::receiving_faces(&scene);
-    let patches = skylight::radiosity::patches::build_patches(&scene, &faces, patches_sz);
-    let ps = skylight::radiosity::pack::patch_scene(&scene, &patches);
-    let win = skylight::radiosity::pack::window_scene(&scene);
-    let raw = formfactor::raw_factors(&patches, &ps, &win, &quiet);
-    let n = patches.len();
-    let i = 275;
-    let p = &patches.patches[i];
-    println!("patch c {:.4} n {:.3}", p.centroid, p.normal);
-    for g in &patches.faces {
-        let s: f64 = (g.first_patch..g.first_patch + g.patch_count)
-            .map(|j| raw.f[i * n + j as usize])
-            .sum();
-        println!(
-            "face {} owner {:?} normal {:.3} patches {} occ {:?} sum {s}",
-            g.face, g.owner, g.frame.normal, g.patch_count, ps.face_occluders[g.face as usize]
-        );
+fn gpu_form_factors_and_gather_match_the_cpu() {
+    let Some(ctx) = gpu_support::gpu_or_skip("gpu_form_factors_and_gather_match_the_cpu") else {
+        return;
+    };
+    let scene = furnished_room();
+    let opts = Options {
+        bounces: Bounces::Fixed(4),
+        patch_size: 0.5,
+        interpolation: false,
+    };
+    let t = std::time::Instant::now();
+    let cpu = Solution::solve_with(&scene, &opts, &quiet).unwrap();
+    let t_cpu = t.elapsed();
+    let t = std::time::Instant::now();
+    let (genc, gst) = Enclosure::build_gpu(&ctx, &scene, 0.5, &quiet).unwrap();
+    let t_gpu = t.elapsed();
+    let cenc = cpu.enclosure().unwrap();
+    assert_eq!(genc.patches.len(), cenc.patches.len());
+    // Raw point factors: both sides recomputed for the comparison.
+    let raw_cpu = formfactor::raw_factors(
+        &cenc.patches,
+        &cenc.scene,
+        &pack::window_scene(&scene),
+        &quiet,
+    );
+    let (raw_gpu, _) =
+        gpu::raw_factors_gpu(&ctx, &scene, &cenc.patches, &cenc.scene, &quiet).unwrap();
+    let n = cenc.patches.len();
+    let (mut worst, mut worst_row): (f64, f64) = (0.0, 0.0);
+    for i in 0..n {
+        let mut row = 0.0;
+        for j in 0..n {
+            let d = (raw_gpu.f[i * n + j] - raw_cpu.f[i * n + j]).abs();
+            worst = worst.max(d);
+            row += d;
+        }
+        worst_row = worst_row.max(row);
     }
-    println!("win {}", raw.to_windows[i]);
+    println!(
+        "GPU ({}) vs CPU point factors, {n} patches, {} samples ({} overflowed → CPU): max \
+         |ΔF| {worst:.2e}, max row Σ|ΔF| {worst_row:.2e}; GPU raw closure {:.2e}; enclosure \
+         GPU {:.2} s (kernel {:.2} s) vs CPU solve {:.2} s",
+        ctx.describe(),
+        gst.samples,
+        gst.overflowed,
+        genc.form_factors.stats.raw_closure_error,
+        t_gpu.as_secs_f64(),
+        gst.kernel_time.as_secs_f64(),
+        t_cpu.as_secs_f64()
+    );
+    assert!(worst < 1e-5, "point factors differ by {worst}");
+    assert!(worst_row < 1e-4);
+    // The final indirect values.
+    let genc = Arc::new(genc);
+    let gsol = Solution::from_enclosure(
+        genc.clone(),
+        cpu.direct().to_vec(),
+        Bounces::Fixed(4),
+        false,
+        &quiet,
+    );
+    let rel = (gsol.mean_indirect() - cpu.mean_indirect()).abs() / cpu.mean_indirect();
+    let worst_patch = gsol
+        .patch_indirect()
+        .iter()
+        .zip(cpu.patch_indirect())
+        .map(|(a, b)| (a - b).abs() / b.max(1e-9))
+        .fold(0.0f64, f64::max);
+    println!(
+        "mean indirect GPU {:.6} vs CPU {:.6} (rel {rel:.1e}); max per-patch relative {worst_patch:.1e}",
+        gsol.mean_indirect(),
+        cpu.mean_indirect()
+    );
+    assert!(rel < 1e-5);
+    assert!(worst_patch < 1e-3);
+    // The exact gather through the kernel.
+    let mut rng = SplitMix64::new(11);
+    let patches = cpu.patches().unwrap();
+    let mut points = Vec::new();
+    for _ in 0..200 {
+        let p = &patches.patches[(rng.uniform() * patches.len() as f64) as usize];
+        points.push((random_point_in(&p.polygon, &mut rng), p.normal));
+    }
+    points.push((v3(2.0, 2.0, 0.85), DVec3::Z));
+    let (g, st) = gpu::gather_gpu(&ctx, &scene, &cpu, &points).unwrap();
+    let mut worst: f64 = 0.0;
+    for (k, (p, n)) in points.iter().enumerate() {
+        let c = cpu.indirect_exact(*p, *n);
+        if (g[k] - c).abs() > 1e-3 * c {
+            println!("P {p:.4} n {n:.3}: GPU {} CPU {c}", g[k]);
+        }
+        worst = worst.max((g[k] - c).abs() / c.max(1e-9));
+    }
+    println!(
+        "GPU gather at {} points ({} overflowed → CPU, kernel {:.3} s): max relative \
+         difference to the f64 gather {worst:.2e}",
+        points.len(),
+        st.overflowed,
+        st.kernel_time.as_secs_f64()
+    );
+    assert!(worst < 1e-3);
+}
+
+#[test]
+fn debug_gpu_gather() {
+    let ctx = skylight::gpu::GpuContext::new().unwrap();
+    let scene = furnished_room();
+    let cpu = solve(&scene, Bounces::Fixed(4), 0.5, false);
+    let mut rng = SplitMix64::new(11);
+    let patches = cpu.patches().unwrap();
+    let mut points = Vec::new();
+    for _ in 0..200 {
+        let p = &patches.patches[(rng.uniform() * patches.len() as f64) as usize];
+        points.push((random_point_in(&p.polygon, &mut rng), p.normal));
+    }
+    let ds = cpu.gather_scene().unwrap();
+    let full = skylight::gpu::GpuScene::new(&ds, skylight::gpu::pack::scene_origin(&scene));
+    let kernel = skylight::gpu::DirectKernel::new(&ctx);
+    let (entries, items) = cpu.gather_lists();
+    let n = entries.len();
+    let np = 200;
+    let cs: Vec<f64> = (0..np)
+        .map(|k| cpu.indirect_exact(points[k].0, points[k].1))
+        .collect();
+    for block in [1usize, 8, 32, 64, 128, 200, 355] {
+        let mut tot = vec![0.0f64; np];
+        for b0 in (0..n).step_by(block) {
+            let b1 = (b0 + block).min(n);
+            let mut bs = full.clone();
+            bs.windows = full.windows[b0..b1].to_vec();
+            bs.params.window_count = (b1 - b0) as u32;
+            let lists: Vec<skylight::gpu::pack::GpuList> = entries[b0..b1]
+                .iter()
+                .map(|&(f, c, skip)| skylight::gpu::pack::GpuList {
+                    occ_first: f,
+                    occ_count: c,
+                    unlit: skip as u32,
+                    ..Default::default()
+                })
+                .collect();
+            let samples: Vec<_> = (0..np)
+                .map(|k| bs.sample(points[k].0, points[k].1, 0))
+                .collect();
+            let run = kernel.run(&ctx, &bs, &samples, &lists, &items).unwrap();
+            for k in 0..np {
+                let r = run.results[k];
+                tot[k] += (r[0] + r[1] + r[2]) as f64;
+                assert_eq!(r[3], 0.0);
+            }
+        }
+        let worst = (0..np)
+            .map(|k| (tot[k] - cs[k]).abs() / cs[k])
+            .fold(0.0, f64::max);
+        println!("block {block}: worst rel {worst:.2e}");
+    }
 }

@@ -536,7 +536,11 @@ fn measure(
             let b_int = contour_bound(U32, e32in, &pieces, solids, gn, 4.0);
             let kappa = (pieces.vertices + solids) / e32in.max(1e-300);
             let closed = closed(q).map(|cf| {
-                let extra = q.p.length() + ds.windows.iter().map(|w| w.origin.length()).fold(0.0, f64::max);
+                let extra = q.p.length()
+                    + ds.windows
+                        .iter()
+                        .map(|w| w.origin.length())
+                        .fold(0.0, f64::max);
                 let pieces64 = piece_terms(&ds, &parts(&ds, q.p, q.n), q.p, q.n, extra);
                 let solids64 = if opts.solids {
                     solid_sensitivity(&ds, q.p, q.n, t, w + q.p.length())
@@ -680,15 +684,27 @@ fn row_failure(name: &str, r: &Row) -> Option<String> {
 }
 
 impl Measured {
-    /// Asserts every bound on the rows `keep` selects (and prints the case).
-    fn check(&self, keep: impl Fn(&Row) -> bool) {
+    /// The rows `keep` selects, under a new name.
+    fn subset(&self, name: &str, keep: impl Fn(&Row) -> bool) -> Measured {
+        Measured {
+            name: name.to_string(),
+            rows: self.rows.iter().filter(|r| keep(r)).cloned().collect(),
+        }
+    }
+
+    /// Prints the case and lists every bound it misses.
+    fn failures(&self) -> Vec<String> {
         self.print();
-        let failures: Vec<String> = self
-            .rows
+        assert!(!self.rows.is_empty(), "{}: no samples", self.name);
+        self.rows
             .iter()
-            .filter(|r| keep(r))
             .filter_map(|r| row_failure(&self.name, r))
-            .collect();
+            .collect()
+    }
+
+    /// Prints the case and asserts every bound on it.
+    fn check(&self) {
+        let failures = self.failures();
         assert!(
             failures.is_empty(),
             "{} failure(s):\n{}",
@@ -707,10 +723,6 @@ fn in_plane_band(sc: &Scene, p: DVec3) -> bool {
         let h = w.plane.normal.dot(p) - w.plane.offset;
         (-1e-12..=2.0 * tol).contains(&h)
     })
-}
-
-fn all(_: &Row) -> bool {
-    true
 }
 
 const DISTANCES: [f64; 7] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
@@ -795,7 +807,10 @@ fn near_the_window_plane_edges_vertices_and_edge_lines() {
     let ctx = gpu_support::gpu_or_skip("near_the_window_plane_edges_vertices_and_edge_lines");
     for kind in ["plane", "edge", "vertex", "line"] {
         let (sc, m) = measure_near_window(ctx.as_ref(), kind);
-        m.check(|r| !in_plane_band(&sc, r.pt.p));
+        m.subset(&format!("{}, outside the band", m.name), |r| {
+            !in_plane_band(&sc, r.pt.p)
+        })
+        .check();
     }
 }
 
@@ -825,7 +840,10 @@ fn facing_a_wall_window_with_the_horizon_at_the_foot() {
         PLAIN,
         &closed,
     );
-    m.check(|r| !in_plane_band(&sc, r.pt.p));
+    m.subset(&format!("{}, outside the band", m.name), |r| {
+        !in_plane_band(&sc, r.pt.p)
+    })
+    .check();
 }
 
 /// Known defect: within 1e-6 × scale of a window's plane the kernel drops the window
@@ -836,8 +854,707 @@ fn facing_a_wall_window_with_the_horizon_at_the_foot() {
 #[ignore = "known GPU defect: the window-plane tolerance returns 0 without flagging (docs/numerics.md)"]
 fn known_defect_window_plane_tolerance() {
     let ctx = gpu_support::gpu_or_skip("known_defect_window_plane_tolerance");
+    let mut failures = Vec::new();
     for kind in ["plane", "edge", "vertex", "line"] {
         let (sc, m) = measure_near_window(ctx.as_ref(), kind);
-        m.check(|r| in_plane_band(&sc, r.pt.p));
+        failures.extend(
+            m.subset(&format!("{}, in the band", m.name), |r| {
+                in_plane_band(&sc, r.pt.p)
+            })
+            .failures(),
+        );
+    }
+    assert!(
+        failures.is_empty(),
+        "{} failure(s):\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// Grazing normals: a wall window (y = 0, x ∈ [2, 4], z ∈ [0.9, 2.4]) seen from
+// P = (3.2, 1.5, 1.2) with the normal nearly in the window's plane and nearly
+// perpendicular to the direction to the window, and a window just above P's horizon.
+
+fn wall_scene(extra: &str) -> Scene {
+    let win = rect(1, 0.0, (2.0, 4.0), (0.9, 2.4));
+    scene(
+        "wall",
+        &room_toml(v3(0.0, 0.0, 0.0), v3(6.0, 4.0, 3.0), &[win], extra),
+    )
+}
+
+#[test]
+fn grazing_normals() {
+    let ctx = gpu_support::gpu_or_skip("grazing_normals");
+    let sc = wall_scene("");
+    let p = v3(3.2, 1.5, 1.2);
+    let mut pts = Vec::new();
+    for eps in [0.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7] {
+        // Facing along the wall (tangent plane x = 3.2 cuts the window), tilted towards
+        // or away from it.
+        pts.push(pt(p, v3(1.0, -eps, 0.0), 1.0));
+        pts.push(pt(p, v3(1.0, eps, 0.0), 1.0));
+        pts.push(pt(p, v3(-1.0, -eps, 0.1 * eps), 1.0));
+        // Facing up (the normal in the window's plane), tilted towards the window.
+        pts.push(pt(p, v3(0.0, -eps, 1.0), 1.0));
+        // The window's head just above P's tangent plane: a sliver of height δ.
+        let d = eps.max(1e-9);
+        pts.push(pt(v3(3.0, 1.5, 2.4 - d), DVec3::Z, 1.0));
+        pts.push(pt(v3(3.0, 1.5, 2.4 - d), v3(0.0, -eps, 1.0), 1.0));
+    }
+    // A normal exactly perpendicular to the window's normal and to the direction to a
+    // vertex: the tangent plane passes through that vertex.
+    let corner = v3(4.0, 0.0, 2.4);
+    let to = (corner - p).normalize();
+    pts.push(pt(p, to.cross(DVec3::Y).normalize(), 1.0));
+    pts.push(pt(p, -to.cross(DVec3::Y).normalize(), 1.0));
+    let closed = |q: &Pt| {
+        let p = q.p;
+        if q.n == DVec3::X {
+            // Normal +x: the perpendicular closed form with the wall as the receiving
+            // plane's neighbour: along z above P (the sky part), height x − p.x.
+            Some(L0 * PI * perpendicular_rect(0.0, 2.4 - p.z, p.y, 0.0, 4.0 - p.x))
+        } else if q.n == DVec3::Z {
+            Some(L0 * PI * perpendicular_rect(2.0 - p.x, 4.0 - p.x, p.y, 0.0, 2.4 - p.z))
+        } else {
+            None
+        }
+    };
+    measure(ctx.as_ref(), "grazing normals", &sc, &pts, PLAIN, &closed).check();
+}
+
+// ---------------------------------------------------------------------------------------
+// Extreme sizes: a 1 mm window 100 m away, and a roof light filling almost the whole
+// hemisphere just above P.
+
+#[test]
+fn a_one_millimetre_window_one_hundred_metres_away() {
+    let ctx = gpu_support::gpu_or_skip("a_one_millimetre_window_one_hundred_metres_away");
+    let s = 1e-3;
+    // A roof light in a 1 × 1 × 100 m shaft.
+    let roof = rect(2, 100.0, (0.5, 0.5 + s), (0.5, 0.5 + s));
+    let shaft = scene(
+        "shaft",
+        &room_toml(v3(0.0, 0.0, 0.0), v3(1.0, 1.0, 100.0), &[roof], ""),
+    );
+    let pts = vec![
+        pt(v3(0.5005, 0.5005, 0.0), DVec3::Z, 1.0),
+        pt(v3(0.2, 0.7, 0.0), DVec3::Z, 1.0),
+        pt(v3(0.9, 0.1, 0.0), DVec3::Z, 1.0),
+        pt(v3(0.5005, 0.5005, 50.0), DVec3::Z, 1.0),
+        pt(v3(0.3, 0.6, 1.0), unit(0.1, -0.05, 1.0), 1.0),
+    ];
+    let closed = |q: &Pt| {
+        let p = q.p;
+        (q.n == DVec3::Z).then(|| {
+            L0 * PI
+                * parallel_rect(
+                    0.5 - p.x,
+                    0.5 + s - p.x,
+                    0.5 - p.y,
+                    0.5 + s - p.y,
+                    100.0 - p.z,
+                )
+        })
+    };
+    let m1 = measure(
+        ctx.as_ref(),
+        "1 mm roof light 100 m up",
+        &shaft,
+        &pts,
+        PLAIN,
+        &closed,
+    );
+    // A wall window at the end of a 100 m corridor, above P's horizon.
+    let wall = rect(0, 0.0, (1.0, 1.0 + s), (1.5, 1.5 + s));
+    let corridor = scene(
+        "corridor",
+        &room_toml(v3(0.0, 0.0, 0.0), v3(100.0, 2.0, 3.0), &[wall], ""),
+    );
+    let pts = vec![
+        pt(v3(100.0, 1.0005, 1.4), -DVec3::X, 1.0),
+        pt(v3(100.0, 0.3, 0.5), -DVec3::X, 1.0),
+        pt(v3(60.0, 1.7, 1.0), unit(-1.0, 0.2, 0.3), 1.0),
+    ];
+    let closed = |q: &Pt| {
+        let p = q.p;
+        (q.n == -DVec3::X).then(|| {
+            L0 * PI * parallel_rect(1.0 - p.y, 1.0 + s - p.y, 1.5 - p.z, 1.5 + s - p.z, p.x)
+        })
+    };
+    let m2 = measure(
+        ctx.as_ref(),
+        "1 mm wall window 100 m away",
+        &corridor,
+        &pts,
+        PLAIN,
+        &closed,
+    );
+    m1.check();
+    m2.check();
+}
+
+#[test]
+fn a_roof_light_filling_almost_the_hemisphere() {
+    let ctx = gpu_support::gpu_or_skip("a_roof_light_filling_almost_the_hemisphere");
+    let a = 99.9;
+    let roof = rect(2, 1.0, (-a, a), (-a, a));
+    let sc = scene(
+        "hall",
+        &room_toml(v3(-100.0, -100.0, 0.0), v3(100.0, 100.0, 1.0), &[roof], ""),
+    );
+    let pts = vec![
+        pt(v3(0.3, -0.2, 0.0), DVec3::Z, 1.0),
+        pt(v3(0.3, -0.2, 0.5), DVec3::Z, 0.5),
+        pt(v3(0.3, -0.2, 0.99), DVec3::Z, 1e-2),
+        pt(v3(0.3, -0.2, 0.999), DVec3::Z, 1e-3),
+        pt(v3(37.0, 81.0, 0.0), DVec3::Z, 1.0),
+        pt(v3(99.8, 0.0, 0.5), DVec3::Z, 0.1),
+        pt(v3(0.3, -0.2, 0.0), unit(0.5, 0.0, 1.0), 1.0),
+        pt(v3(0.3, -0.2, 0.9), unit(1.0, 0.2, 1e-3), 0.1),
+    ];
+    let closed = |q: &Pt| {
+        let p = q.p;
+        (q.n == DVec3::Z)
+            .then(|| L0 * PI * parallel_rect(-a - p.x, a - p.x, -a - p.y, a - p.y, 1.0 - p.z))
+    };
+    measure(
+        ctx.as_ref(),
+        "roof light filling the hemisphere",
+        &sc,
+        &pts,
+        PLAIN,
+        &closed,
+    )
+    .check();
+}
+
+// ---------------------------------------------------------------------------------------
+// Far from the origin.
+
+/// The office of tests/properties.rs: desks, a computer, a tilted screen, an eave, a fin,
+/// a building opposite, ground.
+fn office(ground: bool) -> String {
+    let mut s = format!(
+        r#"
+[sky]
+luminance = {L0:?}
+
+[room]
+box = {{ min = [0, 0, 0], max = [6, 4, 3] }}
+reflectance = {{ floor = 0.2, ceiling = 0.7, walls = 0.5 }}
+
+[[window]]
+polygon = [[1.5, 0, 0.9], [4.5, 0, 0.9], [4.5, 0, 2.4], [1.5, 0, 2.4]]
+
+[[object]]
+name = "desk A"
+box = {{ min = [0.8, 1.0, 0], max = [2.3, 1.8, 0.75] }}
+reflectance = 0.4
+
+[[object]]
+name = "desk B"
+box = {{ min = [3.6, 1.2, 0], max = [5.2, 2.0, 0.75] }}
+reflectance = 0.4
+
+[[object]]
+name = "computer"
+box = {{ min = [1.2, 1.4, 0.75], max = [1.7, 1.7, 1.15] }}
+reflectance = 0.3
+
+[[object]]
+name = "screen"
+polygon = [[2.6, 1.5, 0.9], [3.4, 1.5, 0.9], [3.4, 1.3, 1.6], [2.6, 1.3, 1.6]]
+reflectance = 0.3
+
+[[exterior]]
+name = "eave"
+box = {{ min = [0.5, -1.2, 2.5], max = [5.5, 0, 2.65] }}
+luminance = 40.0
+
+[[exterior]]
+name = "fin"
+polygon = [[5.3, -0.8, 0.5], [5.3, -0.05, 0.5], [5.3, -0.05, 2.2], [5.3, -0.8, 2.2]]
+luminance = 300.0
+
+[[exterior]]
+name = "building"
+box = {{ min = [-10, -30, 0], max = [20, -20, 12] }}
+luminance = 150.0
+"#
+    );
+    if ground {
+        s += "\n[ground]\nreflectance = 0.25\n";
+    }
+    s
+}
+
+/// Sample points of the office: on the floor, walls, ceiling, desk tops and inside.
+fn office_points(sc: &Scene, seed: u64) -> Vec<Pt> {
+    let bs = BruteScene::new(sc);
+    let counts = Counts {
+        floor: 12,
+        walls: 8,
+        ceiling: 4,
+        tops: 6,
+        interior: 12,
+    };
+    sample_points(sc, &bs, seed, counts)
+        .into_iter()
+        .map(|s| pt(s.p, s.n, 1e-2))
+        .collect()
+}
+
+#[test]
+fn scenes_far_from_the_origin() {
+    let ctx = gpu_support::gpu_or_skip("scenes_far_from_the_origin");
+    let mut failures = Vec::new();
+    for ground in [true, false] {
+        let base = scene("office", &office(ground));
+        let pts = office_points(&base, 7);
+        let at_origin = measure(
+            ctx.as_ref(),
+            &format!(
+                "office{}, at the origin",
+                if ground { "" } else { " without ground" }
+            ),
+            &base,
+            &pts,
+            WITH_SOLIDS,
+            &|_| None,
+        );
+        failures.extend(at_origin.failures());
+        for k in [3, 4, 5] {
+            let t = 10f64.powi(k);
+            // With a ground the scene may only move horizontally.
+            // Fractional offsets, so that the room-local f32 values round differently.
+            let offset = if ground {
+                v3(1.123_456_789 * t, -0.712_345_678 * t, 0.0)
+            } else {
+                v3(-0.612_345_678 * t, 0.812_345_678 * t, 0.512_345_678 * t)
+            };
+            let moved = base.translated(offset);
+            let moved_pts: Vec<Pt> = pts
+                .iter()
+                .map(|q| Pt {
+                    p: q.p + offset,
+                    ..*q
+                })
+                .collect();
+            let m = measure(
+                ctx.as_ref(),
+                &format!(
+                    "office{}, moved by {offset:?}",
+                    if ground { "" } else { " without ground" }
+                ),
+                &moved,
+                &moved_pts,
+                WITH_SOLIDS,
+                &|_| None,
+            );
+            failures.extend(m.failures());
+            // f64: the result does not depend on where the scene is, to 1e-9.
+            let mut worst: f64 = 0.0;
+            for (a, b) in at_origin.rows.iter().zip(&m.rows) {
+                let d = rel(a.e64, b.e64, 1.0);
+                worst = worst.max(d);
+                if d > 1e-9 {
+                    failures.push(format!(
+                        "f64 moved by {offset:?}: {:.17e} vs {:.17e} at the origin (rel {d:.2e}) at {:?}",
+                        b.e64, a.e64, a.pt
+                    ));
+                }
+            }
+            eprintln!("f64 moved by {offset:?}: worst relative change {worst:.2e}");
+            // GPU: it works room-local, so it keeps its accuracy: the same bound as at the
+            // origin (B_int depends on room-local magnitudes only), and its error against
+            // f64 within e_in + B_int (checked in `m.failures()`). For comparison, what
+            // rounding the *world* coordinates to f32 would cost (not asserted).
+            let ds = DirectScene::new(&moved);
+            let mut world: f64 = 0.0;
+            let mut gpu_rel: f64 = 0.0;
+            for (a, b) in at_origin.rows.iter().zip(&m.rows) {
+                if b.b_int > 2.0 * a.b_int + 1e-9 {
+                    failures.push(format!(
+                        "GPU moved by {offset:?}: bound {:.3e} grew from {:.3e} at {:?}",
+                        b.b_int, a.b_int, a.pt
+                    ));
+                }
+                if let Some(g) = b.gpu {
+                    gpu_rel = gpu_rel.max((g - b.e64).abs() / b.e64.max(1.0));
+                }
+                let w = direct_illuminance(&ds, r3(b.pt.p), b.pt.n).total();
+                world = world.max((w - b.e64).abs() / b.e64.max(1.0));
+            }
+            eprintln!(
+                "moved by {offset:?}: GPU worst error {gpu_rel:.2e} (relative, 1 lx floor); world coordinates rounded to f32 alone would cost {world:.2e}"
+            );
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} failure(s):\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// Occluders touching the window or coplanar with it.
+
+/// Points in front of the wall window y = 0 (x ∈ [2, 4], z ∈ [0.9, 2.4]): facing it at
+/// several distances, near the lines where occluders meet it, and anywhere.
+fn touching_points(sc: &Scene) -> Vec<Pt> {
+    let mut pts = Vec::new();
+    for y in [2.0, 0.5, 1e-1, 1e-2, 1e-3] {
+        for (x, z) in [
+            (3.0, 1.5),
+            (2.5, 1.2),
+            (3.5, 2.0),
+            (3.99, 0.95),
+            (2.01, 2.3),
+        ] {
+            pts.push(pt(v3(x, y, z), -DVec3::Y, y));
+        }
+        pts.push(pt(v3(3.1, y, 1.0), DVec3::Z, y));
+    }
+    for d in [1e-2, 1e-3, 1e-4] {
+        // Near the edge lines shared by the window and the occluders.
+        pts.push(pt(v3(2.5 + d, 0.3, 1.5), -DVec3::Y, d));
+        pts.push(pt(v3(2.5 - d, 0.3, 1.5), -DVec3::Y, d));
+        pts.push(pt(v3(3.5 + d, 0.2, 1.5), unit(0.2, -1.0, 0.1), d));
+        pts.push(pt(v3(3.0, 0.4, 2.4 - d), unit(0.0, -1.0, 0.3), d));
+    }
+    let bs = BruteScene::new(sc);
+    let counts = Counts {
+        floor: 6,
+        walls: 4,
+        ceiling: 2,
+        tops: 4,
+        interior: 10,
+    };
+    for s in sample_points(sc, &bs, 11, counts) {
+        pts.push(pt(s.p, s.n, 1e-2));
+    }
+    pts
+}
+
+#[test]
+fn occluders_touching_or_coplanar_with_the_window() {
+    let ctx = gpu_support::gpu_or_skip("occluders_touching_or_coplanar_with_the_window");
+    // A blind in the window's plane over its left quarter (an interior polygon sharing
+    // three of the window's edges) and a shutter in the plane over its right part (an
+    // exterior polygon, luminance 200).
+    let blind = rect(1, 0.0, (2.0, 2.5), (0.9, 2.4));
+    let shutter = rect(1, 0.0, (3.5, 4.5), (0.5, 2.8));
+    let coplanar = wall_scene(&format!(
+        "{}{}",
+        object_polygon("blind", &blind),
+        exterior_polygon("shutter", &shutter, 200.0)
+    ));
+    let closed = |q: &Pt| {
+        let p = q.p;
+        (q.n == -DVec3::Y).then(|| {
+            let sky = if p.z < 2.4 {
+                parallel_rect(2.5 - p.x, 3.5 - p.x, (0.9 - p.z).max(0.0), 2.4 - p.z, p.y)
+            } else {
+                0.0
+            };
+            let shutter = parallel_rect(3.5 - p.x, 4.0 - p.x, 0.9 - p.z, 2.4 - p.z, p.y);
+            PI * (L0 * sky + 200.0 * shutter)
+        })
+    };
+    let m1 = measure(
+        ctx.as_ref(),
+        "blind and shutter in the window's plane",
+        &coplanar,
+        &touching_points(&coplanar),
+        WITH_SOLIDS,
+        &closed,
+    );
+    // An eave flush with the window head (its underside in the plane of the head, its
+    // back against the wall), a cabinet against the wall covering the window's lower
+    // right corner, a fin in the plane of the left jamb, and ground.
+    let touching = wall_scene(&format!(
+        "{}{}{}\n[ground]\nreflectance = 0.2\n",
+        exterior_box("eave", v3(1.5, -1.2, 2.4), v3(4.5, 0.0, 2.6), 40.0),
+        object_box("cabinet", v3(3.6, 0.0, 0.0), v3(4.4, 0.4, 1.3)),
+        exterior_polygon("fin", &rect(0, 2.0, (-0.8, 0.0), (0.5, 2.4)), 300.0)
+    ));
+    let mut pts = touching_points(&touching);
+    // On the cabinet's top, against the glass.
+    for y in [1e-1, 1e-2, 1e-3] {
+        pts.push(pt(v3(3.9, y, 1.3), DVec3::Z, y));
+    }
+    let m2 = measure(
+        ctx.as_ref(),
+        "eave flush with the head, cabinet against the glass, fin in the jamb's plane",
+        &touching,
+        &pts,
+        WITH_SOLIDS,
+        &|_| None,
+    );
+    m1.check();
+    m2.check();
+}
+
+// ---------------------------------------------------------------------------------------
+// Slivers.
+
+#[test]
+fn sliver_windows_and_objects() {
+    let ctx = gpu_support::gpu_or_skip("sliver_windows_and_objects");
+    let w = 1e-4;
+    // A 0.1 mm × 1.5 m slot and a 4 m × 0.1 mm strip in one wall, and a thin triangle.
+    let slot = rect(1, 0.0, (3.0, 3.0 + w), (0.9, 2.4));
+    let strip = rect(1, 0.0, (1.0, 5.0), (2.6, 2.6 + w));
+    let sliver = vec![v3(0.5, 0.0, 0.5), v3(2.5, 0.0, 0.5), v3(1.5, 0.0, 0.5 + w)];
+    let sc = scene(
+        "slivers",
+        &room_toml(
+            v3(0.0, 0.0, 0.0),
+            v3(6.0, 4.0, 3.0),
+            &[slot, strip, sliver],
+            "",
+        ),
+    );
+    let mut pts = vec![
+        pt(v3(3.00005, 1.0, 1.2), -DVec3::Y, 1.0),
+        pt(v3(2.5, 2.0, 1.0), -DVec3::Y, 1.0),
+        pt(v3(3.00005, 1e-2, 1.2), -DVec3::Y, 1e-2),
+        pt(v3(3.00005, 1e-3, 1.2), -DVec3::Y, 1e-3),
+        pt(v3(3.0, 3.0, 2.0), -DVec3::Y, 1.0),
+        pt(v3(1.5, 1.0, 0.45), -DVec3::Y, 1e-1),
+    ];
+    for (x, y, z) in [(3.0, 2.0, 0.0), (1.0, 3.5, 0.8), (5.0, 0.5, 1.5)] {
+        pts.push(pt(v3(x, y, z), DVec3::Z, 1.0));
+        pts.push(pt(v3(x, y, z + 0.1), unit(0.3, -1.0, 0.2), 1.0));
+    }
+    let m1 = measure(
+        ctx.as_ref(),
+        "sliver windows",
+        &sc,
+        &pts,
+        PLAIN,
+        &|q: &Pt| {
+            let p = q.p;
+            // Above the triangle (P higher than its apex) the triangle is below the horizon
+            // and contributes nothing without ground, so the two rectangles are all.
+            (q.n == -DVec3::Y && p.z > 0.5 + w && p.z < 2.4).then(|| {
+                let slot = parallel_rect(
+                    3.0 - p.x,
+                    3.0 + w - p.x,
+                    (0.9 - p.z).max(0.0),
+                    2.4 - p.z,
+                    p.y,
+                );
+                let strip = parallel_rect(1.0 - p.x, 5.0 - p.x, 2.6 - p.z, 2.6 + w - p.z, p.y);
+                L0 * PI * (slot + strip)
+            })
+        },
+    );
+    // Thin objects: a 0.1 mm sheet parallel to the window, a 0.1 mm fin across it, a
+    // needle-thin triangle, and a 1 mm cable outside.
+    let objects = format!(
+        "{}{}{}{}",
+        object_box("sheet", v3(2.5, 0.5, 0.5), v3(3.5, 0.5 + w, 2.5)),
+        object_box("fin", v3(3.0, 0.6, 0.3), v3(3.0 + w, 1.6, 2.8)),
+        object_polygon(
+            "needle",
+            &[v3(2.2, 1.8, 1.0), v3(3.8, 1.8, 1.0), v3(3.0, 1.8, 1.0 + w)]
+        ),
+        exterior_box(
+            "cable",
+            v3(-2.0, -2.0 - 1e-3, 2.0 - 1e-3),
+            v3(8.0, -2.0, 2.0),
+            50.0
+        )
+    );
+    let thin = wall_scene(&objects);
+    let mut pts = Vec::new();
+    for (x, y, z) in [
+        (3.0, 2.5, 1.5),
+        (3.00005, 2.0, 1.5),
+        (2.9, 3.5, 1.0),
+        (3.2, 1.0, 1.0),
+        (3.0, 2.2, 1.00005),
+        (3.0, 1.81, 1.0),
+    ] {
+        pts.push(pt(v3(x, y, z), -DVec3::Y, 1e-3));
+        pts.push(pt(v3(x, y, z), unit(0.1, -0.5, 1.0), 1e-3));
+    }
+    for d in [1e-3, 1e-5] {
+        // In the fin's plane and in the sheet's plane.
+        pts.push(pt(v3(3.0 - d, 2.0, 1.5), -DVec3::Y, d));
+        pts.push(pt(v3(3.0, 0.5 + w + d, 1.5), -DVec3::Y, d));
+    }
+    let m2 = measure(
+        ctx.as_ref(),
+        "sliver objects",
+        &thin,
+        &pts,
+        WITH_SOLIDS,
+        &|_| None,
+    );
+    m1.check();
+    m2.check();
+}
+
+// ---------------------------------------------------------------------------------------
+// Many occluders, and samples beyond the kernel's capacities.
+
+/// 200 cubes of 5 cm on the floor (a 20 × 10 grid) in front of a low window.
+fn cubes_scene() -> Scene {
+    let mut objects = String::new();
+    for i in 0..20 {
+        for j in 0..10 {
+            let x = 0.6 + 0.25 * i as f64;
+            let y = 0.3 + 0.25 * j as f64;
+            objects += &object_box(
+                &format!("cube {i} {j}"),
+                v3(x, y, 0.0),
+                v3(x + 0.05, y + 0.05, 0.05),
+            );
+        }
+    }
+    let win = rect(1, 0.0, (1.0, 5.0), (0.02, 1.5));
+    scene(
+        "cubes",
+        &room_toml(v3(0.0, 0.0, 0.0), v3(6.0, 4.0, 3.0), &[win], &objects),
+    )
+}
+
+#[test]
+fn two_hundred_occluders_on_one_face() {
+    let ctx = gpu_support::gpu_or_skip("two_hundred_occluders_on_one_face");
+    let sc = cubes_scene();
+    let mut pts = Vec::new();
+    let mut rng = SplitMix64::new(5);
+    while pts.len() < 60 {
+        let p = v3(rng.range(0.5, 5.5), rng.range(0.2, 3.9), 0.0);
+        // Not inside a cube (floor points between them).
+        let fx = (p.x - 0.6).rem_euclid(0.25);
+        let fy = (p.y - 0.3).rem_euclid(0.25);
+        if fx < 0.06 && fy < 0.06 {
+            continue;
+        }
+        let z = if pts.len() % 3 == 0 { 0.02 } else { 0.0 };
+        pts.push(pt(v3(p.x, p.y, z), DVec3::Z, 1e-2));
+    }
+    // On cube tops.
+    for (i, j) in [(3, 9), (10, 5), (17, 2)] {
+        let x = 0.6 + 0.25 * i as f64 + 0.025;
+        let y = 0.3 + 0.25 * j as f64 + 0.025;
+        pts.push(pt(v3(x, y, 0.05), DVec3::Z, 1e-2));
+    }
+    let m = measure(
+        ctx.as_ref(),
+        "200 cubes on the floor",
+        &sc,
+        &pts,
+        PLAIN,
+        &|_| None,
+    );
+    m.check();
+}
+
+/// A regular polygon of `k` vertices, radius r, centre c, in the plane z = c.z.
+fn regular_polygon(c: DVec3, r: f64, k: usize) -> Vec<DVec3> {
+    (0..k)
+        .map(|i| {
+            let a = 2.0 * PI * i as f64 / k as f64;
+            c + v3(r * a.cos(), r * a.sin(), 0.0)
+        })
+        .collect()
+}
+
+/// A vertical prism over a regular `k`-gon, as a polyhedron.
+fn prism(c: DVec3, r: f64, k: usize, height: f64) -> String {
+    let mut vs = regular_polygon(c, r, k);
+    vs.extend(regular_polygon(c + v3(0.0, 0.0, height), r, k));
+    let k32 = k as u32;
+    let mut faces: Vec<Vec<u32>> = vec![(0..k32).collect(), (k32..2 * k32).collect()];
+    for i in 0..k32 {
+        let j = (i + 1) % k32;
+        faces.push(vec![i, j, j + k32, i + k32]);
+    }
+    tpolyhedron(&vs, &faces)
+}
+
+#[test]
+fn samples_beyond_the_kernels_capacities() {
+    let Some(ctx) = gpu_support::gpu_or_skip("samples_beyond_the_kernels_capacities") else {
+        return;
+    };
+    let mut cases = Vec::new();
+    // A 16-gon roof light: more vertices than a piece may have (MAX_V = 12).
+    let round = regular_polygon(v3(2.0, 2.0, 3.0), 0.8, 16);
+    let sc = scene(
+        "round",
+        &room_toml(v3(0.0, 0.0, 0.0), v3(4.0, 4.0, 3.0), &[round], ""),
+    );
+    let pts: Vec<Pt> = [(2.0, 2.0), (1.1, 3.2), (3.5, 0.4)]
+        .iter()
+        .map(|&(x, y)| pt(v3(x, y, 0.0), DVec3::Z, 1.0))
+        .collect();
+    cases.push((
+        measure(Some(&ctx), "16-gon roof light", &sc, &pts, PLAIN, &|_| None),
+        pts.len(),
+    ));
+    // A 24-sided tower outside: more silhouette half-planes than a solid may have
+    // (MAX_HP = 16).
+    let tower = format!(
+        "\n[[exterior]]\nname = \"tower\"\npolyhedron = {}\nluminance = 120.0\n",
+        prism(v3(3.0, -10.0, 0.0), 3.0, 24, 20.0)
+    );
+    let sc = wall_scene(&tower);
+    let pts: Vec<Pt> = [(3.0, 2.0, 1.0), (2.0, 3.5, 0.5), (4.5, 1.0, 1.5)]
+        .iter()
+        .map(|&(x, y, z)| pt(v3(x, y, z), -DVec3::Y, 1.0))
+        .collect();
+    cases.push((
+        measure(Some(&ctx), "24-sided tower", &sc, &pts, PLAIN, &|_| None),
+        pts.len(),
+    ));
+    // More pieces than the kernel keeps (MAX_PIECES = 64, POOL = 256 vertices): a
+    // lattice of thin rods in front of the window cuts it into hundreds of pieces.
+    let mut rods = String::new();
+    for i in 0..12 {
+        let x = 2.05 + 0.16 * i as f64;
+        rods += &object_box(
+            &format!("post {i}"),
+            v3(x, 0.3, 0.5),
+            v3(x + 0.01, 0.31, 2.8),
+        );
+    }
+    for k in 0..10 {
+        let z = 0.95 + 0.15 * k as f64;
+        rods += &object_box(
+            &format!("rail {k}"),
+            v3(1.5, 0.4, z),
+            v3(4.5, 0.41, z + 0.01),
+        );
+    }
+    let sc = wall_scene(&rods);
+    let pts: Vec<Pt> = [(3.0, 3.0, 1.6), (2.5, 2.0, 1.2), (3.7, 3.8, 2.0)]
+        .iter()
+        .map(|&(x, y, z)| pt(v3(x, y, z), -DVec3::Y, 1.0))
+        .collect();
+    cases.push((
+        measure(Some(&ctx), "lattice of 22 rods", &sc, &pts, PLAIN, &|_| {
+            None
+        }),
+        pts.len(),
+    ));
+    for (m, n) in &cases {
+        let flagged = m.rows.iter().filter(|r| r.flagged).count();
+        assert_eq!(
+            flagged, *n,
+            "{}: every sample overflows a capacity and must be flagged",
+            m.name
+        );
+        m.check();
     }
 }

@@ -31,30 +31,31 @@ pub const GLYPH_HEIGHT: u32 = 8;
 pub const LINE_ADVANCE: u32 = 10;
 
 /// The glyph of `c` (row bytes, top row first; bit 0 is the leftmost pixel).
-fn glyph(c: char) -> [u8; 8] {
-    if c == '\t' {
-        return [0; 8];
+fn find(c: char) -> Option<[u8; 8]> {
+    match c {
+        // font8x8 0.3 files `³` and `´` under U+00B2 as well, so its lookup of `²` can
+        // return another glyph and `³`, `´` are not found: take them by position.
+        '\u{00B2}'..='\u{00B4}' => Some(font8x8::legacy::LATIN_LEGACY[c as usize - 0xA0]),
+        '\t' => Some([0; 8]),
+        _ => font8x8::BASIC_FONTS
+            .get(c)
+            .or_else(|| font8x8::LATIN_FONTS.get(c))
+            .or_else(|| font8x8::GREEK_FONTS.get(c))
+            .or_else(|| font8x8::BOX_FONTS.get(c))
+            .or_else(|| font8x8::BLOCK_FONTS.get(c))
+            .or_else(|| font8x8::MISC_FONTS.get(c)),
     }
-    font8x8::BASIC_FONTS
-        .get(c)
-        .or_else(|| font8x8::LATIN_FONTS.get(c))
-        .or_else(|| font8x8::GREEK_FONTS.get(c))
-        .or_else(|| font8x8::BOX_FONTS.get(c))
-        .or_else(|| font8x8::BLOCK_FONTS.get(c))
-        .or_else(|| font8x8::MISC_FONTS.get(c))
-        // A hollow box for characters the font lacks.
-        .unwrap_or([0x00, 0x7E, 0x42, 0x42, 0x42, 0x42, 0x7E, 0x00])
+}
+
+/// The glyph of `c` (row bytes, top row first; bit 0 is the leftmost pixel); a hollow
+/// box for characters the font lacks.
+fn glyph(c: char) -> [u8; 8] {
+    find(c).unwrap_or([0x00, 0x7E, 0x42, 0x42, 0x42, 0x42, 0x7E, 0x00])
 }
 
 /// Whether the font has a glyph for `c` (otherwise it draws as a hollow box).
 pub fn has_glyph(c: char) -> bool {
-    c == '\t'
-        || font8x8::BASIC_FONTS.get(c).is_some()
-        || font8x8::LATIN_FONTS.get(c).is_some()
-        || font8x8::GREEK_FONTS.get(c).is_some()
-        || font8x8::BOX_FONTS.get(c).is_some()
-        || font8x8::BLOCK_FONTS.get(c).is_some()
-        || font8x8::MISC_FONTS.get(c).is_some()
+    find(c).is_some()
 }
 
 fn lines(text: &str) -> impl Iterator<Item = &str> {
@@ -317,6 +318,11 @@ mod tests {
     fn unknown_characters_draw_a_box_and_newlines_start_lines() {
         assert!(has_glyph('A') && has_glyph('°') && has_glyph('ρ') && has_glyph('²'));
         assert!(!has_glyph('\u{2603}'));
+        // Superscripts (mis-filed in font8x8 0.3) come out right.
+        assert_eq!(glyph('²')[0], 0b0001_1100);
+        assert_eq!(glyph('²')[4], 0b0011_1100);
+        assert_eq!(glyph('³')[3], 0b0011_0000);
+        assert!(has_glyph('³') && has_glyph('´'));
         let mut rgb = canvas(8, 8);
         draw_text(&mut rgb, 8, 8, 0, 0, "\u{2603}", [1, 1, 1], 1);
         assert_eq!(lit(&rgb), 20);

@@ -47,9 +47,10 @@ pub fn action_for_key(key: &str) -> Option<Action> {
 }
 
 /// The keys, for the on-screen help (shown when the window is wide enough).
-pub const HELP: [&str; 2] = [
-    "drag: orbit  right-drag: look  wheel: zoom  WASD QE: fly  click: pick",
-    "B: DF bands  I: indirect  + - 0: exposure  C: camera  R: reset  H: text",
+pub const HELP: [&str; 3] = [
+    "drag: orbit  right-drag: look  wheel: zoom  WASD QE: fly",
+    "click: pick  B: DF bands  I: indirect  + - 0: exposure",
+    "C: print camera  R: reset  H: hide text  Esc: quit",
 ];
 
 /// A movement key.

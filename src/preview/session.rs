@@ -447,7 +447,6 @@ impl Session {
             match src.render(&self.loaded, cam) {
                 Ok(frame) => {
                     render_time = t0.elapsed();
-                    eprintln!("DEBUG stats {:?} cam {:?}", frame.stats, cam);
                     rendered = true;
                     if moving {
                         self.adapt(render_time);
@@ -537,7 +536,8 @@ impl Session {
             let top = self.hud_lines();
             overlay::draw_lines(&mut self.image, w, h, &top, true);
             // The keys, when they fit without hiding the picture.
-            if overlay::max_chars(w) >= HELP[0].len().max(HELP[1].len()) && h >= 240 {
+            if overlay::max_chars(w) >= HELP.iter().map(|l| l.len()).max().unwrap_or(0) && h >= 240
+            {
                 let help: Vec<(String, [u8; 3])> =
                     HELP.iter().map(|l| (l.to_string(), overlay::DIM)).collect();
                 overlay::draw_lines(&mut self.image, w, h, &help, false);
@@ -568,27 +568,24 @@ impl Session {
             .unwrap_or_else(|| self.watcher.path().display().to_string());
         lines.push((name, overlay::TEXT));
         let exposure = match self.exposure {
-            Exposure::Auto => format!("auto ({} cd/m² white)", sig(self.last_white)),
-            Exposure::White(w) => format!("{} cd/m² white", sig(w)),
+            Exposure::Auto => format!("white {} cd/m² (auto)", sig(self.last_white)),
+            Exposure::White(w) => format!("white {} cd/m²", sig(w)),
         };
         let bands = if self.bands {
             let list: Vec<String> = df::DEFAULT_BANDS
                 .iter()
                 .map(|b| df::format_threshold(*b))
                 .collect();
-            format!("DF bands {} %", list.join("/"))
+            format!("DF {} %", list.join("/"))
         } else {
-            "DF bands off".into()
+            "DF off".into()
         };
         let light = if self.indirect {
             "with indirect"
         } else {
             "direct only"
         };
-        lines.push((
-            format!("exposure {exposure}  {bands}  {light}"),
-            overlay::TEXT,
-        ));
+        lines.push((format!("{exposure}  {light}  {bands}"), overlay::TEXT));
         let mut wrapped = |text: String, color: [u8; 3], at_most: usize| {
             for l in overlay::wrap(&text, max).into_iter().take(at_most) {
                 lines.push((l, color));
@@ -646,12 +643,9 @@ fn sig(x: f64) -> String {
 mod tests {
     use super::*;
 
-    fn session(text: &str, hud: bool) -> (Session, std::path::PathBuf) {
-        let dir = std::env::temp_dir().join(format!(
-            "skylight-session-{}-{}",
-            std::process::id(),
-            text.len()
-        ));
+    fn session(name: &str, text: &str, hud: bool) -> (Session, std::path::PathBuf) {
+        let dir =
+            std::env::temp_dir().join(format!("skylight-session-{}-{name}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("scene.toml");
         std::fs::write(&path, text).unwrap();
@@ -675,7 +669,7 @@ mod tests {
 
     #[test]
     fn still_frames_are_full_and_reused_moving_frames_reduced() {
-        let (mut s, _) = session(SCENE, false);
+        let (mut s, _) = session("frames", SCENE, false);
         let mut src = CpuSource;
         let f1 = s.frame(&mut src, false);
         assert!(f1.rendered && !f1.moving && f1.render_size == (24, 16));
@@ -696,7 +690,7 @@ mod tests {
 
     #[test]
     fn unmoved_camera_is_the_scenes_and_bands_change_the_picture() {
-        let (mut s, _) = session(SCENE, false);
+        let (mut s, _) = session("bands", SCENE, false);
         let cam = s.camera();
         assert_eq!(cam.eye, glam::DVec3::new(5.5, 3.5, 1.6));
         assert_eq!((cam.width, cam.height), (24, 16));
@@ -717,7 +711,7 @@ mod tests {
 
     #[test]
     fn picks_and_reloads() {
-        let (mut s, path) = session(SCENE, true);
+        let (mut s, path) = session("picks", SCENE, true);
         s.frame(&mut CpuSource, false);
         let p = s.click(12.0, 15.0).clone();
         match &p.picked {

@@ -104,7 +104,7 @@ pub struct RawFactors {
 
 /// Which faces can see each other at all: `vis[f * nf + g]` is false when face g lies
 /// wholly on or behind face f's plane or f behind g's (then no patch pair can exchange).
-fn face_visibility(patches: &Patches) -> Vec<bool> {
+pub fn face_visibility(patches: &Patches) -> Vec<bool> {
     let nf = patches.faces.len();
     let tol = patches.tolerance;
     let mut vis = vec![false; nf * nf];
@@ -125,6 +125,42 @@ fn face_visibility(patches: &Patches) -> Vec<bool> {
     vis
 }
 
+/// The patches j that patch i's centroid may see (ascending), and how many were culled:
+/// faces that cannot see i's face, faces whose plane i's centroid is not strictly in front
+/// of, and patches wholly behind i's tangent plane (each of those gives exactly 0).
+pub fn row_candidates(patches: &Patches, vis: &[bool], scale: f64, i: usize) -> (Vec<u32>, u64) {
+    let nf = patches.faces.len();
+    let pi = &patches.patches[i];
+    let (c, nrm) = (pi.centroid, pi.normal);
+    let tol = plane_tol(scale, c);
+    let mut out = Vec::new();
+    let mut culled = 0u64;
+    for (g, grid) in patches.faces.iter().enumerate() {
+        let range = grid.first_patch..grid.first_patch + grid.patch_count;
+        if !vis[pi.face as usize * nf + g] || grid.frame.height(c) <= tol {
+            culled += range.len() as u64;
+            continue;
+        }
+        for j in range {
+            if behind_tangent(&patches.patches[j as usize].polygon, c, nrm, tol) {
+                culled += 1;
+            } else {
+                out.push(j);
+            }
+        }
+    }
+    (out, culled)
+}
+
+/// Σ_w C(P → window w) with every interior object as occluder (`windows` from
+/// [`super::pack::window_scene`]).
+pub fn window_factor(windows: &DirectScene, p: DVec3, n: DVec3) -> f64 {
+    let all = windows.all_interior();
+    (0..windows.windows.len())
+        .map(|w| polygon_factor(windows, w, p, n, &all))
+        .sum()
+}
+
 /// Computes the centroid factors F_ij and F_i→win, in parallel over i.
 pub fn raw_factors(
     patches: &Patches,
@@ -134,48 +170,32 @@ pub fn raw_factors(
 ) -> RawFactors {
     let start = Instant::now();
     let n = patches.len();
-    let nf = patches.faces.len();
     let vis = face_visibility(patches);
     let scale = ps.ds.scale;
-    let all_interior = windows.all_interior();
     let done = AtomicU64::new(0);
     let rows: Vec<(Vec<f64>, f64, u64, u64, u64)> = (0..n)
         .into_par_iter()
         .map(|i| {
             let pi = &patches.patches[i];
             let (c, nrm) = (pi.centroid, pi.normal);
-            let tol = plane_tol(scale, c);
+            let (cands, culled) = row_candidates(patches, &vis, scale, i);
             let mut row = vec![0.0; n];
-            let (mut culled, mut evaluated, mut nonzero) = (0u64, 0u64, 0u64);
-            for (g, grid) in patches.faces.iter().enumerate() {
-                let range =
-                    grid.first_patch as usize..(grid.first_patch + grid.patch_count) as usize;
-                if !vis[pi.face as usize * nf + g] || grid.frame.height(c) <= tol {
-                    culled += range.len() as u64;
-                    continue;
+            let mut nonzero = 0u64;
+            for &j in &cands {
+                let j = j as usize;
+                let occ = &ps.face_occluders[patches.patches[j].face as usize];
+                let v = polygon_factor(&ps.ds, j, c, nrm, occ);
+                if v != 0.0 {
+                    nonzero += 1;
                 }
-                let occ = &ps.face_occluders[g];
-                for j in range {
-                    if behind_tangent(&patches.patches[j].polygon, c, nrm, tol) {
-                        culled += 1;
-                        continue;
-                    }
-                    evaluated += 1;
-                    let v = polygon_factor(&ps.ds, j, c, nrm, occ);
-                    if v != 0.0 {
-                        nonzero += 1;
-                    }
-                    row[j] = v;
-                }
+                row[j] = v;
             }
-            let fw: f64 = (0..windows.windows.len())
-                .map(|w| polygon_factor(windows, w, c, nrm, &all_interior))
-                .sum();
+            let fw = window_factor(windows, c, nrm);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if d % 64 == 0 || d == n as u64 {
+            if d.is_multiple_of(64) || d == n as u64 {
                 progress("form factors", d, n as u64);
             }
-            (row, fw, culled, evaluated, nonzero)
+            (row, fw, culled, cands.len() as u64, nonzero)
         })
         .collect();
     let mut f = Vec::with_capacity(n * n);
@@ -367,7 +387,7 @@ pub fn balance(
             }
         }
         iterations += 1;
-        if iterations % 16 == 0 {
+        if iterations.is_multiple_of(16) {
             progress("balancing", iterations as u64, MAX_ITER as u64);
         }
     }

@@ -4,15 +4,18 @@
 //!
 //! # Corner values
 //!
-//! The grid nodes of a face are shared by the cells around them. A node that lies in a
-//! patch (inside or on its boundary) is evaluated once per face, at the node moved by
-//! [`NUDGE`] × max(1 m, room diameter) towards the mean centroid of the patches that use
-//! it: on a face's rim, a window's edge or a contact footprint's edge the illuminance
-//! jumps (a point exactly on the floor–wall line sees the wall edge-on), and the nudge
-//! takes the value on the patches' side, the limit the interpolation needs. Inside a face
-//! the mean centroid is the node itself and nothing moves. A cell corner that is not in
-//! its patch (a cell cut by the face's rim or by a window that does not align with the
-//! grid) gets a private value, evaluated at the nearest point of the patch, nudged
+//! Each patch's four cell corners are evaluated at the corner moved by [`NUDGE`] ×
+//! max(1 m, room diameter) towards the patch's centroid: on a face's rim, a window's edge
+//! or a contact footprint's edge the illuminance jumps (a point exactly on the floor–wall
+//! line sees the wall edge-on and misses it), and the nudge takes the one-sided limit on
+//! the patch's side, the value the interpolation needs. The grid nodes of a face are
+//! shared by the cells around them: where the users' values at a node agree to
+//! [`NODE_MERGE`] (the field is continuous there, the nudges differ by microns) they all
+//! get their mean, so the interpolation is exactly continuous across cell boundaries;
+//! where they differ (the corner of a desk's footprint on the floor, where the limit
+//! depends on the side of approach) each cell keeps its own limit. A cell corner that is
+//! not in its patch (a cell cut by the face's rim or by a window that does not align with
+//! the grid) gets a private value, evaluated at the nearest point of the patch, nudged
 //! inwards.
 
 use super::formfactor::{behind_tangent, polygon_factor};
@@ -46,8 +49,12 @@ pub fn gather_exact(
             continue;
         }
         let occ = &ps.face_occluders[g];
-        for j in grid.first_patch as usize..(grid.first_patch + grid.patch_count) as usize {
-            let m = exitance[j];
+        for (j, &m) in exitance
+            .iter()
+            .enumerate()
+            .take((grid.first_patch + grid.patch_count) as usize)
+            .skip(grid.first_patch as usize)
+        {
             if m == 0.0 || behind_tangent(&patches.patches[j].polygon, p, n, tol) {
                 continue;
             }
@@ -102,18 +109,23 @@ pub fn distance(poly: &[DVec2], q: DVec2) -> f64 {
 pub struct Corners {
     /// Per patch, the values at cell corners (a, b), (a+1, b), (a+1, b+1), (a, b+1).
     pub values: Vec<[f64; 4]>,
-    /// Shared grid nodes evaluated.
+    /// Grid nodes whose users all got one shared value (the field is continuous there).
     pub shared_nodes: usize,
-    /// Private corner points evaluated (corners outside their patch).
+    /// Grid nodes where the users' one-sided limits differ (corners of contact footprints
+    /// and windows): each user keeps its own value.
+    pub split_nodes: usize,
+    /// Corners outside their patch (evaluated at the nearest point of the patch).
     pub private_points: usize,
+    /// Gathers evaluated.
+    pub evaluations: usize,
     /// Wall time.
     pub time: Duration,
 }
 
-enum CornerRef {
-    Shared(usize),
-    Private(usize),
-}
+/// Relative spread below which the one-sided values at a node are one value: well above
+/// the effect of the nudge on a continuous field (∼ NUDGE × diameter × |∇E| / E), well
+/// below the jumps at footprint corners (tens of percent).
+pub const NODE_MERGE: f64 = 1e-3;
 
 /// Evaluates the corner values (see the module notes).
 pub fn corner_values(
@@ -124,83 +136,75 @@ pub fn corner_values(
 ) -> Corners {
     let start = Instant::now();
     let eps = NUDGE * (patches.tolerance / 1e-6);
-    // Points to evaluate: (position, normal).
-    let mut points: Vec<(DVec3, DVec3)> = Vec::new();
-    let mut refs: Vec<[CornerRef; 4]> = Vec::with_capacity(patches.len());
-    let mut shared = 0;
+    // One evaluation point per (patch, corner), moved towards the patch's centroid.
+    let mut points: Vec<(DVec3, DVec3)> = Vec::with_capacity(4 * patches.len());
+    // Grid node (face, index) → the evaluation points of its users.
+    let mut nodes: HashMap<(u32, usize), Vec<usize>> = HashMap::new();
     let mut private = 0;
     for grid in &patches.faces {
         let nu = grid.nu() + 1;
         let frame = &grid.frame;
-        // Shared node → (point index, Σ user centroids, users).
-        let mut nodes: HashMap<usize, (usize, DVec2, u32)> = HashMap::new();
         let range = grid.first_patch as usize..(grid.first_patch + grid.patch_count) as usize;
         let ctol = 1e-9 * patches.patch_size.max(patches.tolerance);
         for p in &patches.patches[range] {
             let (a, b) = (p.cell.0 as usize, p.cell.1 as usize);
-            let corner_ids = [(a, b), (a + 1, b), (a + 1, b + 1), (a, b + 1)];
-            let r = corner_ids.map(|(ia, ib)| {
+            for (ia, ib) in [(a, b), (a + 1, b), (a + 1, b + 1), (a, b + 1)] {
                 let q = DVec2::new(grid.us[ia], grid.vs[ib]);
-                if contains(&p.uv, q, ctol) {
-                    let key = ia + ib * nu;
-                    let e = nodes.entry(key).or_insert_with(|| {
-                        points.push((frame.point(q), frame.normal));
-                        shared += 1;
-                        (points.len() - 1, DVec2::ZERO, 0)
-                    });
-                    e.1 += p.centroid_uv;
-                    e.2 += 1;
-                    CornerRef::Shared(e.0)
+                let inside = contains(&p.uv, q, ctol);
+                let x = if inside { q } else { nearest_point(&p.uv, q) };
+                let to_c = p.centroid_uv - x;
+                let x = if to_c.length() > 0.0 {
+                    x + to_c * (eps / to_c.length()).min(0.5)
                 } else {
-                    let x = nearest_point(&p.uv, q);
-                    let to_c = p.centroid_uv - x;
-                    let x = if to_c.length() > 0.0 {
-                        x + to_c * (eps / to_c.length()).min(0.5)
-                    } else {
-                        x
-                    };
-                    points.push((frame.point(x), frame.normal));
+                    x
+                };
+                if inside {
+                    nodes
+                        .entry((grid.face, ia + ib * nu))
+                        .or_default()
+                        .push(points.len());
+                } else {
                     private += 1;
-                    CornerRef::Private(points.len() - 1)
                 }
-            });
-            refs.push(r);
-        }
-        // Move each shared node towards its users' mean centroid.
-        for (key, (idx, sum, count)) in nodes {
-            let q = DVec2::new(grid.us[key % nu], grid.vs[key / nu]);
-            let d = sum / count as f64 - q;
-            let cell = (grid.us[1] - grid.us[0]).min(grid.vs[1] - grid.vs[0]);
-            if d.length() > 1e-6 * cell {
-                points[idx].0 = frame.point(q + d * (eps / d.length()));
+                points.push((frame.point(x), frame.normal));
             }
         }
     }
     let total = points.len() as u64;
     let done = AtomicU64::new(0);
-    let values: Vec<f64> = points
+    let mut values: Vec<f64> = points
         .par_iter()
         .map(|(x, n)| {
             let v = gather_exact(patches, ps, exitance, *x, *n);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if d % 64 == 0 || d == total {
+            if d.is_multiple_of(64) || d == total {
                 progress("interpolation nodes", d, total);
             }
             v
         })
         .collect();
-    let values = refs
-        .iter()
-        .map(|r| {
-            r.each_ref().map(|c| match c {
-                CornerRef::Shared(i) | CornerRef::Private(i) => values[*i],
-            })
-        })
-        .collect();
+    let (mut shared, mut split) = (0, 0);
+    for users in nodes.values() {
+        let (lo, hi, sum) = users.iter().fold(
+            (f64::INFINITY, f64::NEG_INFINITY, 0.0),
+            |(lo, hi, s), &i| (lo.min(values[i]), hi.max(values[i]), s + values[i]),
+        );
+        if hi - lo <= NODE_MERGE * hi.abs().max(1e-300) {
+            let mean = sum / users.len() as f64;
+            for &i in users {
+                values[i] = mean;
+            }
+            shared += 1;
+        } else {
+            split += 1;
+        }
+    }
     Corners {
-        values,
+        values: values.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
         shared_nodes: shared,
+        split_nodes: split,
         private_points: private,
+        evaluations: points.len(),
         time: start.elapsed(),
     }
 }

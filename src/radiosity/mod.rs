@@ -28,6 +28,7 @@
 
 pub mod formfactor;
 pub mod gather;
+pub mod gpu;
 pub mod pack;
 pub mod patches;
 pub mod solve;
@@ -103,8 +104,38 @@ pub struct Enclosure {
 }
 
 impl Enclosure {
-    /// Cuts the scene's faces into patches and computes the balanced form factors.
+    /// Cuts the scene's faces into patches and computes the balanced form factors (f64,
+    /// CPU).
     pub fn build(scene: &Scene, patch_size: f64, progress: Progress) -> Result<Enclosure> {
+        Self::build_inner(scene, patch_size, progress, |patches, ps| {
+            let windows = pack::window_scene(scene);
+            Ok(formfactor::raw_factors(patches, ps, &windows, progress))
+        })
+    }
+
+    /// As [`Enclosure::build`] with the point factors from the GPU kernel (f32; flagged
+    /// samples and the window factors in f64 on the CPU), and what the GPU did.
+    pub fn build_gpu(
+        ctx: &crate::gpu::GpuContext,
+        scene: &Scene,
+        patch_size: f64,
+        progress: Progress,
+    ) -> Result<(Enclosure, gpu::GpuRunStats)> {
+        let mut stats = gpu::GpuRunStats::default();
+        let e = Self::build_inner(scene, patch_size, progress, |patches, ps| {
+            let (raw, st) = gpu::raw_factors_gpu(ctx, scene, patches, ps, progress)?;
+            stats = st;
+            Ok(raw)
+        })?;
+        Ok((e, stats))
+    }
+
+    fn build_inner(
+        scene: &Scene,
+        patch_size: f64,
+        progress: Progress,
+        mut raw_factors: impl FnMut(&Patches, &PatchScene) -> Result<formfactor::RawFactors>,
+    ) -> Result<Enclosure> {
         if !(patch_size > 0.0 && patch_size.is_finite()) {
             return Err(Error::Runtime(format!(
                 "interreflection: patch_size must be a finite number > 0, found {patch_size}"
@@ -123,8 +154,7 @@ impl Enclosure {
         let ps = pack::patch_scene(scene, &patches);
         let patch_time = start.elapsed();
         progress("patches", patches.len() as u64, patches.len() as u64);
-        let windows = pack::window_scene(scene);
-        let raw = formfactor::raw_factors(&patches, &ps, &windows, progress);
+        let raw = raw_factors(&patches, &ps)?;
         let area: Vec<f64> = patches.patches.iter().map(|p| p.area).collect();
         let mut ff = formfactor::balance(raw, &area, progress);
         ff.stats.clipped_occluders = ps.clipped;
@@ -158,7 +188,7 @@ impl Enclosure {
             .map(|p| {
                 let e = direct_illuminance(&ds, p.centroid, p.normal).total();
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if d % 64 == 0 || d == n {
+                if d.is_multiple_of(64) || d == n {
                     progress("direct at patches", d, n);
                 }
                 e
@@ -203,7 +233,7 @@ pub struct SolveStats {
     pub orders: u32,
     /// Converge mode met its criterion (always true for fixed bounces).
     pub converged: bool,
-    /// Interpolation points evaluated (shared nodes + private corners).
+    /// Interpolation corner gathers evaluated (4 per patch).
     pub nodes: usize,
 }
 
@@ -302,6 +332,40 @@ impl Solution {
             return Ok(s);
         }
         let enc = Arc::new(Enclosure::build(scene, opts.patch_size, progress)?);
+        Ok(Self::from_scene_enclosure(scene, enc, opts, progress))
+    }
+
+    /// As [`Solution::solve_with`] with the form factors from the GPU kernel (the direct
+    /// illuminance at the patches, the bounces and the interpolation nodes stay on the CPU
+    /// in f64).
+    pub fn solve_gpu(
+        ctx: &crate::gpu::GpuContext,
+        scene: &Scene,
+        opts: &Options,
+        progress: Progress,
+    ) -> Result<Solution> {
+        let mut probe = scene.clone();
+        probe.interreflection.bounces = opts.bounces;
+        if is_off(&probe) {
+            let mut s = Solution::trivial();
+            s.key = cache_key(scene);
+            return Ok(s);
+        }
+        let (enc, _) = Enclosure::build_gpu(ctx, scene, opts.patch_size, progress)?;
+        Ok(Self::from_scene_enclosure(
+            scene,
+            Arc::new(enc),
+            opts,
+            progress,
+        ))
+    }
+
+    fn from_scene_enclosure(
+        scene: &Scene,
+        enc: Arc<Enclosure>,
+        opts: &Options,
+        progress: Progress,
+    ) -> Solution {
         let t = Instant::now();
         let direct = enc.direct(scene, progress);
         let direct_time = t.elapsed();
@@ -309,7 +373,7 @@ impl Solution {
             Solution::from_enclosure(enc, direct, opts.bounces, opts.interpolation, progress);
         s.stats.direct_time = direct_time;
         s.key = cache_key(scene);
-        Ok(s)
+        s
     }
 
     /// Solves with a given direct illuminance per patch (`direct[i]` at patch i's
@@ -361,7 +425,7 @@ impl Solution {
             node_time: corners.time,
             orders: bounced.orders,
             converged: bounced.converged,
-            nodes: corners.shared_nodes + corners.private_points,
+            nodes: corners.evaluations,
         };
         Solution {
             enclosure: Some(enclosure),
@@ -467,6 +531,13 @@ impl Solution {
             Some(e) => gather::gather_exact(&e.patches, &e.scene, &self.bounced.exitance, p, n),
             None => 0.0,
         }
+    }
+
+    /// Per patch, the exact indirect illuminance at its cell's corners (a, b), (a+1, b),
+    /// (a+1, b+1), (a, b+1) that [`Solution::indirect_interpolated`] interpolates (empty
+    /// without interpolation nodes).
+    pub fn corner_values(&self) -> &[[f64; 4]] {
+        &self.corners
     }
 
     /// The flux balance.

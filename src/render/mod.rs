@@ -5,6 +5,7 @@
 
 pub mod df;
 pub mod gbuffer;
+pub mod job;
 pub mod lists;
 pub mod tonemap;
 
@@ -128,6 +129,41 @@ pub fn face_reflectances(scene: &Scene) -> Vec<f64> {
         out.extend(std::iter::repeat_n(o.reflectance, o.solid.faces.len()));
     }
     out
+}
+
+/// How the indirect (interreflected) illuminance of a pixel is found.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum IndirectMode {
+    /// The seed paper's way: bilinear interpolation from the four corners of the pixel's
+    /// patch (fast; the default for images).
+    #[default]
+    Interpolated,
+    /// The exact gather E_ind(P) = Σ_j M_j C_j(P) over every visible patch, with
+    /// occlusion, at every pixel (slow).
+    Exact,
+}
+
+/// Adds the interreflection solution's indirect illuminance to every surface pixel and
+/// updates the luminance. Does nothing for an inactive (trivial) solution.
+pub fn apply_indirect(
+    scene: &Scene,
+    frame: &mut Frame,
+    solution: &crate::radiosity::Solution,
+    mode: IndirectMode,
+) {
+    use rayon::prelude::*;
+    if !solution.is_active() {
+        return;
+    }
+    frame.pixels.par_iter_mut().for_each(|px| {
+        if matches!(px.kind, PixelKind::Room | PixelKind::Object) {
+            px.indirect = match mode {
+                IndirectMode::Interpolated => solution.indirect_interpolated(px.face, px.position),
+                IndirectMode::Exact => solution.indirect_exact(px.position, px.normal),
+            };
+        }
+    });
+    finish_pixels(scene, &mut frame.pixels);
 }
 
 fn finish_pixels(scene: &Scene, pixels: &mut [Pixel]) {
