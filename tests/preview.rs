@@ -667,10 +667,11 @@ fn click_prints_the_exact_value_and_camera_prints_as_toml() {
         .unwrap();
     check_ok(&o);
     let row = text(&o.stdout).lines().nth(1).unwrap().to_string();
-    let direct: f64 = row.split(',').nth(6).unwrap().parse().unwrap();
+    // The pick's E is direct + indirect, like `points`' total_lux.
+    let total: f64 = row.split(',').nth(8).unwrap().parse().unwrap();
     assert!(
-        (direct - e).abs() <= 1e-3 * direct.max(1.0),
-        "pick E {e} vs points {direct} ({line})"
+        (total - e).abs() <= 1e-3 * total.max(1.0),
+        "pick E {e} vs points {total} ({line})"
     );
 
     // The pick is on screen.

@@ -850,9 +850,6 @@ fn gpu_form_factors_and_gather_match_the_cpu() {
     let mut worst: f64 = 0.0;
     for (k, (p, n)) in points.iter().enumerate() {
         let c = cpu.indirect_exact(*p, *n);
-        if (g[k] - c).abs() > 1e-3 * c {
-            println!("P {p:.4} n {n:.3}: GPU {} CPU {c}", g[k]);
-        }
         worst = worst.max((g[k] - c).abs() / c.max(1e-9));
     }
     println!(
@@ -862,59 +859,89 @@ fn gpu_form_factors_and_gather_match_the_cpu() {
         st.overflowed,
         st.kernel_time.as_secs_f64()
     );
-    assert!(worst < 1e-3);
+    assert!(worst < 1e-5);
 }
 
 #[test]
-fn debug_gpu_gather() {
-    let ctx = skylight::gpu::GpuContext::new().unwrap();
-    let scene = furnished_room();
-    let cpu = solve(&scene, Bounces::Fixed(4), 0.5, false);
-    let mut rng = SplitMix64::new(11);
-    let patches = cpu.patches().unwrap();
-    let mut points = Vec::new();
-    for _ in 0..200 {
+fn coarse_modes_against_a_fine_solution() {
+    // The computer room at its own settings (0.5 m, 4 bounces), interpolated and exact
+    // gather, against the exact gather of a 0.25 m solution with 4 bounces (the patch
+    // discretisation error) and converged (plus the truncation of the bounces). Measured;
+    // the bounds are loose sanity bounds.
+    let scene = load("computer-room");
+    let t = std::time::Instant::now();
+    let coarse = Solution::solve(&scene, quiet).unwrap();
+    let t_coarse = t.elapsed();
+    let t = std::time::Instant::now();
+    let fine4 = solve(&scene, Bounces::Fixed(4), 0.25, false);
+    let fine_conv = solve(&scene, Bounces::Converge, 0.25, false);
+    let t_fine = t.elapsed();
+    let patches = coarse.patches().unwrap();
+    let mut rng = SplitMix64::new(99);
+    let mut pts = Vec::new();
+    while pts.len() < 150 {
         let p = &patches.patches[(rng.uniform() * patches.len() as f64) as usize];
-        points.push((random_point_in(&p.polygon, &mut rng), p.normal));
+        pts.push((random_point_in(&p.polygon, &mut rng), p.normal, p.face));
     }
-    let ds = cpu.gather_scene().unwrap();
-    let full = skylight::gpu::GpuScene::new(&ds, skylight::gpu::pack::scene_origin(&scene));
-    let kernel = skylight::gpu::DirectKernel::new(&ctx);
-    let (entries, items) = cpu.gather_lists();
-    let n = entries.len();
-    let np = 200;
-    let cs: Vec<f64> = (0..np)
-        .map(|k| cpu.indirect_exact(points[k].0, points[k].1))
+    let t = std::time::Instant::now();
+    let interp: Vec<f64> = pts
+        .iter()
+        .map(|(x, _, f)| coarse.indirect_interpolated(*f, *x))
         .collect();
-    for block in [1usize, 8, 32, 64, 128, 200, 355] {
-        let mut tot = vec![0.0f64; np];
-        for b0 in (0..n).step_by(block) {
-            let b1 = (b0 + block).min(n);
-            let mut bs = full.clone();
-            bs.windows = full.windows[b0..b1].to_vec();
-            bs.params.window_count = (b1 - b0) as u32;
-            let lists: Vec<skylight::gpu::pack::GpuList> = entries[b0..b1]
-                .iter()
-                .map(|&(f, c, skip)| skylight::gpu::pack::GpuList {
-                    occ_first: f,
-                    occ_count: c,
-                    unlit: skip as u32,
-                    ..Default::default()
-                })
-                .collect();
-            let samples: Vec<_> = (0..np)
-                .map(|k| bs.sample(points[k].0, points[k].1, 0))
-                .collect();
-            let run = kernel.run(&ctx, &bs, &samples, &lists, &items).unwrap();
-            for k in 0..np {
-                let r = run.results[k];
-                tot[k] += (r[0] + r[1] + r[2]) as f64;
-                assert_eq!(r[3], 0.0);
-            }
-        }
-        let worst = (0..np)
-            .map(|k| (tot[k] - cs[k]).abs() / cs[k])
-            .fold(0.0, f64::max);
-        println!("block {block}: worst rel {worst:.2e}");
-    }
+    let t_interp = t.elapsed();
+    let t = std::time::Instant::now();
+    let exact: Vec<f64> = pts
+        .iter()
+        .map(|(x, n, _)| coarse.indirect_exact(*x, *n))
+        .collect();
+    let t_exact = t.elapsed();
+    let r4: Vec<f64> = pts
+        .iter()
+        .map(|(x, n, _)| fine4.indirect_exact(*x, *n))
+        .collect();
+    let rc: Vec<f64> = pts
+        .iter()
+        .map(|(x, n, _)| fine_conv.indirect_exact(*x, *n))
+        .collect();
+    let err = |a: &[f64], b: &[f64]| {
+        let rel: Vec<f64> = a.iter().zip(b).map(|(x, y)| (x - y).abs() / y).collect();
+        (
+            rel.iter().sum::<f64>() / rel.len() as f64,
+            rel.iter().cloned().fold(0.0, f64::max),
+        )
+    };
+    let (ie4, ie4m) = err(&interp, &r4);
+    let (ee4, ee4m) = err(&exact, &r4);
+    let (iec, iecm) = err(&interp, &rc);
+    let (eec, eecm) = err(&exact, &rc);
+    println!(
+        "computer room: coarse solve {:.2} s ({} patches), fine 0.25 m solves {:.2} s ({} \
+         patches); at {} surface points: interpolated {:.1} µs/point, exact gather {:.0} \
+         µs/point",
+        t_coarse.as_secs_f64(),
+        coarse.stats().patches,
+        t_fine.as_secs_f64(),
+        fine4.stats().patches,
+        pts.len(),
+        1e6 * t_interp.as_secs_f64() / pts.len() as f64,
+        1e6 * t_exact.as_secs_f64() / pts.len() as f64
+    );
+    println!(
+        "  vs fine, 4 bounces: interpolated mean {:.2} % (max {:.1} %), exact gather mean \
+         {:.2} % (max {:.1} %)",
+        100.0 * ie4,
+        100.0 * ie4m,
+        100.0 * ee4,
+        100.0 * ee4m
+    );
+    println!(
+        "  vs fine, converged ({} orders): interpolated mean {:.2} % (max {:.1} %), exact \
+         gather mean {:.2} % (max {:.1} %)",
+        fine_conv.stats().orders,
+        100.0 * iec,
+        100.0 * iecm,
+        100.0 * eec,
+        100.0 * eecm
+    );
+    assert!(ee4 < 0.05 && ie4 < 0.10);
 }

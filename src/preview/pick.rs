@@ -25,7 +25,9 @@ pub enum Picked {
         n: DVec3,
         /// Exact direct illuminance (lux).
         e: Breakdown,
-        /// Daylight factor in percent: 100 · E / E_h.
+        /// Indirect illuminance by the exact gather (lux; 0 when off or not in the scene).
+        indirect: f64,
+        /// Daylight factor in percent: 100 · (direct + indirect) / E_h.
         df: f64,
     },
     /// A window: what is seen through it.
@@ -70,9 +72,15 @@ pub fn face_name(scene: &Scene, face: u32) -> String {
     format!("face {face}")
 }
 
-/// Evaluates the exact direct illuminance at a surface point.
-pub fn evaluate(loaded: &Loaded, face: u32, p: DVec3, n: DVec3) -> Picked {
+/// Evaluates the exact direct illuminance at a surface point, and the indirect one by the
+/// exact gather when `with_indirect`.
+pub fn evaluate(loaded: &Loaded, face: u32, p: DVec3, n: DVec3, with_indirect: bool) -> Picked {
     let e = direct_illuminance(&loaded.direct, p, n);
+    let indirect = if with_indirect {
+        loaded.solution.indirect_exact(p, n)
+    } else {
+        0.0
+    };
     let e_h = loaded.scene.sky.horizontal_illuminance();
     Picked::Surface {
         face,
@@ -80,12 +88,13 @@ pub fn evaluate(loaded: &Loaded, face: u32, p: DVec3, n: DVec3) -> Picked {
         p,
         n: n.normalize(),
         e,
-        df: 100.0 * e.total() / e_h,
+        indirect,
+        df: 100.0 * (e.total() + indirect) / e_h,
     }
 }
 
 /// Picks pixel (x, y) of `cam` (its width and height are the window's).
-pub fn pick(loaded: &Loaded, cam: &Camera, x: u32, y: u32) -> Pick {
+pub fn pick(loaded: &Loaded, cam: &Camera, x: u32, y: u32, with_indirect: bool) -> Pick {
     let frame = CameraFrame::new(cam);
     let hit = trace_primary(
         &loaded.direct,
@@ -95,7 +104,9 @@ pub fn pick(loaded: &Loaded, cam: &Camera, x: u32, y: u32) -> Pick {
         y.min(cam.height - 1),
     );
     let picked = match hit.kind {
-        PixelKind::Room | PixelKind::Object => evaluate(loaded, hit.face, hit.p, hit.n),
+        PixelKind::Room | PixelKind::Object => {
+            evaluate(loaded, hit.face, hit.p, hit.n, with_indirect)
+        }
         PixelKind::Window => Picked::Window {
             p: hit.p,
             luminance: hit.luminance,
@@ -110,7 +121,7 @@ pub fn pick(loaded: &Loaded, cam: &Camera, x: u32, y: u32) -> Pick {
 
 /// The same point evaluated again in a reloaded scene; None when it is no longer on the
 /// room's boundary or inside it (the edit moved the walls away from it).
-pub fn repick(loaded: &Loaded, old: &Pick) -> Option<Pick> {
+pub fn repick(loaded: &Loaded, old: &Pick, with_indirect: bool) -> Option<Pick> {
     match &old.picked {
         Picked::Surface { face, p, n, .. } => {
             let tol = 1e-6 * loaded.scene.scale().max(1.0);
@@ -123,7 +134,7 @@ pub fn repick(loaded: &Loaded, old: &Pick) -> Option<Pick> {
             }
             Some(Pick {
                 pixel: old.pixel,
-                picked: evaluate(loaded, *face, *p, *n),
+                picked: evaluate(loaded, *face, *p, *n, with_indirect),
             })
         }
         _ => None,
@@ -139,14 +150,16 @@ impl Pick {
     pub fn line(&self) -> String {
         let (x, y) = self.pixel;
         match &self.picked {
-            Picked::Surface { face, what, p, n, e, df } => format!(
-                "pick: pixel ({x}, {y}): {what} (face {face}) at P = {} m, n = {}: E = {:.3} lx (sky {:.3}, ground {:.3}, exterior {:.3}), DF = {:.4} %",
+            Picked::Surface { face, what, p, n, e, indirect, df } => format!(
+                "pick: pixel ({x}, {y}): {what} (face {face}) at P = {} m, n = {}: E = {:.3} lx (direct {:.3}: sky {:.3}, ground {:.3}, exterior {:.3}; indirect {:.3}), DF = {:.4} %",
                 v(*p),
                 v(*n),
+                e.total() + indirect,
                 e.total(),
                 e.sky,
                 e.ground,
                 e.exterior,
+                indirect,
                 df
             ),
             Picked::Window { p, luminance } => {
@@ -160,18 +173,19 @@ impl Pick {
     pub fn screen_lines(&self) -> Vec<String> {
         match &self.picked {
             Picked::Surface {
-                what, p, n, e, df, ..
+                what, p, n, e, indirect, df, ..
             } => vec![
                 format!(
                     "{what}: P ({:.3}, {:.3}, {:.3}) m  n ({:.2}, {:.2}, {:.2})",
                     p.x, p.y, p.z, n.x, n.y, n.z
                 ),
                 format!(
-                    "E = {:.1} lx (sky {:.1}, ground {:.1}, ext. {:.1})  DF = {:.2} %",
-                    e.total(),
+                    "E = {:.1} lx (sky {:.1}, ground {:.1}, ext. {:.1}, indirect {:.1})  DF = {:.2} %",
+                    e.total() + indirect,
                     e.sky,
                     e.ground,
                     e.exterior,
+                    indirect,
                     df
                 ),
             ],

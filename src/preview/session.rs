@@ -74,6 +74,8 @@ struct Cached {
     camera: Camera,
     generation: u64,
     full: bool,
+    /// Whether the frame includes the indirect light.
+    indirect: bool,
 }
 
 /// What one frame step did.
@@ -120,13 +122,14 @@ impl Session {
     /// default one when the scene has none.
     pub fn new(watcher: SceneWatcher, loaded: Loaded, settings: Settings) -> Self {
         let camera = start_camera(&loaded, settings.width, settings.height);
+        let indirect = loaded.solution.is_active();
         Session {
             watcher,
             loaded,
             camera,
             exposure: settings.exposure,
             bands: settings.bands,
-            indirect: false,
+            indirect,
             hud: settings.hud,
             settings,
             pick: None,
@@ -320,11 +323,18 @@ impl Session {
                 );
             }
             Action::ToggleIndirect => {
-                self.indirect = !self.indirect;
-                if self.indirect {
-                    eprintln!("preview: with indirect: no interreflection solution (interreflection is not implemented yet); showing direct light only");
+                if self.loaded.solution.is_active() {
+                    self.indirect = !self.indirect;
+                    eprintln!(
+                        "preview: {}",
+                        if self.indirect {
+                            "with indirect light (interreflection)"
+                        } else {
+                            "direct light only"
+                        }
+                    );
                 } else {
-                    eprintln!("preview: direct light only");
+                    eprintln!("preview: the scene has no interreflection: direct light only");
                 }
             }
             Action::ExposureUp | Action::ExposureDown => {
@@ -362,11 +372,8 @@ impl Session {
         let (w, h) = self.size();
         let px = (x.max(0.0) as u32).min(w - 1);
         let py = (y.max(0.0) as u32).min(h - 1);
-        let p = pick::pick(&self.loaded, &self.camera, px, py);
+        let p = pick::pick(&self.loaded, &self.camera, px, py, self.indirect);
         println!("{}", p.line());
-        if self.indirect {
-            println!("pick: indirect: no interreflection solution; E above is direct light only");
-        }
         self.pick.insert(p)
     }
 
@@ -408,7 +415,7 @@ impl Session {
         self.pick = self
             .pick
             .take()
-            .and_then(|p| pick::repick(&self.loaded, &p));
+            .and_then(|p| pick::repick(&self.loaded, &p, self.indirect));
         self.render_error = None;
     }
 
@@ -424,10 +431,9 @@ impl Session {
                     && self.settling(now).is_some()));
         self.prev_camera = Some(self.camera);
         let gen = self.loaded.generation;
-        let valid = self
-            .cache
-            .as_ref()
-            .filter(|c| c.camera == self.camera && c.generation == gen);
+        let valid = self.cache.as_ref().filter(|c| {
+            c.camera == self.camera && c.generation == gen && c.indirect == self.indirect
+        });
         let need = force || valid.is_none() || (!moving && !valid.is_some_and(|c| c.full));
         let mut render_time = Duration::ZERO;
         let mut rendered = false;
@@ -445,7 +451,15 @@ impl Session {
             };
             let t0 = Instant::now();
             match src.render(&self.loaded, cam) {
-                Ok(frame) => {
+                Ok(mut frame) => {
+                    if self.indirect {
+                        crate::render::apply_indirect(
+                            &self.loaded.scene,
+                            &mut frame,
+                            &self.loaded.solution,
+                            crate::render::IndirectMode::Interpolated,
+                        );
+                    }
                     render_time = t0.elapsed();
                     rendered = true;
                     if moving {
@@ -456,6 +470,7 @@ impl Session {
                         camera: self.camera,
                         generation: gen,
                         full: !moving,
+                        indirect: self.indirect,
                     });
                     self.cache_id += 1;
                     self.render_time = Some(render_time);
@@ -591,13 +606,6 @@ impl Session {
                 lines.push((l, color));
             }
         };
-        if self.indirect {
-            wrapped(
-                "indirect: no interreflection solution (direct light only shown)".into(),
-                overlay::ERROR,
-                2,
-            );
-        }
         if let Some(e) = &self.watcher.error {
             wrapped(
                 format!("scene error (showing the last good scene): {e}"),

@@ -26,18 +26,31 @@ pub struct Loaded {
     pub classification: Classification,
     /// 1 for the first load, +1 for every successful reload.
     pub generation: u64,
+    /// The interreflection solution (computed once per scene content and reused by every
+    /// frame; trivial when the scene has none).
+    pub solution: std::sync::Arc<crate::radiosity::Solution>,
 }
 
 impl Loaded {
-    /// Packs and classifies `scene`.
+    /// Packs and classifies `scene` and solves its interreflection (cached per content).
     pub fn new(scene: Scene, generation: u64) -> Self {
         let direct = DirectScene::new(&scene);
         let classification = classify(&scene);
+        let solution = match crate::radiosity::Solution::cached(&scene, |_, _, _| {}) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!(
+                    "skylight: preview: interreflection failed ({e}); showing direct light only"
+                );
+                std::sync::Arc::new(crate::radiosity::Solution::trivial())
+            }
+        };
         Loaded {
             scene,
             direct,
             classification,
             generation,
+            solution,
         }
     }
 }

@@ -13,9 +13,10 @@
 //!   `unlit`. A sample (centroid of i, normal of i, list group of j) then returns
 //!   C(c_i → patch j) with j's occluders. The pairs are the ones the CPU path evaluates
 //!   (the same culling).
-//! * **Exact gather**: one scene with all patches as windows, transmittance = exitance,
-//!   and a single list group (each patch's occluders, `unlit` where the exitance is 0)
-//!   shared by every sample: the kernel returns Σ_j M_j C_j(P).
+//! * **Exact gather**: the patches as windows with transmittance = exitance, and a single
+//!   list group (each patch's occluders, `unlit` where the exitance is 0) shared by every
+//!   sample: the kernel returns Σ_j M_j C_j(P). Dispatched in blocks of
+//!   [`GATHER_BLOCK`] patches (see there why) and summed.
 //!
 //! Samples the kernel flags (a fixed capacity overflowed) are recomputed in f64 on the CPU.
 //! The values are f32: see `docs/interreflection.md` for the measured differences.
@@ -171,6 +172,13 @@ pub fn raw_factors_gpu(
     ))
 }
 
+/// Windows per scene in the gather dispatch: on lavapipe (Mesa 22.3.6, llvmpipe) the
+/// direct kernel returns wrong sums once a scene has more than about 130 windows
+/// (measured: ≤ 129 windows agree with the f64 CPU to 4e-7, ≥ 140 differ by tens of
+/// percent, depending on the other samples of the dispatch), so the gather is split into
+/// blocks of this many patches and summed.
+pub const GATHER_BLOCK: usize = 64;
+
 /// Exact indirect illuminance at points on the GPU: Σ_j M_j C_j(P) for each (P, n).
 pub fn gather_gpu(
     ctx: &GpuContext,
@@ -181,29 +189,41 @@ pub fn gather_gpu(
     let Some(ds) = solution.gather_scene() else {
         return Ok((vec![0.0; points.len()], GpuRunStats::default()));
     };
-    let gs = GpuScene::new(&ds, scene_origin(scene));
+    let full = GpuScene::new(&ds, scene_origin(scene));
     let (entries, items) = solution.gather_lists();
-    let lists: Vec<GpuList> = entries
-        .iter()
-        .map(|&(first, count, skip)| GpuList {
-            occ_first: first,
-            occ_count: count,
-            unlit: skip as u32,
-            ..Default::default()
-        })
-        .collect();
-    let samples: Vec<GpuSample> = points.iter().map(|(p, n)| gs.sample(*p, *n, 0)).collect();
     let kernel = DirectKernel::new(ctx);
-    let run = kernel.run(ctx, &gs, &samples, &lists, &items)?;
+    let n = entries.len();
+    let mut out = vec![0.0; points.len()];
+    let mut flagged = vec![false; points.len()];
+    let mut stats = GpuRunStats::default();
+    for b0 in (0..n).step_by(GATHER_BLOCK) {
+        let b1 = (b0 + GATHER_BLOCK).min(n);
+        if entries[b0..b1].iter().all(|e| e.2) {
+            continue;
+        }
+        let mut bs = full.clone();
+        bs.windows = full.windows[b0..b1].to_vec();
+        bs.params.window_count = (b1 - b0) as u32;
+        let lists: Vec<GpuList> = entries[b0..b1]
+            .iter()
+            .map(|&(first, count, skip)| GpuList {
+                occ_first: first,
+                occ_count: count,
+                unlit: skip as u32,
+                ..Default::default()
+            })
+            .collect();
+        let samples: Vec<GpuSample> = points.iter().map(|(p, n)| bs.sample(*p, *n, 0)).collect();
+        let run = kernel.run(ctx, &bs, &samples, &lists, &items)?;
+        stats.kernel_time += run.kernel_time;
+        stats.samples += samples.len();
+        for (k, r) in run.results.iter().enumerate() {
+            out[k] += (r[0] + r[1] + r[2]) as f64;
+            flagged[k] |= r[3] != 0.0;
+        }
+    }
     ctx.check()?;
-    let mut out: Vec<f64> = run
-        .results
-        .iter()
-        .map(|r| (r[0] + r[1] + r[2]) as f64)
-        .collect();
-    let redo: Vec<usize> = (0..points.len())
-        .filter(|&s| run.results[s][3] != 0.0)
-        .collect();
+    let redo: Vec<usize> = (0..points.len()).filter(|&s| flagged[s]).collect();
     let fixed: Vec<(usize, f64)> = redo
         .par_iter()
         .map(|&s| (s, solution.indirect_exact(points[s].0, points[s].1)))
@@ -211,12 +231,6 @@ pub fn gather_gpu(
     for (s, v) in fixed {
         out[s] = v;
     }
-    Ok((
-        out,
-        GpuRunStats {
-            samples: points.len(),
-            overflowed: redo.len(),
-            kernel_time: run.kernel_time,
-        },
-    ))
+    stats.overflowed = redo.len();
+    Ok((out, stats))
 }
