@@ -301,7 +301,17 @@ fn cmd_grid(args: &skylight::grid::GridArgs) -> Result<()> {
 
 fn cmd_check(scene_path: &Path) -> Result<()> {
     let scene = load_scene(scene_path)?;
-    write_output(None, output::scene_summary(&scene).as_bytes())
+    let mut text = output::scene_summary(&scene);
+    let solution = solve_interreflection(&scene)?;
+    if solution.is_active() {
+        text.push_str(&format!(
+            "interreflection solution:\n  {}\n  {}\n  mean indirect illuminance over the patches: {:.3} lux\n",
+            solution.stats(),
+            solution.flux(),
+            solution.mean_indirect()
+        ));
+    }
+    write_output(None, text.as_bytes())
 }
 
 /// What `render` writes.

@@ -873,8 +873,16 @@ fn coarse_modes_against_a_fine_solution() {
     let coarse = Solution::solve(&scene, quiet).unwrap();
     let t_coarse = t.elapsed();
     let t = std::time::Instant::now();
-    let fine4 = solve(&scene, Bounces::Fixed(4), 0.25, false);
-    let fine_conv = solve(&scene, Bounces::Converge, 0.25, false);
+    let enc = Arc::new(Enclosure::build(&scene, 0.25, &quiet).unwrap());
+    let direct = enc.direct(&scene, &quiet);
+    let fine4 = Solution::from_enclosure(
+        enc.clone(),
+        direct.clone(),
+        Bounces::Fixed(4),
+        false,
+        &quiet,
+    );
+    let fine_conv = Solution::from_enclosure(enc, direct, Bounces::Converge, false, &quiet);
     let t_fine = t.elapsed();
     let patches = coarse.patches().unwrap();
     let mut rng = SplitMix64::new(99);
@@ -944,4 +952,110 @@ fn coarse_modes_against_a_fine_solution() {
         100.0 * eecm
     );
     assert!(ee4 < 0.05 && ie4 < 0.10);
+}
+
+/// A room with a sloped ceiling (trapezoid side walls), a window in a side wall and a
+/// desk rotated by 30° (its footprint does not align with the floor's grid), with a
+/// box on it.
+fn sloped_room() -> Scene {
+    let room_v = [
+        v3(0.0, 0.0, 0.0),
+        v3(4.0, 0.0, 0.0),
+        v3(4.0, 3.0, 0.0),
+        v3(0.0, 3.0, 0.0),
+        v3(0.0, 0.0, 2.5),
+        v3(4.0, 0.0, 2.5),
+        v3(4.0, 3.0, 3.5),
+        v3(0.0, 3.0, 3.5),
+    ];
+    let faces = vec![
+        vec![0, 3, 2, 1],
+        vec![4, 5, 6, 7],
+        vec![0, 1, 5, 4],
+        vec![2, 3, 7, 6],
+        vec![0, 4, 7, 3],
+        vec![1, 2, 6, 5],
+    ];
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let rot = |x: f64, y: f64, z: f64| v3(2.2 + c * x - s * y, 1.6 + s * x + c * y, z);
+    let (hx, hy, h) = (0.8, 0.4, 0.72);
+    let desk: Vec<DVec3> = [
+        (-hx, -hy, 0.0),
+        (hx, -hy, 0.0),
+        (hx, hy, 0.0),
+        (-hx, hy, 0.0),
+        (-hx, -hy, h),
+        (hx, -hy, h),
+        (hx, hy, h),
+        (-hx, hy, h),
+    ]
+    .iter()
+    .map(|&(x, y, z)| rot(x, y, z))
+    .collect();
+    let toml = format!(
+        "[sky]\nluminance = 1000.0\n[ground]\nreflectance = 0.2\n[room]\npolyhedron = {}\n\
+         reflectance = {{ floor = 0.3, ceiling = 0.7, walls = 0.5 }}\n\
+         [[window]]\npolygon = {}\n\
+         [[object]]\nname = \"rotated desk\"\npolyhedron = {}\nreflectance = 0.4\n\
+         [[object]]\nname = \"box\"\nbox = {}\nreflectance = 0.6\n\
+         [interreflection]\nbounces = 4\npatch_size = 0.5\n",
+        tpolyhedron(&room_v, &faces),
+        tpoly(&[
+            v3(4.0, 0.6, 0.8),
+            v3(4.0, 2.2, 0.8),
+            v3(4.0, 2.2, 2.6),
+            v3(4.0, 0.6, 2.6)
+        ]),
+        tpolyhedron(&desk, &faces),
+        tbox(v3(2.0, 1.4, 0.72), v3(2.4, 1.8, 1.0)),
+    );
+    scene("sloped", &toml)
+}
+
+#[test]
+fn general_geometry_sloped_room_and_rotated_desk() {
+    let scene = sloped_room();
+    let sol = solve(&scene, Bounces::Fixed(4), 0.5, true);
+    let enc = sol.enclosure().unwrap();
+    let (balanced, raw) = closure_errors(enc);
+    let rec = max_reciprocity_error(enc);
+    let patches = &enc.patches;
+    let pieces = patches
+        .faces
+        .iter()
+        .flat_map(|g| g.cell_patches.iter())
+        .filter(|c| c.len() > 1)
+        .count();
+    println!(
+        "sloped room: {} patches ({pieces} cells cut into several pieces), closure raw \
+         {raw:.2e} balanced {balanced:.2e}, reciprocity {rec:.2e}; {}",
+        patches.len(),
+        sol.flux()
+    );
+    assert!(pieces > 0, "the rotated footprint cuts cells into pieces");
+    assert!(raw < 1e-9 && balanced < 1e-6 && rec < 1e-6);
+    assert!(sol.flux().relative_residual() < 1e-9);
+    // Path tracer at points on every face kind.
+    let tracer = Tracer::new(&sol);
+    let mut rng = SplitMix64::new(5);
+    let mut worst: f64 = 0.0;
+    let (mut isum, mut icount) = (0.0, 0);
+    for k in 0..16 {
+        let p = &patches.patches[(k * 7919) % patches.len()];
+        let x = random_point_in(&p.polygon, &mut rng);
+        let exact = sol.indirect_exact(x, p.normal);
+        let (mc, se) = tracer.estimate(x, p.normal, 30_000, &mut rng);
+        let z = (exact - mc) / se;
+        worst = worst.max(z.abs());
+        assert!(z.abs() < 4.0, "P = {x}: exact {exact} vs {mc} ± {se}");
+        let interp = sol.indirect_interpolated(p.face, x);
+        isum += (interp - exact).abs() / exact;
+        icount += 1;
+    }
+    println!(
+        "  path tracer: 16 points, largest |z| = {worst:.2}; interpolated vs exact mean \
+         relative difference {:.2} %",
+        100.0 * isum / icount as f64
+    );
+    assert!(isum / (icount as f64) < 0.2);
 }

@@ -354,7 +354,7 @@ pub fn scene_summary(scene: &Scene) -> String {
         (Some(_), true) => {
             let _ = writeln!(
                 w,
-                "  interreflection: on, but not implemented in this build: indirect_lux is reported as 0"
+                "  interreflection: on: patches, occluded form factors, bounces (solution below)"
             );
         }
     }

@@ -377,7 +377,7 @@ pub fn balance(
             stall = 0;
         } else {
             stall += 1;
-            if stall > 50 && residual < 1e-11 {
+            if (stall > 50 && residual < 1e-11) || stall > 1000 {
                 break;
             }
         }

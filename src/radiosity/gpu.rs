@@ -173,10 +173,11 @@ pub fn raw_factors_gpu(
 }
 
 /// Windows per scene in the gather dispatch: on lavapipe (Mesa 22.3.6, llvmpipe) the
-/// direct kernel returns wrong sums once a scene has more than about 130 windows
-/// (measured: ≤ 129 windows agree with the f64 CPU to 4e-7, ≥ 140 differ by tens of
-/// percent, depending on the other samples of the dispatch), so the gather is split into
-/// blocks of this many patches and summed.
+/// direct kernel returns wrong sums once one sample processes occluders for more than
+/// about 140 windows (measured: ≤ 129 windows agree with the f64 CPU to 4e-7; 200 lit
+/// windows with occluders differ by up to 87 %, and a sample's value depends on the
+/// other samples of the dispatch; see `docs/interreflection.md`), so the gather is split
+/// into blocks of this many patches and summed.
 pub const GATHER_BLOCK: usize = 64;
 
 /// Exact indirect illuminance at points on the GPU: Σ_j M_j C_j(P) for each (P, n).

@@ -18,13 +18,16 @@
 //! The solution does not depend on the camera; [`Solution::cached`] keeps solutions per
 //! scene content ([`cache_key`]) for the whole process.
 //!
-//! **GPU.** The form factors and the exact gather run on the CPU in f64. The WGSL direct
-//! kernel can evaluate the exact gather as it is: [`Solution::gather_scene`] packs the
-//! patches as windows whose transmittance is their exitance (sky and ground luminance
-//! 1/π), and [`Solution::gather_lists`] gives one occluder list per patch (a single list
-//! group shared by all samples), so `Σ_w π τ_w L C_w = Σ_j M_j C_j`. Per-pair form
-//! factors would need the kernel to return one value per window instead of their sum,
-//! which is a change to `shaders/direct.wgsl`; see `docs/interreflection.md`.
+//! **GPU.** [`gpu`] runs the form factors ([`Enclosure::build_gpu`]) and the exact gather
+//! ([`gpu::gather_gpu`]) through the WGSL direct kernel unchanged: the patches are packed
+//! as its windows, per-window occluder lists select each patch's occluders, and `unlit`
+//! list entries single out one window per sample for the per-pair factors. The f64 CPU
+//! path is the default and the reference; see `docs/interreflection.md` for the measured
+//! differences and a lavapipe problem with scenes of more than ~130 windows.
+//!
+//! Progress stages reported through the callback: "patches", "form factors" (or "form
+//! factors (GPU)"), "balancing", "direct at patches", "bounces" (total 0 in converge
+//! mode), "interpolation nodes".
 
 pub mod formfactor;
 pub mod gather;

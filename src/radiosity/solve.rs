@@ -28,7 +28,7 @@ pub const CONVERGE_FRACTION: f64 = 1e-4;
 
 /// Cap on the number of orders in converge mode (a closed room with ρ = 1 never
 /// converges).
-pub const MAX_ORDERS: u32 = 100_000;
+pub const MAX_ORDERS: u32 = 10_000;
 
 /// The flux balance of a solution (lumens).
 #[derive(Clone, Debug, Default, PartialEq)]
