@@ -61,17 +61,23 @@ fn random_points(scene: &Scene, count: usize, seed: u64) -> Vec<(DVec3, DVec3)> 
 struct Comparison {
     max_rel: f64,
     rms_rel: f64,
+    max_abs_dark: f64,
     worst: Vec<(f64, DVec3, DVec3, f64, f64)>,
     compared: usize,
 }
 
-/// Relative error where E > 1 lx (absolute error / 1 lx below).
+/// Relative error where E > 1 lx (the accuracy the GPU path promises), and the largest
+/// absolute error where E ≤ 1 lx (checked separately against [`dark_floor`]).
 fn compare(gpu: &[f64], cpu: &[f64], pts: &[(DVec3, DVec3)]) -> Comparison {
     let mut errs: Vec<(f64, DVec3, DVec3, f64, f64)> = Vec::new();
+    let mut max_abs_dark: f64 = 0.0;
     for i in 0..gpu.len() {
-        let denom = cpu[i].abs().max(1.0);
+        if cpu[i] <= 1.0 {
+            max_abs_dark = max_abs_dark.max((gpu[i] - cpu[i]).abs());
+            continue;
+        }
         errs.push((
-            (gpu[i] - cpu[i]).abs() / denom,
+            (gpu[i] - cpu[i]).abs() / cpu[i],
             pts[i].0,
             pts[i].1,
             gpu[i],
@@ -84,14 +90,23 @@ fn compare(gpu: &[f64], cpu: &[f64], pts: &[(DVec3, DVec3)]) -> Comparison {
         max_rel: errs.first().map(|e| e.0).unwrap_or(0.0),
         rms_rel: rms,
         compared: errs.len(),
+        max_abs_dark,
         worst: errs.into_iter().take(5).collect(),
     }
 }
 
+/// The absolute error allowed where E ≤ 1 lx: there E is a small difference of boundary
+/// terms of size up to E_h/π·2π (a window cut by P's horizon into a sliver), each carrying
+/// f32 rounding of about 2 ulp (1.2e-7 relative), so the floor is a few times
+/// 6e-8 × E_h — 1e-7 × E_h, i.e. 3.1e-4 lx under a 1000 cd/m² uniform sky.
+fn dark_floor(scene: &Scene) -> f64 {
+    1e-7 * scene.sky.horizontal_illuminance()
+}
+
 fn report(name: &str, c: &Comparison) {
     eprintln!(
-        "{name}: {} samples, max rel {:.3e}, rms rel {:.3e}",
-        c.compared, c.max_rel, c.rms_rel
+        "{name}: {} samples with E > 1 lx, max rel {:.3e}, rms rel {:.3e}; darker samples: max abs {:.3e} lx",
+        c.compared, c.max_rel, c.rms_rel, c.max_abs_dark
     );
     for (e, p, n, g, r) in &c.worst {
         eprintln!("   worst: rel {e:.3e} at p={p:?} n={n:?}: gpu {g:.6} cpu {r:.6}");
@@ -141,6 +156,14 @@ fn gpu_matches_cpu_on_random_points_of_every_scene() {
         if c.max_rel > TOLERANCE {
             failures.push(format!("{name}: max rel {:.3e}", c.max_rel));
         }
+        if c.max_abs_dark > dark_floor(&scene) {
+            failures.push(format!(
+                "{name}: max abs {:.3e} lx where E ≤ 1 lx (floor {:.3e})",
+                c.max_abs_dark,
+                dark_floor(&scene)
+            ));
+        }
+        assert!(c.compared > 1000, "{name}: too few samples with E > 1 lx");
     }
     assert!(
         failures.is_empty(),

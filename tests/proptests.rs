@@ -20,6 +20,7 @@ mod gpu_support;
 use common::*;
 use glam::DVec3;
 use proptest::prelude::*;
+use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
 use skylight::direct::{direct_illuminance, DirectScene};
 use skylight::gpu::GpuEvaluator;
