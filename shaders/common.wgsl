@@ -72,7 +72,7 @@ struct Params {
     scale: f32,             // length scale for tolerances (room diameter)
     sample_offset: u32,     // first sample of this dispatch (tiling)
     sky_model: u32,         // 0 uniform, 1 CIE standard overcast
-    _pad0: u32,
+    work_budget: u32,       // loop iterations a sample may spend before it is flagged
     _pad1: u32,
     _pad2: u32,
 }

@@ -40,6 +40,12 @@ var<private> poly_a: Poly;
 var<private> poly_b: Poly;
 var<private> poly_c: Poly;
 var<private> overflow: bool;
+// Loop iterations this invocation has spent. lavapipe (llvmpipe) leaves every loop of a
+// SIMD group of 8 invocations after 65535 iterations in all, silently; past the budget
+// the sample is flagged and stops, so that neither it nor its neighbours are truncated.
+// The budget is `params.work_budget`: 4096 on CPU adapters (8 lanes × 4096 and the
+// uncounted short loops stay below 65535), unlimited on real GPUs.
+var<private> work: u32;
 
 fn hp_eval(h: vec3<f32>, q: vec2<f32>) -> f32 {
     return h.x * q.x + h.y * q.y + h.z;
@@ -56,7 +62,7 @@ fn lift(w: Window, q: vec2<f32>, o_minus_p: vec3<f32>) -> vec3<f32> {
 
 fn area2(poly: ptr<private, Poly>, n: u32) -> f32 {
     var s = 0.0;
-    for (var i = 0u; i < n; i++) {
+    for (var i = 0u; i < n; i++) { work++;
         let a = (*poly)[i];
         let b = (*poly)[(i + 1u) % n];
         s += a.x * b.y - a.y * b.x;
@@ -68,7 +74,7 @@ fn area2(poly: ptr<private, Poly>, n: u32) -> f32 {
 // returns the vertex count (0 when fewer than 3 remain).
 fn clip_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, sign: f32, dst: ptr<private, Poly>) -> u32 {
     var m = 0u;
-    for (var i = 0u; i < n; i++) {
+    for (var i = 0u; i < n; i++) { work++;
         let a = (*src)[i];
         let b = (*src)[(i + 1u) % n];
         let sa = sign * hp_eval(h, a);
@@ -96,7 +102,7 @@ fn split_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, inside: ptr<pr
     var no = 0u;
     var a = (*src)[n - 1u];
     var sa = hp_eval(h, a);
-    for (var i = 0u; i < n; i++) {
+    for (var i = 0u; i < n; i++) { work++;
         let b = (*src)[i];
         let sb = hp_eval(h, b);
         if ((sa > 0.0 && sb < 0.0) || (sa < 0.0 && sb > 0.0)) {
@@ -126,12 +132,12 @@ fn split_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, inside: ptr<pr
 }
 
 fn copy_poly(src: ptr<private, Poly>, dst: ptr<private, Poly>, n: u32) {
-    for (var i = 0u; i < n; i++) { (*dst)[i] = (*src)[i]; }
+    for (var i = 0u; i < n; i++) { work++; (*dst)[i] = (*src)[i]; }
 }
 
 fn push_piece(src: ptr<private, Poly>, n: u32, owner: i32) {
     if (piece_count == MAX_PIECES || pool_used + n > POOL) { overflow = true; return; }
-    for (var i = 0u; i < n; i++) { pool[pool_used + i] = (*src)[i]; }
+    for (var i = 0u; i < n; i++) { work++; pool[pool_used + i] = (*src)[i]; }
     piece_first[piece_count] = pool_used;
     piece_n[piece_count] = n;
     piece_owner[piece_count] = owner;
@@ -142,7 +148,7 @@ fn push_piece(src: ptr<private, Poly>, n: u32, owner: i32) {
 fn load_piece(i: u32) -> u32 {
     let n = piece_n[i];
     let first = piece_first[i];
-    for (var k = 0u; k < n; k++) { poly_a[k] = pool[first + k]; }
+    for (var k = 0u; k < n; k++) { work++; poly_a[k] = pool[first + k]; }
     return n;
 }
 
@@ -151,12 +157,12 @@ fn load_piece(i: u32) -> u32 {
 fn compact_pieces() {
     var m = 0u;
     var used = 0u;
-    for (var i = 0u; i < piece_count; i++) {
+    for (var i = 0u; i < piece_count; i++) { work++;
         let n = piece_n[i];
         if (n > 0u) {
             let first = piece_first[i];
             if (first != used) {
-                for (var k = 0u; k < n; k++) { pool[used + k] = pool[first + k]; }
+                for (var k = 0u; k < n; k++) { work++; pool[used + k] = pool[first + k]; }
             }
             piece_first[m] = used;
             piece_n[m] = n;
@@ -170,12 +176,32 @@ fn compact_pieces() {
 }
 
 // The window clipped to P's tangent half-space, left in poly_a; returns its vertex count.
+// P's foot in window w's (u, v) frame inside its polygon grown by tol.
+fn foot_in_window(w: Window, p: vec3<f32>, tol: f32) -> bool {
+    let d = p - w.origin.xyz;
+    let q = vec2<f32>(dot(d, w.e1.xyz), dot(d, w.e2.xyz));
+    for (var i = 0u; i < w.vertex_count; i++) {
+        work++;
+        let a = window_uv[w.first_vertex + i];
+        let b = window_uv[w.first_vertex + (i + 1u) % w.vertex_count];
+        let e = b - a;
+        if (e.x * (q.y - a.y) - e.y * (q.x - a.x) < -tol * length(e)) { return false; }
+    }
+    return true;
+}
+
 fn window_tangent_clip(w: Window, p: vec3<f32>, n: vec3<f32>) -> u32 {
     let tol = 1e-6 * params.scale;
-    if (dot(w.normal.xyz, p - w.origin.xyz) <= tol) { return 0u; }
+    let h = dot(w.normal.xyz, p - w.origin.xyz);
+    if (h <= -tol) { return 0u; }
+    // Within the tolerance over the window's outline E is near its limit, not 0, and the
+    // f32 height is barely resolved: let the f64 fallback decide. Beside the window (the
+    // window's own wall) the window is seen edge-on and the plain computation is right.
+    if (h <= tol && foot_in_window(w, p, tol)) { overflow = true; return 0u; }
+    if (h <= 0.0) { return 0u; }
     let count = min(w.vertex_count, MAX_V);
     if (w.vertex_count > MAX_V) { overflow = true; return 0u; }
-    for (var i = 0u; i < count; i++) { poly_b[i] = window_uv[w.first_vertex + i]; }
+    for (var i = 0u; i < count; i++) { work++; poly_b[i] = window_uv[w.first_vertex + i]; }
     let tangent = through_p(n, w, w.origin.xyz - p);
     return clip_halfplane(&poly_b, count, tangent, 1.0, &poly_a);
 }
@@ -198,7 +224,7 @@ fn silhouette_halfplanes(si: u32, w: Window, p: vec3<f32>) -> u32 {
     // Which faces P sees, as bits (solids with more than 32 faces test the rest again).
     var max_dist = -3.0e38;
     var seen = 0u;
-    for (var f = 0u; f < s.plane_count; f++) {
+    for (var f = 0u; f < s.plane_count; f++) { work++;
         let pl = planes[s.first_plane + f];
         let d = dot(pl.xyz, p) - pl.w;
         max_dist = max(max_dist, d);
@@ -207,7 +233,7 @@ fn silhouette_halfplanes(si: u32, w: Window, p: vec3<f32>) -> u32 {
     if (max_dist <= tol) { return tangent_cone_halfplanes(si, w, p, tol, max_dist); }
     let to_inner = s.inner.xyz - p;
     var count = 0u;
-    for (var k = 0u; k < s.edge_count; k++) {
+    for (var k = 0u; k < s.edge_count; k++) { work++;
         let e = edges[s.first_edge + k];
         if (face_seen(seen, s, e.face_left, p, tol) == face_seen(seen, s, e.face_right, p, tol)) { continue; }
         let ra = e.a.xyz - p;
@@ -229,7 +255,7 @@ fn tangent_cone_halfplanes(si: u32, w: Window, p: vec3<f32>, tol: f32, max_dist:
     if (s.flat == 1u || max_dist < -tol) { return 0u; }
     let o_minus_p = w.origin.xyz - p;
     var count = 0u;
-    for (var f = 0u; f < s.plane_count; f++) {
+    for (var f = 0u; f < s.plane_count; f++) { work++;
         let pl = planes[s.first_plane + f];
         if (dot(pl.xyz, p) - pl.w >= -tol) {
             if (count == MAX_HP) { overflow = true; return 0u; }
@@ -246,7 +272,7 @@ var<private> pyramid: array<vec3<f32>, 12>;
 
 fn pyramid_planes(n: u32, w: Window, o_minus_p: vec3<f32>) {
     let inside = lift(w, poly_centroid(&poly_a, n), o_minus_p);
-    for (var i = 0u; i < n; i++) {
+    for (var i = 0u; i < n; i++) { work++;
         let ra = lift(w, poly_a[i], o_minus_p);
         let rb = lift(w, poly_a[(i + 1u) % n], o_minus_p);
         var nrm = cross(ra, rb - ra);
@@ -260,7 +286,7 @@ fn outside_pyramid(si: u32, p: vec3<f32>, n: u32) -> bool {
     let s = solids[si];
     let lo = s.bbox_min.xyz - p;
     let hi = s.bbox_max.xyz - p;
-    for (var i = 0u; i < n; i++) {
+    for (var i = 0u; i < n; i++) { work++;
         let nrm = pyramid[i];
         let far = select(lo, hi, nrm > vec3<f32>(0.0));
         if (dot(nrm, far) < 0.0) { return true; }
@@ -270,9 +296,9 @@ fn outside_pyramid(si: u32, p: vec3<f32>, n: u32) -> bool {
 
 // True when poly_a lies entirely on the outer side of one of the half-planes.
 fn misses_cone(n: u32, count: u32) -> bool {
-    for (var k = 0u; k < count; k++) {
+    for (var k = 0u; k < count; k++) { work++;
         var all_out = true;
-        for (var i = 0u; i < n; i++) {
+        for (var i = 0u; i < n; i++) { work++;
             if (hp_eval(hp[k], poly_a[i]) > 0.0) { all_out = false; break; }
         }
         if (all_out) { return true; }
@@ -283,13 +309,14 @@ fn misses_cone(n: u32, count: u32) -> bool {
 // Cuts the cone in `hp` (an interior object, luminance 0) out of every piece.
 fn subtract_convex(count: u32, min_area2: f32) {
     let start = piece_count;
-    for (var i = 0u; i < start; i++) {
+    for (var i = 0u; i < start; i++) { work++;
+        if (work > params.work_budget) { overflow = true; break; }
         var n = load_piece(i);
         if (misses_cone(n, count)) { continue; }
         let owner = piece_owner[i];
         piece_n[i] = 0u;
         // The rest inside the cone so far alternates between poly_a and poly_c.
-        for (var k = 0u; k < count; k++) {
+        for (var k = 0u; k < count; k++) { work++;
             var m = vec2<u32>(0u);
             if (k % 2u == 0u) {
                 m = split_halfplane(&poly_a, n, hp[k], &poly_c, &poly_b);
@@ -319,7 +346,7 @@ fn entry_depth(si: u32, p: vec3<f32>, d: vec3<f32>) -> f32 {
     }
     var t_in = 0.0;
     var t_out = miss;
-    for (var f = 0u; f < s.plane_count; f++) {
+    for (var f = 0u; f < s.plane_count; f++) { work++;
         let pl = planes[s.first_plane + f];
         let denom = dot(pl.xyz, d);
         let dist = pl.w - dot(pl.xyz, p);
@@ -332,7 +359,7 @@ fn entry_depth(si: u32, p: vec3<f32>, d: vec3<f32>) -> f32 {
 
 fn poly_centroid(poly: ptr<private, Poly>, n: u32) -> vec2<f32> {
     var c = vec2<f32>(0.0);
-    for (var i = 0u; i < n; i++) { c += (*poly)[i]; }
+    for (var i = 0u; i < n; i++) { work++; c += (*poly)[i]; }
     return c / f32(n);
 }
 
@@ -341,13 +368,14 @@ fn poly_centroid(poly: ptr<private, Poly>, n: u32) -> vec2<f32> {
 fn overlay_exterior(count: u32, j: u32, w: Window, p: vec3<f32>, min_area2: f32) {
     let o_minus_p = w.origin.xyz - p;
     let start = piece_count;
-    for (var i = 0u; i < start; i++) {
+    for (var i = 0u; i < start; i++) { work++;
+        if (work > params.work_budget) { overflow = true; break; }
         var n = load_piece(i);
         if (misses_cone(n, count)) { continue; }
         // The part inside the cone, in poly_b.
         copy_poly(&poly_a, &poly_b, n);
         var ni = n;
-        for (var k = 0u; k < count; k++) {
+        for (var k = 0u; k < count; k++) { work++;
             ni = clip_halfplane(&poly_b, ni, hp[k], 1.0, &poly_c);
             if (ni == 0u) { break; }
             copy_poly(&poly_c, &poly_b, ni);
@@ -357,7 +385,7 @@ fn overlay_exterior(count: u32, j: u32, w: Window, p: vec3<f32>, min_area2: f32)
         let owner = piece_owner[i];
         if (owner >= 0 && entry_depth(j, p, d) >= entry_depth(u32(owner), p, d)) { continue; }
         piece_n[i] = 0u;
-        for (var k = 0u; k < count; k++) {
+        for (var k = 0u; k < count; k++) { work++;
             let m = clip_halfplane(&poly_a, n, hp[k], -1.0, &poly_b);
             if (m > 0u && area2(&poly_b, m) > min_area2) { push_piece(&poly_b, m, owner); }
             n = clip_halfplane(&poly_a, n, hp[k], 1.0, &poly_c);
@@ -405,7 +433,7 @@ fn edge_angle(y: f32, x: f32) -> f32 {
 // window plane seen from P with normal n.
 fn configuration_factor(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: vec3<f32>, n: vec3<f32>) -> f32 {
     var sum = 0.0;
-    for (var i = 0u; i < m; i++) {
+    for (var i = 0u; i < m; i++) { work++; work++;
         let qa = (*poly)[i];
         let qb = (*poly)[(i + 1u) % m];
         let ra = lift(w, qa, o_minus_p);
@@ -435,7 +463,7 @@ var<private> dirs: array<vec3<f32>, 12>;
 fn solid_angle(m: u32) -> f32 {
     let a = dirs[0];
     var omega = 0.0;
-    for (var k = 1u; k + 1u < m; k++) {
+    for (var k = 1u; k + 1u < m; k++) { work++;
         let b = dirs[k];
         let c = dirs[k + 1u];
         omega += 2.0 * atan2_accurate(dot(a, cross(b, c)), 1.0 + dot(a, b) + dot(b, c) + dot(c, a));
@@ -446,7 +474,7 @@ fn solid_angle(m: u32) -> f32 {
 // M2(w) = integral of (w.u)^2 over the spherical polygon in `dirs` (Arvo 1995).
 fn second_moment(m: u32, omega: f32, w: vec3<f32>) -> f32 {
     var s = omega * dot(w, w);
-    for (var i = 0u; i < m; i++) {
+    for (var i = 0u; i < m; i++) { work++;
         let a = dirs[i];
         let b = dirs[(i + 1u) % m];
         let cr = cross(a, b);
@@ -464,7 +492,7 @@ fn second_moment(m: u32, omega: f32, w: vec3<f32>) -> f32 {
 
 // Integral of (n.u)(z.u) over the polygon `poly` (count m) seen from P.
 fn zenith_moment(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: vec3<f32>, n: vec3<f32>) -> f32 {
-    for (var i = 0u; i < m; i++) {
+    for (var i = 0u; i < m; i++) { work++;
         dirs[i] = normalize(lift(w, (*poly)[m - 1u - i], o_minus_p));
     }
     let omega = solid_angle(m);
@@ -487,7 +515,7 @@ fn horizon_halfplane(w: Window, o_minus_p: vec3<f32>) -> vec3<f32> {
 fn horizon_split(n: u32, w: Window, o_minus_p: vec3<f32>, nrm: vec3<f32>, with_ground: bool) -> vec2<f32> {
     let h = horizon_halfplane(w, o_minus_p);
     var above = true;
-    for (var i = 0u; i < n; i++) {
+    for (var i = 0u; i < n; i++) { work++;
         if (hp_eval(h, poly_a[i]) < 0.0) { above = false; break; }
     }
     if (above) { return vec2<f32>(sky_factor(&poly_a, n, w, o_minus_p, nrm), 0.0); }
@@ -518,7 +546,8 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
     var occ_count = params.interior_count;
     var ext_count = params.solid_count - params.interior_count;
     if (use_list) { occ_count = list.occ_count; ext_count = list.ext_count; }
-    for (var k = 0u; k < occ_count; k++) {
+    for (var k = 0u; k < occ_count; k++) { work++;
+        if (overflow || work > params.work_budget) { overflow = true; return vec3<f32>(0.0); }
         var si = k;
         if (use_list) { si = list_items[list.occ_first + k]; }
         if (outside_pyramid(si, p, nv)) { continue; }
@@ -527,7 +556,8 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
         subtract_convex(count, min_area2);
         if (piece_count == 0u) { return vec3<f32>(0.0); }
     }
-    for (var k = 0u; k < ext_count; k++) {
+    for (var k = 0u; k < ext_count; k++) { work++;
+        if (overflow || work > params.work_budget) { overflow = true; return vec3<f32>(0.0); }
         var sj = params.interior_count + k;
         if (use_list) { sj = list_items[list.ext_first + k]; }
         if (outside_pyramid(sj, p, nv)) { continue; }
@@ -538,7 +568,7 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
     let o_minus_p = w.origin.xyz - p;
     let with_ground = params.ground_luminance > 0.0;
     var out = vec3<f32>(0.0);
-    for (var i = 0u; i < piece_count; i++) {
+    for (var i = 0u; i < piece_count; i++) { work++;
         let m = load_piece(i);
         let owner = piece_owner[i];
         if (owner >= 0) {
@@ -561,7 +591,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     overflow = false;
     let n = normalize(s.n.xyz);
     var total = vec3<f32>(0.0);
-    for (var wi = 0u; wi < params.window_count; wi++) {
+    work = 0u;
+    for (var wi = 0u; wi < params.window_count; wi++) { work++;
+        if (overflow) { break; }
         var list = List(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
         let use_list = s.list_base != NO_LIST;
         if (use_list) { list = lists[s.list_base + wi]; }

@@ -28,6 +28,15 @@ use skylight::scene::Scene;
 use std::cell::Cell;
 use std::f64::consts::PI;
 
+/// A window: (face, centre u, centre v, width, height); faces 0 y = 0, 1 y = max,
+/// 2 x = 0, 3 x = max, 4 ceiling; the rest as fractions of the face.
+type WindowSpec = (usize, f64, f64, f64, f64);
+/// An object: (position fractions, size fractions, on the floor).
+type ObjectSpec = ((f64, f64, f64), (f64, f64, f64), bool);
+/// An exterior: (side 0 −y, 1 +y, 2 −x, 3 +x; eave; along fraction, width fraction,
+/// distance or height fraction, depth, height, luminance).
+type ExteriorSpec = (usize, bool, f64, f64, f64, f64, f64, f64);
+
 /// A random scene, in fractions that always make a valid scene.
 #[derive(Clone, Debug)]
 struct Spec {
@@ -35,16 +44,14 @@ struct Spec {
     size: (f64, f64, f64),
     /// Horizontal offset of the whole scene.
     offset: (f64, f64),
-    /// (face, centre u, centre v, width, height): faces 0 y = 0, 1 y = max, 2 x = 0,
-    /// 3 x = max, 4 ceiling; the rest as fractions of the face.
-    windows: Vec<(usize, f64, f64, f64, f64)>,
+    /// Windows on distinct faces.
+    windows: Vec<WindowSpec>,
     /// Transmittance of every window.
     transmittance: f64,
-    /// (position fractions, size fractions, on the floor).
-    objects: Vec<((f64, f64, f64), (f64, f64, f64), bool)>,
-    /// (side 0 −y, 1 +y, 2 −x, 3 +x; eave; along fraction, width fraction, distance or
-    /// height fraction, depth, height, luminance).
-    exteriors: Vec<(usize, bool, f64, f64, f64, f64, f64, f64)>,
+    /// Interior boxes.
+    objects: Vec<ObjectSpec>,
+    /// Exterior boxes on distinct sides.
+    exteriors: Vec<ExteriorSpec>,
     /// Ground reflectance, if any.
     ground: Option<f64>,
     /// CIE overcast sky (else uniform).

@@ -10,19 +10,20 @@
 //!   f32-rounded scene and point, against the f64 reference on the exact inputs. No f32
 //!   kernel can do better than this, whatever its arithmetic.
 //! - `e_int`: the kernel's own arithmetic, |E_gpu − E_64(rounded inputs)|, which must stay
-//!   within the first-order bound `B_int` derived in docs/numerics.md:
-//!   `B_int = u·(4E + 16·Σ L τ Σβ) + Σ_k |∂E/∂x_k|·8u(|r_k| + W) + 4u·|∇_n E|`,
-//!   u = 2⁻²⁴, the sum over the boundary edges of the visible pieces (β their angles), the
-//!   sensitivities ∂E/∂x_k (positions of P, of the window vertices and of the solids' edge
-//!   endpoints) by central differences of the f64 reference, r_k the distance of that
-//!   quantity from P and W the window size.
+//!   within the first-order bound `B_int` derived in docs/numerics.md,
+//!   `B_int = u·[4E + 16·Σ (Lτ/2)Σβ + 8·Σ_v |∂E/∂v|(|v| + |q|)/sin θ_v
+//!   + 8·Σ_x |∂E/∂x|(|x − P| + W) + 4·|∇_n E|]`, u = 2⁻²⁴: β the edge angles of the visible
+//!   pieces, v their vertices relative to P (q in the window plane; θ_v the angle at a
+//!   vertex made by clipping), x the solids' edge endpoints, W the window size, and the
+//!   sensitivities by central differences of the f64 reference.
 //!
 //! The f64 reference against a closed form uses the same bound with u = 2⁻⁵³, world
-//! coordinates (|P| added to every r_k) and 64·u·E for the closed form's own rounding.
+//! coordinates (|P| and |O| added to every magnitude) and 64·u·E for the closed form's
+//! own rounding.
 //!
-//! Cases where the GPU misses its bound are kept, with the bound unchanged, in `#[ignore]`d
-//! tests named `known_defect_*` (run them with `cargo test --release --test stress --
-//! --ignored`); docs/numerics.md describes each with a reproduction.
+//! Cases where the GPU missed its bound are kept, with the bound unchanged, as tests
+//! named `known_defect_*`; the kernel was fixed and they pass (docs/numerics.md describes
+//! each defect and its fix).
 
 mod common;
 mod gpu_support;
@@ -342,11 +343,7 @@ fn piece_terms(ds: &DirectScene, parts: &[Part], p: DVec3, n: DVec3, extra: f64)
             let d1 = q - part.poly[(i + m - 1) % m];
             let d2 = part.poly[(i + 1) % m] - q;
             let sin = (d1.perp_dot(d2) / (d1.length() * d2.length())).abs();
-            let along = if input || !(sin > 0.0) {
-                1.0
-            } else {
-                1.0 / sin
-            };
+            let along = if !input && sin > 0.0 { 1.0 / sin } else { 1.0 };
             vertices += PI * part.lum * g * along * (rs[i].length() + q.length() + extra);
         }
     }
@@ -440,6 +437,8 @@ fn pt(p: DVec3, n: DVec3, d: f64) -> Pt {
 struct Row {
     pt: Pt,
     e64: f64,
+    /// The f64 reference at the f32-rounded inputs.
+    e32: f64,
     gpu: Option<f64>,
     flagged: bool,
     e_in: f64,
@@ -571,6 +570,7 @@ fn measure(
             Row {
                 pt: *q,
                 e64,
+                e32: e32in,
                 gpu: g,
                 flagged,
                 e_in: (e32in - e64).abs(),
@@ -674,16 +674,17 @@ fn row_failure(name: &str, r: &Row) -> Option<String> {
         }
         return None;
     }
-    if r.gpu.is_some() && r.e_int > r.b_int {
-        return Some(format!(
-            "{name}: GPU error {:.3e} lx beyond its bound {:.3e} lx (×{:.2e}) at {at}: f64 {:.9e} (at the f32 inputs {:.9e}), gpu {:.9e}",
-            r.e_int,
-            r.b_int,
-            r.ratio(),
-            r.e64,
-            r.e64 + 0.0,
-            r.gpu.unwrap()
-        ));
+    if let Some(g) = r.gpu {
+        if r.e_int > r.b_int {
+            return Some(format!(
+                "{name}: GPU error {:.3e} lx beyond its bound {:.3e} lx (×{:.2e}) at {at}: f64 {:.9e} (at the f32 inputs {:.9e}), gpu {g:.9e}",
+                r.e_int,
+                r.b_int,
+                r.ratio(),
+                r.e64,
+                r.e32,
+            ));
+        }
     }
     if let Some((c, b)) = r.closed {
         if (r.e64 - c).abs() > b {
@@ -865,7 +866,6 @@ fn facing_a_wall_window_with_the_horizon_at_the_foot() {
 /// `1e-6 * params.scale`) without flagging the sample, while E there is close to its
 /// limit, up to π L for a point under a roof light. See docs/numerics.md.
 #[test]
-#[ignore = "known GPU defect: the window-plane tolerance returns 0 without flagging (docs/numerics.md)"]
 fn known_defect_window_plane_tolerance() {
     let ctx = gpu_support::gpu_or_skip("known_defect_window_plane_tolerance");
     let mut failures = Vec::new();
@@ -1447,7 +1447,6 @@ fn cubes_scene() -> Scene {
 /// wrong (usually 0) with status 0, and so do the other samples of their group of 8.
 /// See docs/numerics.md and `known_defect_lavapipe_loop_limit_contaminates_neighbours`.
 #[test]
-#[ignore = "known defect on lavapipe: the loop limiter truncates heavy samples silently (docs/numerics.md)"]
 fn known_defect_two_hundred_occluders_on_one_face() {
     let ctx = gpu_support::gpu_or_skip("known_defect_two_hundred_occluders_on_one_face");
     let sc = cubes_scene();
@@ -1490,7 +1489,6 @@ fn cube_floor_points() -> Vec<Pt> {
 /// together with sample B (a floor point behind the cubes, whose pieces fill the kernel's
 /// capacity), whatever their lanes within one group of 8.
 #[test]
-#[ignore = "known defect on lavapipe: the loop limiter truncates heavy samples silently (docs/numerics.md)"]
 fn known_defect_lavapipe_loop_limit_contaminates_neighbours() {
     let Some(ctx) =
         gpu_support::gpu_or_skip("known_defect_lavapipe_loop_limit_contaminates_neighbours")

@@ -193,6 +193,10 @@ impl DirectKernel {
             let params = GpuParams {
                 sample_count: n,
                 sample_offset: offset,
+                work_budget: scene
+                    .params
+                    .work_budget
+                    .min(super::pack::work_budget(&ctx.info)),
                 ..scene.params
             };
             let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {

@@ -125,8 +125,24 @@ pub struct GpuParams {
     pub sample_offset: u32,
     /// 0 uniform sky, 1 CIE standard overcast.
     pub sky_model: u32,
+    /// Loop iterations a sample may spend before it is flagged for the CPU (see
+    /// [`work_budget`]).
+    pub work_budget: u32,
     /// Padding.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
+}
+
+/// The per-sample loop budget for an adapter. llvmpipe (lavapipe) silently leaves every
+/// loop of a SIMD group of 8 invocations after 65535 iterations in all, which truncates a
+/// heavy sample *and its neighbours*; on a CPU adapter a sample that would spend more than
+/// 4096 counted iterations is therefore flagged and recomputed on the CPU. Real GPUs have
+/// no such limit.
+pub fn work_budget(info: &wgpu::AdapterInfo) -> u32 {
+    if info.device_type == wgpu::DeviceType::Cpu {
+        4096
+    } else {
+        u32::MAX
+    }
 }
 
 /// Keep in sync with `struct Camera` in shaders/common.wgsl.
@@ -273,7 +289,8 @@ impl GpuScene {
             scale: ds.scale as f32,
             sample_offset: 0,
             sky_model: ds.cie_overcast as u32,
-            _pad: [0; 3],
+            work_budget: u32::MAX,
+            _pad: [0; 2],
         };
         GpuScene {
             origin,
