@@ -52,6 +52,14 @@ pub struct Breakdown {
     pub exterior: f64,
 }
 
+impl std::ops::AddAssign for Breakdown {
+    fn add_assign(&mut self, b: Breakdown) {
+        self.sky += b.sky;
+        self.ground += b.ground;
+        self.exterior += b.exterior;
+    }
+}
+
 impl Breakdown {
     /// Total direct illuminance.
     pub fn total(&self) -> f64 {
@@ -545,10 +553,7 @@ pub fn evaluate_sample(
     let n = n.normalize();
     let mut total = Breakdown::default();
     for w in 0..scene.windows.len() {
-        let b = evaluate_window(scene, w, p, n, occluders, exteriors);
-        total.sky += b.sky;
-        total.ground += b.ground;
-        total.exterior += b.exterior;
+        total += evaluate_window(scene, w, p, n, occluders, exteriors);
     }
     total
 }

@@ -24,8 +24,7 @@ impl GpuContext {
     }
 
     async fn new_async() -> Result<Self> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance = wgpu::Instance::new(instance_descriptor());
         let adapter = instance
             .request_adapter(&wgpu::RequestAdapterOptions {
                 power_preference: wgpu::PowerPreference::HighPerformance,
@@ -100,4 +99,16 @@ impl GpuContext {
             self.info.name, self.info.backend, self.info.driver, self.info.driver_info
         )
     }
+}
+
+/// The instance for compute work: the primary backends (Vulkan, Metal, DX12) unless
+/// `WGPU_BACKEND` names others. The GL backend is left out by default: the kernels bind
+/// ten storage buffers per stage, more than GL implementations commonly offer, so a GL
+/// adapter would be found and then fail.
+pub fn instance_descriptor() -> wgpu::InstanceDescriptor {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    if std::env::var_os("WGPU_BACKEND").is_none() {
+        desc.backends = wgpu::Backends::PRIMARY;
+    }
+    desc
 }

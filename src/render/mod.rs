@@ -377,9 +377,7 @@ pub fn evaluate_face_sample(
             &entry.occluders,
             &entry.exteriors,
         );
-        total.sky += b.sky;
-        total.ground += b.ground;
-        total.exterior += b.exterior;
+        total += b;
     }
     total
 }
