@@ -11,8 +11,8 @@
 //!   kernel can do better than this, whatever its arithmetic.
 //! - `e_int`: the kernel's own arithmetic, |E_gpu − E_64(rounded inputs)|, which must stay
 //!   within the first-order bound `B_int` derived in docs/numerics.md,
-//!   `B_int = u·[4E + 16·Σ (Lτ/2)Σβ + 8·Σ_v |∂E/∂v|(|v| + |q|)/sin θ_v
-//!   + 8·Σ_x |∂E/∂x|(|x − P| + W) + 4·|∇_n E|]`, u = 2⁻²⁴: β the edge angles of the visible
+//!   `B_int = u·[4E + 16·Σ (Lτ/2)Σβ + 8·Σ_v |∂E/∂v|(|v| + |q|)/sin θ_v +
+//!   8·Σ_x |∂E/∂x|(|x − P| + W) + 4·|∇_n E|]`, u = 2⁻²⁴: β the edge angles of the visible
 //!   pieces, v their vertices relative to P (q in the window plane; θ_v the angle at a
 //!   vertex made by clipping), x the solids' edge endpoints, W the window size, and the
 //!   sensitivities by central differences of the f64 reference.
