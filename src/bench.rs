@@ -183,3 +183,155 @@ pub fn format_csv(adapter: &str, rows: &[RenderBench]) -> String {
     }
     s
 }
+
+/// One scene's interreflection measurements: the scene's own solution, its two indirect
+/// modes, and both against a converged solution with half the patch size.
+#[derive(Clone, Debug)]
+pub struct InterreflectionBench {
+    /// Scene name.
+    pub scene: String,
+    /// Patches of the scene's solution.
+    pub patches: usize,
+    /// Form-factor time (incl. balancing) of the scene's solution.
+    pub form_factor: Duration,
+    /// Bounce time.
+    pub bounce: Duration,
+    /// Whole solve (patches, form factors, bounces, interpolation nodes).
+    pub solve: Duration,
+    /// Patches of the reference (half patch size, converged).
+    pub reference_patches: usize,
+    /// Reference solve time.
+    pub reference_solve: Duration,
+    /// Sample points (visible surface points of a 64×64 view).
+    pub points: usize,
+    /// Mean time per point, interpolated mode.
+    pub interpolated_time: Duration,
+    /// Mean time per point, exact gather.
+    pub exact_time: Duration,
+    /// Mean |interpolated − reference| / mean reference.
+    pub interpolated_error: f64,
+    /// Mean |exact − reference| / mean reference.
+    pub exact_error: f64,
+    /// Mean |interpolated − exact| / mean exact.
+    pub interpolated_vs_exact: f64,
+}
+
+/// Benchmarks the interreflection of `scene` (None when the scene has none).
+pub fn bench_interreflection(name: &str, scene: &Scene) -> Result<Option<InterreflectionBench>> {
+    use crate::radiosity::{is_off, Options, Solution};
+    if is_off(scene) || scene.camera.is_none() {
+        return Ok(None);
+    }
+    let quiet = |_: &str, _: u64, _: u64| {};
+    let t = Instant::now();
+    let sol = Solution::solve_with(scene, &Options::of(scene), &quiet)?;
+    let solve = t.elapsed();
+    let reference_opts = Options {
+        bounces: crate::scene::Bounces::Converge,
+        patch_size: scene.interreflection.patch_size / 2.0,
+        interpolation: false,
+    };
+    let t = Instant::now();
+    let reference = Solution::solve_with(scene, &reference_opts, &quiet)?;
+    let reference_solve = t.elapsed();
+    let mut small = scene.clone();
+    if let Some(c) = small.camera.as_mut() {
+        c.width = 64;
+        c.height = 64;
+    }
+    let frame = render_cpu(&small, &classify(&small), || {})?;
+    let pts: Vec<_> = frame
+        .pixels
+        .iter()
+        .filter(|p| matches!(p.kind, PixelKind::Room | PixelKind::Object))
+        .collect();
+    let t = Instant::now();
+    let interp: Vec<f64> = pts
+        .iter()
+        .map(|p| sol.indirect_interpolated(p.face, p.position))
+        .collect();
+    let interpolated_time = t.elapsed() / pts.len().max(1) as u32;
+    let t = Instant::now();
+    let exact: Vec<f64> = pts
+        .iter()
+        .map(|p| sol.indirect_exact(p.position, p.normal))
+        .collect();
+    let exact_time = t.elapsed() / pts.len().max(1) as u32;
+    let refv: Vec<f64> = {
+        use rayon::prelude::*;
+        pts.par_iter()
+            .map(|p| reference.indirect_exact(p.position, p.normal))
+            .collect()
+    };
+    let mean_abs = |a: &[f64], b: &[f64]| {
+        let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum();
+        let m: f64 = b.iter().sum();
+        if m > 0.0 {
+            d / m
+        } else {
+            0.0
+        }
+    };
+    let st = sol.stats();
+    Ok(Some(InterreflectionBench {
+        scene: name.to_string(),
+        patches: st.patches,
+        form_factor: st.form_factor_time + st.balance_time,
+        bounce: st.bounce_time,
+        solve,
+        reference_patches: reference.stats().patches,
+        reference_solve,
+        points: pts.len(),
+        interpolated_time,
+        exact_time,
+        interpolated_error: mean_abs(&interp, &refv),
+        exact_error: mean_abs(&exact, &refv),
+        interpolated_vs_exact: mean_abs(&interp, &exact),
+    }))
+}
+
+/// The interreflection results as a table.
+pub fn format_interreflection_table(rows: &[InterreflectionBench]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<16} {:>7} {:>8} {:>9} {:>8} {:>9} {:>9} {:>7} {:>10} {:>10} {:>10} {:>10} {:>10}",
+        "interreflection",
+        "patches",
+        "ff s",
+        "bounce s",
+        "solve s",
+        "ref patch",
+        "ref solve",
+        "points",
+        "interp us",
+        "exact us",
+        "interp err",
+        "exact err",
+        "int vs ex"
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{:<16} {:>7} {:>8.3} {:>9.4} {:>8.3} {:>9} {:>9.3} {:>7} {:>10.2} {:>10.1} {:>10.2e} {:>10.2e} {:>10.2e}",
+            r.scene,
+            r.patches,
+            r.form_factor.as_secs_f64(),
+            r.bounce.as_secs_f64(),
+            r.solve.as_secs_f64(),
+            r.reference_patches,
+            r.reference_solve.as_secs_f64(),
+            r.points,
+            r.interpolated_time.as_secs_f64() * 1e6,
+            r.exact_time.as_secs_f64() * 1e6,
+            r.interpolated_error,
+            r.exact_error,
+            r.interpolated_vs_exact
+        );
+    }
+    let _ = writeln!(
+        s,
+        "(errors: mean |indirect − reference| / mean reference over the visible points of a 64×64 view; reference: half the patch size, bounces until converged)"
+    );
+    s
+}

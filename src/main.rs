@@ -96,6 +96,10 @@ enum Command {
         /// Also write the table as CSV.
         #[arg(long, value_name = "OUT.csv")]
         csv: Option<PathBuf>,
+        /// Leave out the interreflection table (patches, times, interpolated and exact
+        /// indirect against a converged half-patch-size solution).
+        #[arg(long)]
+        no_interreflection: bool,
     },
     /// Validate a scene and print what it contains and what the computation needs and skips.
     Check {
@@ -136,7 +140,8 @@ fn run(cli: Cli) -> Result<()> {
             size,
             repeat,
             csv,
-        } => cmd_bench(scenes, size, repeat, csv.as_deref()),
+            no_interreflection,
+        } => cmd_bench(scenes, size, repeat, csv.as_deref(), !no_interreflection),
         Command::Render {
             scene,
             output,
@@ -414,7 +419,13 @@ fn cmd_render(
     Ok(())
 }
 
-fn cmd_bench(mut scenes: Vec<PathBuf>, size: u32, repeat: usize, csv: Option<&Path>) -> Result<()> {
+fn cmd_bench(
+    mut scenes: Vec<PathBuf>,
+    size: u32,
+    repeat: usize,
+    csv: Option<&Path>,
+    interreflection: bool,
+) -> Result<()> {
     if let Some(c) = csv {
         output::check_output_path(c)?;
     }
@@ -458,6 +469,16 @@ fn cmd_bench(mut scenes: Vec<PathBuf>, size: u32, repeat: usize, csv: Option<&Pa
     print!("{}", skylight::bench::format_table(&adapter, &rows));
     if let Some(c) = csv {
         output::write_atomic(c, skylight::bench::format_csv(&adapter, &rows).as_bytes())?;
+    }
+    if interreflection {
+        let mut ir = Vec::new();
+        for (name, s) in &loaded {
+            if let Some(r) = skylight::bench::bench_interreflection(name, s)? {
+                ir.push(r);
+            }
+        }
+        println!();
+        print!("{}", skylight::bench::format_interreflection_table(&ir));
     }
     Ok(())
 }
