@@ -97,6 +97,10 @@ struct Camera {
     has_ground: u32,
     row_offset: u32,        // first image row of this band (large images are tiled)
     band_rows: u32,         // rows in this band
+    mc_points: u32,         // montecarlo entry: sample points in `samples`
+    mc_chunks: u32,         // montecarlo entry: ray chunks per point (MC_CHUNK rays each)
+    mc_seed: u32,           // montecarlo entry: random seed
+    mc_first: u32,          // montecarlo entry: first invocation of this dispatch (tiling)
 }
 
 // What a pixel shows.

@@ -158,3 +158,65 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     samples[idx] = sample;
     pixels[idx] = info;
 }
+
+// ---------------------------------------------------------------------------------------
+// Monte Carlo estimate of the same direct illuminance, for `skylight bench`: cosine-
+// weighted rays from each sample point, E = pi * mean(L of what the ray meets first)
+// (interior objects black, walls black, through a window: outside_luminance). Mirrored by
+// `montecarlo` in src/montecarlo.rs. One invocation traces MC_CHUNK rays of one point and
+// writes their sum of L to pixels[invocation].luminance; chunks stay short because
+// llvmpipe stops a SIMD group's loops after 65535 iterations in all.
+
+const MC_CHUNK: u32 = 32u;
+
+// PCG hash (O'Neill), one u32 from one u32.
+fn pcg_hash(v: u32) -> u32 {
+    let state = v * 747796405u + 2891336453u;
+    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+// A uniform number in [0, 1) from a counter.
+fn uniform01(v: u32) -> f32 {
+    return f32(pcg_hash(v) >> 8u) / 16777216.0;
+}
+
+// The luminance a ray from o in direction d meets first.
+fn trace_luminance(o: vec3<f32>, d: vec3<f32>) -> f32 {
+    let exit = room_exit(o, d);
+    for (var si = 0u; si < camera.interior_count; si++) {
+        if (ray_enter(si, o, d).x < exit.x) { return 0.0; }
+    }
+    if (exit.x >= FAR) { return 0.0; }
+    let x = o + d * exit.x;
+    let wi = window_at(x);
+    if (wi < 0) { return 0.0; }
+    return outside_luminance(u32(wi), x, d);
+}
+
+@compute @workgroup_size(64)
+fn montecarlo(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let inv = gid.x + camera.mc_first;
+    if (inv >= camera.mc_points * camera.mc_chunks) { return; }
+    let point = inv / camera.mc_chunks;
+    let chunk = inv % camera.mc_chunks;
+    let s = samples[point];
+    let n = normalize(s.n.xyz);
+    // An orthonormal frame around n (Frisvad's construction, branch-free enough).
+    var t = vec3<f32>(1.0, 0.0, 0.0);
+    if (abs(n.x) > 0.9) { t = vec3<f32>(0.0, 1.0, 0.0); }
+    let b1 = normalize(cross(n, t));
+    let b2 = cross(n, b1);
+    var sum = 0.0;
+    for (var k = 0u; k < MC_CHUNK; k++) {
+        let ray = chunk * MC_CHUNK + k;
+        let key = camera.mc_seed ^ pcg_hash(point * 9781u + pcg_hash(ray));
+        let u1 = uniform01(key);
+        let u2 = uniform01(key ^ 0x9e3779b9u);
+        let r = sqrt(u1);
+        let phi = 6.28318530718 * u2;
+        let d = normalize(b1 * (r * cos(phi)) + b2 * (r * sin(phi)) + n * sqrt(max(0.0, 1.0 - u1)));
+        sum += trace_luminance(s.p.xyz, d);
+    }
+    pixels[inv] = PixelInfo(0u, 0u, sum, 0.0);
+}

@@ -335,3 +335,263 @@ pub fn format_interreflection_table(rows: &[InterreflectionBench]) -> String {
     );
     s
 }
+
+/// One row of the time-against-error comparison of exact evaluation and Monte Carlo.
+#[derive(Clone, Debug)]
+pub struct McRow {
+    /// Scene name.
+    pub scene: String,
+    /// "exact gpu f32", "exact cpu f64", "monte carlo gpu", "monte carlo cpu".
+    pub method: &'static str,
+    /// Rays per point (0 for the exact methods).
+    pub samples: u32,
+    /// Points evaluated.
+    pub points: usize,
+    /// Wall time for all points.
+    pub time: Duration,
+    /// RMS relative error against the f64 exact values (points with E > 1 lx).
+    pub rms_rel: f64,
+    /// Max relative error.
+    pub max_rel: f64,
+}
+
+fn rel_errors(values: &[f64], exact: &[f64]) -> (f64, f64) {
+    let mut sum2 = 0.0;
+    let mut max: f64 = 0.0;
+    let mut n = 0usize;
+    for (v, e) in values.iter().zip(exact) {
+        if *e > 1.0 {
+            let r = (v - e).abs() / e;
+            sum2 += r * r;
+            max = max.max(r);
+            n += 1;
+        }
+    }
+    ((sum2 / n.max(1) as f64).sqrt(), max)
+}
+
+/// Exact (GPU f32 and CPU f64) against Monte Carlo (GPU and CPU, `gpu_counts` and
+/// `cpu_counts` rays per point) on the work-plane grid of the scene (height 0.85 m,
+/// spacing 0.25 m, margin 0.5 m), direct light only.
+pub fn bench_montecarlo(
+    ctx: &GpuContext,
+    name: &str,
+    scene: &Scene,
+    gpu_counts: &[u32],
+    cpu_counts: &[u32],
+) -> Result<Vec<McRow>> {
+    use rayon::prelude::*;
+    let spec = crate::grid::PlaneSpec {
+        height: 0.85,
+        spacing: 0.25,
+        margin: 0.5,
+    };
+    let grid = crate::grid::Grid::new(scene, &spec)?;
+    let pts: Vec<(glam::DVec3, glam::DVec3)> = grid
+        .points
+        .iter()
+        .filter(|p| p.status == crate::grid::PointStatus::Ok)
+        .map(|p| (p.p, glam::DVec3::Z))
+        .collect();
+    let ds = crate::direct::DirectScene::new(scene);
+    let row = |method, samples, time, values: &[f64], exact: &[f64]| {
+        let (rms_rel, max_rel) = rel_errors(values, exact);
+        McRow {
+            scene: name.to_string(),
+            method,
+            samples,
+            points: pts.len(),
+            time,
+            rms_rel,
+            max_rel,
+        }
+    };
+    let t = Instant::now();
+    let exact: Vec<f64> = pts
+        .par_iter()
+        .map(|(p, n)| crate::direct::direct_illuminance(&ds, *p, *n).total())
+        .collect();
+    let cpu_time = t.elapsed();
+    let mut rows = vec![McRow {
+        scene: name.to_string(),
+        method: "exact cpu f64",
+        samples: 0,
+        points: pts.len(),
+        time: cpu_time,
+        rms_rel: 0.0,
+        max_rel: 0.0,
+    }];
+    let eval = crate::gpu::GpuEvaluator::new(ctx, scene);
+    let _ = eval.evaluate_points(&pts)?; // warm-up (pipeline compilation)
+    let t = Instant::now();
+    let (gpu, _) = eval.evaluate_points(&pts)?;
+    let gpu_time = t.elapsed();
+    let gpu: Vec<f64> = gpu.iter().map(|b| b.total()).collect();
+    rows.push(row("exact gpu f32", 0, gpu_time, &gpu, &exact));
+    let _ = crate::montecarlo::montecarlo_gpu(ctx, &eval.packed, &pts[..pts.len().min(64)], 32, 1)?;
+    for &n in gpu_counts {
+        let t = Instant::now();
+        let mc = crate::montecarlo::montecarlo_gpu(ctx, &eval.packed, &pts, n, 12345)?;
+        rows.push(row("monte carlo gpu", n, t.elapsed(), &mc, &exact));
+    }
+    for &n in cpu_counts {
+        let t = Instant::now();
+        let mc: Vec<f64> = pts
+            .par_iter()
+            .enumerate()
+            .map(|(i, (p, nn))| crate::montecarlo::montecarlo(&ds, *p, *nn, i as u32, n, 12345))
+            .collect();
+        rows.push(row("monte carlo cpu", n, t.elapsed(), &mc, &exact));
+    }
+    Ok(rows)
+}
+
+/// Rays per point (log-interpolated) at which a Monte Carlo series reaches `target` RMS
+/// relative error, and the time that takes; None when it never does.
+pub fn reach(rows: &[McRow], method: &str, target: f64) -> Option<(f64, f64)> {
+    let s: Vec<&McRow> = rows.iter().filter(|r| r.method == method).collect();
+    for w in s.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if a.rms_rel > target && b.rms_rel <= target {
+            let f = (target.ln() - a.rms_rel.ln()) / (b.rms_rel.ln() - a.rms_rel.ln());
+            let lerp = |x: f64, y: f64| (x.ln() + f * (y.ln() - x.ln())).exp();
+            return Some((
+                lerp(a.samples as f64, b.samples as f64),
+                lerp(a.time.as_secs_f64(), b.time.as_secs_f64()),
+            ));
+        }
+    }
+    s.first()
+        .filter(|r| r.rms_rel <= target)
+        .map(|r| (r.samples as f64, r.time.as_secs_f64()))
+}
+
+/// The Monte Carlo comparison as a table, with the 1 % crossing per scene.
+pub fn format_montecarlo(rows: &[McRow]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<16} {:<16} {:>8} {:>7} {:>10} {:>10} {:>10}",
+        "scene", "method", "rays/pt", "points", "time s", "rms rel", "max rel"
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{:<16} {:<16} {:>8} {:>7} {:>10.4} {:>10.2e} {:>10.2e}",
+            r.scene,
+            r.method,
+            if r.samples == 0 {
+                "exact".to_string()
+            } else {
+                r.samples.to_string()
+            },
+            r.points,
+            r.time.as_secs_f64(),
+            r.rms_rel,
+            r.max_rel
+        );
+    }
+    let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
+    scenes.dedup();
+    for sc in scenes {
+        let mine: Vec<McRow> = rows.iter().filter(|r| r.scene == sc).cloned().collect();
+        let exact = mine
+            .iter()
+            .find(|r| r.method == "exact gpu f32")
+            .map(|r| r.time.as_secs_f64())
+            .unwrap_or(0.0);
+        match reach(&mine, "monte carlo gpu", 0.01) {
+            Some((n, t)) => {
+                let _ = writeln!(
+                    s,
+                    "{sc}: Monte Carlo on the GPU reaches 1 % RMS error at about {n:.0} rays per point in {t:.3} s; the exact GPU evaluation takes {exact:.3} s ({:.1}× faster) with RMS error {:.1e}",
+                    t / exact.max(1e-12),
+                    mine.iter().find(|r| r.method == "exact gpu f32").map(|r| r.rms_rel).unwrap_or(0.0)
+                );
+            }
+            None => {
+                // Extrapolate along the last two points' slope in log-log (≈ −1/2) and
+                // with time proportional to rays.
+                let mc: Vec<&McRow> = mine
+                    .iter()
+                    .filter(|r| r.method == "monte carlo gpu")
+                    .collect();
+                if let [.., a, b] = mc[..] {
+                    let slope = (b.rms_rel.ln() - a.rms_rel.ln())
+                        / ((b.samples as f64).ln() - (a.samples as f64).ln());
+                    let n = b.samples as f64 * (0.01 / b.rms_rel).powf(1.0 / slope);
+                    let t = b.time.as_secs_f64() * n / b.samples as f64;
+                    let _ = writeln!(
+                        s,
+                        "{sc}: Monte Carlo on the GPU does not reach 1 % RMS error within {} rays per point; extrapolated (slope {slope:.2}): about {n:.2e} rays per point, {t:.0} s — the exact GPU evaluation takes {exact:.3} s ({:.0}× faster)",
+                        b.samples,
+                        t / exact.max(1e-12)
+                    );
+                }
+            }
+        }
+    }
+    s
+}
+
+/// The Monte Carlo comparison as CSV.
+pub fn format_montecarlo_csv(rows: &[McRow]) -> String {
+    let mut s = String::from("scene,method,rays_per_point,points,time_s,rms_rel,max_rel\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{}",
+            r.scene,
+            r.method,
+            r.samples,
+            r.points,
+            r.time.as_secs_f64(),
+            r.rms_rel,
+            r.max_rel
+        );
+    }
+    s
+}
+
+/// The log-log plot of time against RMS error (one series per scene and method; the
+/// f64 reference has no error and is not drawn).
+pub fn montecarlo_plot(rows: &[McRow]) -> Vec<u8> {
+    use crate::output::plot::{loglog, Series};
+    const COLORS: [[u8; 3]; 8] = [
+        [200, 30, 30],
+        [30, 90, 200],
+        [30, 150, 60],
+        [200, 120, 0],
+        [140, 40, 160],
+        [0, 150, 150],
+        [120, 120, 120],
+        [0, 0, 0],
+    ];
+    let mut series = Vec::new();
+    let mut keys: Vec<(String, &str)> = Vec::new();
+    for r in rows {
+        if r.method != "exact cpu f64" && !keys.iter().any(|(s, m)| *s == r.scene && *m == r.method)
+        {
+            keys.push((r.scene.clone(), r.method));
+        }
+    }
+    for (k, (sc, m)) in keys.iter().enumerate() {
+        series.push(Series {
+            name: format!("{sc}: {m}"),
+            color: COLORS[k % COLORS.len()],
+            points: rows
+                .iter()
+                .filter(|r| r.scene == *sc && r.method == *m)
+                .map(|r| (r.time.as_secs_f64(), r.rms_rel.max(1e-9)))
+                .collect(),
+        });
+    }
+    loglog(
+        800,
+        600 + 11 * (series.len() as u32).div_ceil(2),
+        "direct illuminance: time against RMS relative error",
+        "time (s)",
+        "RMS rel error",
+        &series,
+    )
+}

@@ -12,6 +12,7 @@ pub mod error;
 pub mod geometry;
 pub mod gpu;
 pub mod grid;
+pub mod montecarlo;
 pub mod output;
 pub mod points;
 pub mod preview;

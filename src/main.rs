@@ -100,6 +100,11 @@ enum Command {
         /// indirect against a converged half-patch-size solution).
         #[arg(long)]
         no_interreflection: bool,
+        /// Also compare exact evaluation with Monte Carlo (16 … 16384 rays per point) on
+        /// each scene's work-plane grid, writing the table as CSV and a log-log plot here
+        /// (OUT_DIR/bench-montecarlo.csv, OUT_DIR/bench-montecarlo.png).
+        #[arg(long, value_name = "OUT_DIR")]
+        montecarlo: Option<PathBuf>,
     },
     /// Validate a scene and print what it contains and what the computation needs and skips.
     Check {
@@ -141,7 +146,15 @@ fn run(cli: Cli) -> Result<()> {
             repeat,
             csv,
             no_interreflection,
-        } => cmd_bench(scenes, size, repeat, csv.as_deref(), !no_interreflection),
+            montecarlo,
+        } => cmd_bench(
+            scenes,
+            size,
+            repeat,
+            csv.as_deref(),
+            !no_interreflection,
+            montecarlo.as_deref(),
+        ),
         Command::Render {
             scene,
             output,
@@ -425,9 +438,13 @@ fn cmd_bench(
     repeat: usize,
     csv: Option<&Path>,
     interreflection: bool,
+    montecarlo: Option<&Path>,
 ) -> Result<()> {
     if let Some(c) = csv {
         output::check_output_path(c)?;
+    }
+    if let Some(d) = montecarlo {
+        output::check_output_path(&d.join("bench-montecarlo.csv"))?;
     }
     if !(1..=16384).contains(&size) {
         return Err(Error::Usage(format!(
@@ -479,6 +496,27 @@ fn cmd_bench(
         }
         println!();
         print!("{}", skylight::bench::format_interreflection_table(&ir));
+    }
+    if let Some(dir) = montecarlo {
+        let mut rows = Vec::new();
+        for (name, s) in &loaded {
+            rows.extend(skylight::bench::bench_montecarlo(
+                &ctx,
+                name,
+                s,
+                &[16, 64, 256, 1024, 4096, 16384],
+                &[16, 64, 256, 1024],
+            )?);
+        }
+        println!();
+        print!("{}", skylight::bench::format_montecarlo(&rows));
+        output::write_atomic(
+            &dir.join("bench-montecarlo.csv"),
+            skylight::bench::format_montecarlo_csv(&rows).as_bytes(),
+        )?;
+        let plot = skylight::bench::montecarlo_plot(&rows);
+        let h = (plot.len() / (800 * 3)) as u32;
+        skylight::render::tonemap::write_png(&dir.join("bench-montecarlo.png"), 800, h, &plot)?;
     }
     Ok(())
 }

@@ -181,6 +181,14 @@ pub struct GpuCamera {
     pub row_offset: u32,
     /// Rows in this band.
     pub band_rows: u32,
+    /// Monte Carlo entry: sample points.
+    pub mc_points: u32,
+    /// Monte Carlo entry: ray chunks per point.
+    pub mc_chunks: u32,
+    /// Monte Carlo entry: seed.
+    pub mc_seed: u32,
+    /// Monte Carlo entry: first invocation of this dispatch.
+    pub mc_first: u32,
 }
 
 /// Keep in sync with `struct PixelInfo` in shaders/common.wgsl.
@@ -324,6 +332,10 @@ impl GpuScene {
             has_ground: ground as u32,
             row_offset: 0,
             band_rows: cam.height,
+            mc_points: 0,
+            mc_chunks: 0,
+            mc_seed: 0,
+            mc_first: 0,
         }
     }
 
