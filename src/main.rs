@@ -100,7 +100,7 @@ enum Command {
         /// indirect against a converged half-patch-size solution).
         #[arg(long)]
         no_interreflection: bool,
-        /// Also compare exact evaluation with Monte Carlo (16 … 16384 rays per point) on
+        /// Also compare exact evaluation with Monte Carlo (16 … 65536 rays per point) on
         /// each scene's work-plane grid, writing the table as CSV and a log-log plot here
         /// (OUT_DIR/bench-montecarlo.csv, OUT_DIR/bench-montecarlo.png).
         #[arg(long, value_name = "OUT_DIR")]
@@ -504,8 +504,8 @@ fn cmd_bench(
                 &ctx,
                 name,
                 s,
-                &[16, 64, 256, 1024, 4096, 16384],
-                &[16, 64, 256, 1024],
+                &[16, 64, 256, 1024, 4096, 16384, 65536],
+                &[16, 64, 256, 1024, 4096],
             )?);
         }
         println!();
