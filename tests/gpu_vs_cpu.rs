@@ -197,3 +197,22 @@ fn comparison_detects_a_perturbed_input() {
         c.max_rel
     );
 }
+
+/// Point sets larger than the device's buffers allow are evaluated in batches: batching
+/// must not change a single value.
+#[test]
+fn batched_points_match_one_batch() {
+    let Some(ctx) = gpu_support::gpu_or_skip("batched_points_match_one_batch") else {
+        return;
+    };
+    let (_, scene) = scenes()
+        .into_iter()
+        .find(|s| s.0 == "computer-room.toml")
+        .unwrap();
+    let pts = random_points(&scene, 1000, 4242);
+    let mut eval = GpuEvaluator::new(&ctx, &scene);
+    let (whole, _) = eval.evaluate_points(&pts).unwrap();
+    eval.max_batch = Some(97);
+    let (batched, _) = eval.evaluate_points(&pts).unwrap();
+    assert_eq!(whole, batched);
+}

@@ -35,6 +35,9 @@ pub struct GpuEvaluator<'a> {
     pub direct: DirectScene,
     /// The f32 packed scene.
     pub packed: GpuScene,
+    /// At most this many samples per upload (None: as many as the device's buffer limits
+    /// allow). Tests set it to check that batching changes nothing.
+    pub max_batch: Option<usize>,
 }
 
 impl<'a> GpuEvaluator<'a> {
@@ -47,6 +50,7 @@ impl<'a> GpuEvaluator<'a> {
             kernel: DirectKernel::new(ctx),
             direct,
             packed,
+            max_batch: None,
         }
     }
 
@@ -77,12 +81,24 @@ impl<'a> GpuEvaluator<'a> {
         lists: &ListSet,
         fallback: impl Fn(usize) -> Breakdown + Sync,
     ) -> Result<(Vec<Breakdown>, GpuStats)> {
-        let run = self
-            .kernel
-            .run(self.ctx, &self.packed, samples, &lists.lists, &lists.items)?;
+        // Batches whose sample and result buffers fit the device's limits.
+        let limits = &self.ctx.limits;
+        let limit = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        let fits = (limit / std::mem::size_of::<GpuSample>() as u64).max(1) as usize;
+        let batch = self.max_batch.unwrap_or(usize::MAX).min(fits).max(1);
+        let mut results: Vec<[f32; 4]> = Vec::with_capacity(samples.len());
+        let mut kernel_time = std::time::Duration::ZERO;
+        for chunk in samples.chunks(batch) {
+            let run = self
+                .kernel
+                .run(self.ctx, &self.packed, chunk, &lists.lists, &lists.items)?;
+            kernel_time += run.kernel_time;
+            results.extend(run.results);
+        }
         let mut overflowed = Vec::new();
-        let mut out: Vec<Breakdown> = run
-            .results
+        let mut out: Vec<Breakdown> = results
             .iter()
             .enumerate()
             .map(|(i, r)| {
@@ -106,7 +122,7 @@ impl<'a> GpuEvaluator<'a> {
             out,
             GpuStats {
                 overflowed: overflowed.len(),
-                kernel_time: run.kernel_time,
+                kernel_time,
             },
         ))
     }
