@@ -428,10 +428,11 @@ pub fn bench_montecarlo(
     let gpu_time = t.elapsed();
     let gpu: Vec<f64> = gpu.iter().map(|b| b.total()).collect();
     rows.push(row("exact gpu f32", 0, gpu_time, &gpu, &exact));
-    let _ = crate::montecarlo::montecarlo_gpu(ctx, &eval.packed, &pts[..pts.len().min(64)], 32, 1)?;
+    let mc_kernel = crate::montecarlo::MonteCarloKernel::new(ctx);
+    let _ = mc_kernel.run(ctx, &eval.packed, &pts[..pts.len().min(64)], 32, 1)?; // warm-up
     for &n in gpu_counts {
         let t = Instant::now();
-        let mc = crate::montecarlo::montecarlo_gpu(ctx, &eval.packed, &pts, n, 12345)?;
+        let mc = mc_kernel.run(ctx, &eval.packed, &pts, n, 12345)?;
         rows.push(row("monte carlo gpu", n, t.elapsed(), &mc, &exact));
     }
     for &n in cpu_counts {

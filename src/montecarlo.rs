@@ -67,27 +67,55 @@ pub fn montecarlo(ds: &DirectScene, p: DVec3, n: DVec3, point: u32, rays: u32, s
     std::f64::consts::PI * sum / count as f64
 }
 
-/// The GPU estimator: E at every point from `rays` rays each.
-pub fn montecarlo_gpu(
+/// The compiled `montecarlo` entry of gbuffer.wgsl (compile once, estimate many times).
+pub struct MonteCarloKernel {
+    pipeline: wgpu::ComputePipeline,
+}
+
+impl MonteCarloKernel {
+    /// Compiles the kernel.
+    pub fn new(ctx: &GpuContext) -> Self {
+        let module = ctx
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("gbuffer.wgsl (montecarlo)"),
+                source: wgpu::ShaderSource::Wgsl(crate::gpu::shaders::gbuffer_source().into()),
+            });
+        let pipeline = ctx
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("montecarlo"),
+                layout: None,
+                module: &module,
+                entry_point: Some("montecarlo"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        MonteCarloKernel { pipeline }
+    }
+
+    /// The GPU estimator: E at every point from `rays` rays each.
+    pub fn run(
+        &self,
+        ctx: &GpuContext,
+        scene: &GpuScene,
+        points: &[(DVec3, DVec3)],
+        rays: u32,
+        seed: u32,
+    ) -> Result<Vec<f64>> {
+        montecarlo_gpu_with(ctx, &self.pipeline, scene, points, rays, seed)
+    }
+}
+
+fn montecarlo_gpu_with(
     ctx: &GpuContext,
+    pipeline: &wgpu::ComputePipeline,
     scene: &GpuScene,
     points: &[(DVec3, DVec3)],
     rays: u32,
     seed: u32,
 ) -> Result<Vec<f64>> {
     let device = &ctx.device;
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("gbuffer.wgsl (montecarlo)"),
-        source: wgpu::ShaderSource::Wgsl(crate::gpu::shaders::gbuffer_source().into()),
-    });
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("montecarlo"),
-        layout: None,
-        module: &module,
-        entry_point: Some("montecarlo"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
     let bufs = SceneBuffers::upload(ctx, scene);
     let samples: Vec<GpuSample> = points
         .iter()
@@ -149,7 +177,7 @@ pub fn montecarlo_gpu(
         let mut encoder = device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&pipeline);
+            pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &bind_group, &[]);
             pass.dispatch_workgroups((n as u32).div_ceil(64), 1, 1);
         }
