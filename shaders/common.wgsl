@@ -1,6 +1,8 @@
 // Shared structs and bindings of the skylight kernels.
 // Keep in sync with src/gpu/pack.rs (the #[repr(C)] Pod mirrors; a test checks the layouts
-// against naga's reflection). All positions are relative to the scene origin (room-local).
+// against naga's reflection). All positions are relative to the scene origin and in units
+// of the scene's scale (a power of two near the room's diameter), so that f32 neither
+// overflows nor loses its tolerances whatever the scene's units.
 
 // A window: (u, v) frame on its plane, vertices in `window_uv`.
 struct Window {
@@ -73,8 +75,8 @@ struct Params {
     sample_offset: u32,     // first sample of this dispatch (tiling)
     sky_model: u32,         // 0 uniform, 1 CIE standard overcast
     work_budget: u32,       // loop iterations a sample may spend before it is flagged
-    _pad1: u32,
-    _pad2: u32,
+    horizontal_illuminance: f32, // E_h of the sky (lux): the accuracy contract's scale
+    max_luminance: f32,     // the largest luminance of sky, ground and exterior objects
 }
 
 const NO_LIST: u32 = 0xffffffffu;

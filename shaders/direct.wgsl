@@ -23,6 +23,28 @@ const POOL: u32 = 256u;          // vertices of all pieces of a window together
 const MAX_HP: u32 = 16u;         // silhouette half-planes per solid
 const PI: f32 = 3.14159265358979;
 
+// The construction's tolerances: the f32 twins of the constants of the same names in
+// src/direct/kernel.rs (docs/numerics.md, "Tolerances"). Positions are in units of the
+// scene's scale (gpu::pack), areas in P's unit-distance frame.
+const PLANE_TOL: f32 = 4.8e-7;       // P on a window's plane: |h| <= PLANE_TOL (|P| + |O| + scale)
+const FACE_TOL: f32 = 1e-5;          // P on a solid's face plane: distance <= FACE_TOL (scale + |P|)
+const EDGE_LINE_TOL: f32 = 1e-6;     // P on an edge's line (relative)
+const MIN_PIECE_AREA2: f32 = 1e-12;  // pieces with a smaller doubled frame area are dropped
+
+// The accuracy contract a sample must meet or be flagged (docs/numerics.md): relative
+// REL_TOL where E > ABS_TOL E_h, else ABS_TOL E_h absolute.
+const REL_TOL: f32 = 1e-4;
+const ABS_TOL: f32 = 1e-7;
+// The per-sample error estimate (GPU only: it bounds f32 rounding, which the f64 path does
+// not have). U is f32's unit roundoff; K_POS the roundings in a position or a direction
+// built from positions, K_ARITH those of one edge term (docs/numerics.md, "The error
+// model"); a clipped vertex made from endpoints more than FAR_RATIO times farther from P's
+// foot than itself carries their rounding.
+const U: f32 = 5.9604645e-8;
+const K_POS: f32 = 8.0;
+const K_ARITH: f32 = 16.0;
+const FAR_RATIO: f32 = 16.0;
+
 alias Poly = array<vec2<f32>, 12>;
 
 // The pieces' vertices live in one pool (piece i: pool[piece_first[i] ..][.. piece_n[i]]),
@@ -35,6 +57,7 @@ var<private> piece_n: array<u32, 64>;
 var<private> piece_owner: array<i32, 64>;
 var<private> piece_count: u32;
 var<private> hp: array<vec3<f32>, 16>;
+var<private> hp_eps: array<f32, 16>;   // angular uncertainty of each half-plane's plane
 var<private> hp_count: u32;
 var<private> poly_a: Poly;
 var<private> poly_b: Poly;
@@ -47,17 +70,61 @@ var<private> overflow: bool;
 // uncounted short loops stay below 65535), unlimited on real GPUs.
 var<private> work: u32;
 
+// P's unit-distance frame of the current window (see window_frame): a window-plane point
+// with frame coordinates g is seen from P in direction lift(g) = e1 g.x + e2 g.y - nw.
+var<private> fr_e1: vec3<f32>;
+var<private> fr_e2: vec3<f32>;
+var<private> fr_nw: vec3<f32>;
+var<private> fr_foot: vec2<f32>;
+var<private> fr_h: f32;
+// The error estimate of this sample (lux), and what feeds it for the current window: the
+// uncertainty of P's position (scene units), the luminance jump any boundary can carry,
+// and the crossing points of the last split (cut_n of them, the first two kept).
+var<private> err: f32;
+var<private> pos_eps: f32;
+var<private> jump: f32;
+var<private> cut_n: u32;
+var<private> cut_a: vec2<f32>;
+var<private> cut_b: vec2<f32>;
+
 fn hp_eval(h: vec3<f32>, q: vec2<f32>) -> f32 {
     return h.x * q.x + h.y * q.y + h.z;
 }
 
-// HalfPlane::through_p: the trace on the window plane of the half-space normal.(x - P) >= 0.
-fn through_p(normal: vec3<f32>, w: Window, o_minus_p: vec3<f32>) -> vec3<f32> {
-    return vec3<f32>(dot(normal, w.e1.xyz), dot(normal, w.e2.xyz), dot(normal, o_minus_p));
+// HalfPlane::through_p: the trace in P's frame of the half-space normal.(x - P) >= 0
+// (directions only: no position enters).
+fn through_p(normal: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(normal, fr_e1), dot(normal, fr_e2), -dot(normal, fr_nw));
 }
 
-fn lift(w: Window, q: vec2<f32>, o_minus_p: vec3<f32>) -> vec3<f32> {
-    return o_minus_p + w.e1.xyz * q.x + w.e2.xyz * q.y;
+// ViewFrame::lift: the direction from P of frame point g.
+fn lift(g: vec2<f32>) -> vec3<f32> {
+    return fr_e1 * g.x + fr_e2 * g.y - fr_nw;
+}
+
+// ViewFrame::lift_edge: the direction of a frame-coordinate difference.
+fn lift_edge(dg: vec2<f32>) -> vec3<f32> {
+    return fr_e1 * dg.x + fr_e2 * dg.y;
+}
+
+// GPU only: a vertex made on edge (a, b) at x is known to a few roundings of |a|, |b|;
+// made far from them (P near the glass, the window's far vertices a million frame units
+// away) that is an angle of that over |x|, which the estimate must carry.
+fn far_crossing(a: vec2<f32>, b: vec2<f32>, x: vec2<f32>) {
+    let far2 = max(dot(a, a), dot(b, b));
+    let near2 = 1.0 + dot(x, x);
+    if (far2 > FAR_RATIO * FAR_RATIO * near2) {
+        err += PI * jump * 4.0 * U * sqrt(far2 / near2);
+    }
+}
+
+// GPU only: the angle between the directions of the last split's two crossing points (the
+// length of the cut), 0 when it had fewer than two.
+fn cut_angle() -> f32 {
+    if (cut_n < 2u) { return 0.0; }
+    let a = lift(cut_a);
+    let b = lift(cut_b);
+    return edge_angle(length(cross(a, b)), dot(a, b));
 }
 
 fn area2(poly: ptr<private, Poly>, n: u32) -> f32 {
@@ -86,7 +153,9 @@ fn clip_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, sign: f32, dst:
         }
         if ((sa > 0.0 && sb < 0.0) || (sa < 0.0 && sb > 0.0)) {
             if (m == MAX_V) { overflow = true; return 0u; }
-            (*dst)[m] = a + (b - a) * (sa / (sa - sb));
+            let x = a + (b - a) * (sa / (sa - sb));
+            far_crossing(a, b, x);
+            (*dst)[m] = x;
             m++;
         }
     }
@@ -102,17 +171,21 @@ fn split_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, inside: ptr<pr
     var no = 0u;
     var a = (*src)[n - 1u];
     var sa = hp_eval(h, a);
+    cut_n = 0u;
     for (var i = 0u; i < n; i++) { work++;
         let b = (*src)[i];
         let sb = hp_eval(h, b);
         if ((sa > 0.0 && sb < 0.0) || (sa < 0.0 && sb > 0.0)) {
             if (ni == MAX_V || no == MAX_V) { overflow = true; return vec2<u32>(0u); }
             let x = a + (b - a) * (sa / (sa - sb));
+            far_crossing(a, b, x);
+            record_cut(x);
             (*inside)[ni] = x;
             ni++;
             (*outside)[no] = x;
             no++;
         }
+        if (sb == 0.0) { record_cut(b); }
         if (sb >= 0.0) {
             if (ni == MAX_V) { overflow = true; return vec2<u32>(0u); }
             (*inside)[ni] = b;
@@ -129,6 +202,12 @@ fn split_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, inside: ptr<pr
     if (ni < 3u) { ni = 0u; }
     if (no < 3u) { no = 0u; }
     return vec2<u32>(ni, no);
+}
+
+// GPU only: keeps the first two points of a split that lie on its line.
+fn record_cut(x: vec2<f32>) {
+    if (cut_n == 0u) { cut_a = x; } else if (cut_n == 1u) { cut_b = x; }
+    cut_n++;
 }
 
 fn copy_poly(src: ptr<private, Poly>, dst: ptr<private, Poly>, n: u32) {
@@ -175,11 +254,8 @@ fn compact_pieces() {
     pool_used = used;
 }
 
-// The window clipped to P's tangent half-space, left in poly_a; returns its vertex count.
 // P's foot in window w's (u, v) frame inside its polygon grown by tol.
-fn foot_in_window(w: Window, p: vec3<f32>, tol: f32) -> bool {
-    let d = p - w.origin.xyz;
-    let q = vec2<f32>(dot(d, w.e1.xyz), dot(d, w.e2.xyz));
+fn foot_in_window(w: Window, q: vec2<f32>, tol: f32) -> bool {
     for (var i = 0u; i < w.vertex_count; i++) {
         work++;
         let a = window_uv[w.first_vertex + i];
@@ -190,20 +266,55 @@ fn foot_in_window(w: Window, p: vec3<f32>, tol: f32) -> bool {
     return true;
 }
 
-fn window_tangent_clip(w: Window, p: vec3<f32>, n: vec3<f32>) -> u32 {
-    let tol = 1e-6 * params.scale;
-    let h = dot(w.normal.xyz, p - w.origin.xyz);
-    if (h <= -tol) { return 0u; }
-    // Within the tolerance over the window's outline E is near its limit, not 0, and the
-    // f32 height is barely resolved: let the f64 fallback decide. Beside the window (the
-    // window's own wall) the window is seen edge-on and the plain computation is right.
-    if (h <= tol && foot_in_window(w, p, tol)) { overflow = true; return 0u; }
-    if (h <= 0.0) { return 0u; }
-    let count = min(w.vertex_count, MAX_V);
+// Sets P's frame for window w (the fr_* variables); false when the window gives P nothing
+// (P behind its plane). Within rounding of the plane the f32 height cannot say on which
+// side of the glass P is: over the window (where the f64 reference evaluates the limit from
+// the room) the sample is flagged; beside it (the window's own wall) P is lifted to the
+// rounding's height and the lift joins P's uncertainty in the error estimate.
+fn window_frame(w: Window, p: vec3<f32>) -> bool {
+    let d = p - w.origin.xyz;
+    let h = dot(w.normal.xyz, d);
+    // P, the window's origin and its vertices are each rounded once to f32 and subtracted.
+    let tol = PLANE_TOL * (length(p) + length(w.origin.xyz) + params.scale);
+    let foot = vec2<f32>(dot(d, w.e1.xyz), dot(d, w.e2.xyz));
+    if (h <= -tol) { return false; }
+    if (h < tol && foot_in_window(w, foot, tol)) { overflow = true; return false; }
+    fr_e1 = w.e1.xyz;
+    fr_e2 = w.e2.xyz;
+    fr_nw = w.normal.xyz;
+    fr_foot = foot;
+    fr_h = max(h, tol);
+    pos_eps = tol + (fr_h - h);
+    return true;
+}
+
+// The window in P's frame clipped to P's tangent half-space, left in poly_a; returns its
+// vertex count.
+fn window_tangent_clip(w: Window, n: vec3<f32>) -> u32 {
     if (w.vertex_count > MAX_V) { overflow = true; return 0u; }
-    for (var i = 0u; i < count; i++) { work++; poly_b[i] = window_uv[w.first_vertex + i]; }
-    let tangent = through_p(n, w, w.origin.xyz - p);
-    return clip_halfplane(&poly_b, count, tangent, 1.0, &poly_a);
+    let inv_h = 1.0 / fr_h;
+    for (var i = 0u; i < w.vertex_count; i++) { work++;
+        poly_b[i] = (window_uv[w.first_vertex + i] - fr_foot) * inv_h;
+    }
+    return clip_halfplane(&poly_b, w.vertex_count, through_p(n), 1.0, &poly_a);
+}
+
+// GPU only: the visible window's edges (in poly_a) lie on the planes through P and the
+// window's edges, each off by P's position uncertainty over its distance from P.
+fn window_edge_error(nv: u32, tau: f32) {
+    for (var i = 0u; i < nv; i++) { work++;
+        let ga = poly_a[i];
+        let gb = poly_a[(i + 1u) % nv];
+        let ra = lift(ga);
+        let edge = lift_edge(gb - ga);
+        let c = cross(ra, edge);
+        let cl = length(c);
+        if (cl <= 0.0) { continue; }
+        let beta = edge_angle(cl, dot(ra, ra + edge));
+        // Distance from P to the edge's line: cl / |edge| frame units, i.e. that times h.
+        let eps = pos_eps * length(edge) / (fr_h * cl) + K_POS * U;
+        err += tau * jump * beta * eps;
+    }
 }
 
 fn sees_face(s: Solid, f: u32, p: vec3<f32>, tol: f32) -> bool {
@@ -217,10 +328,9 @@ fn face_seen(seen: u32, s: Solid, f: u32, p: vec3<f32>, tol: f32) -> bool {
 }
 
 // The visual cone of solid `si` from P as half-planes (in `hp`); returns their count.
-fn silhouette_halfplanes(si: u32, w: Window, p: vec3<f32>) -> u32 {
+fn silhouette_halfplanes(si: u32, p: vec3<f32>) -> u32 {
     let s = solids[si];
-    let o_minus_p = w.origin.xyz - p;
-    let tol = 1e-5 * params.scale;
+    let tol = FACE_TOL * (params.scale + length(p));
     // Which faces P sees, as bits (solids with more than 32 faces test the rest again).
     var max_dist = -3.0e38;
     var seen = 0u;
@@ -230,7 +340,7 @@ fn silhouette_halfplanes(si: u32, w: Window, p: vec3<f32>) -> u32 {
         max_dist = max(max_dist, d);
         if (d > tol && f < 32u) { seen |= 1u << f; }
     }
-    if (max_dist <= tol) { return tangent_cone_halfplanes(si, w, p, tol, max_dist); }
+    if (max_dist <= tol) { return tangent_cone_halfplanes(si, p, tol, max_dist); }
     let to_inner = s.inner.xyz - p;
     var count = 0u;
     for (var k = 0u; k < s.edge_count; k++) { work++;
@@ -240,26 +350,36 @@ fn silhouette_halfplanes(si: u32, w: Window, p: vec3<f32>) -> u32 {
         let ed = e.b.xyz - e.a.xyz;
         var normal = cross(ra, ed);
         let len = length(normal);
-        if (len <= 1e-6 * length(ra) * length(ed)) { continue; }
+        let led = length(ed);
+        if (len <= EDGE_LINE_TOL * length(ra) * led) { continue; }
         if (dot(normal, to_inner) < 0.0) { normal = -normal; }
         if (count == MAX_HP) { overflow = true; return 0u; }
-        hp[count] = through_p(normal / len, w, o_minus_p);
+        hp[count] = through_p(normal / len);
+        // The plane through P and the edge turns by P's and the endpoints' rounding over
+        // the distance from P to the edge's line (len / |ed|).
+        hp_eps[count] = K_POS * U * ((length(ra) + led + length(p) + params.scale) * led / len + 1.0);
         count++;
     }
     return count;
 }
 
 // The tangent cone of solid si at a point P on its surface (see the Rust mirror).
-fn tangent_cone_halfplanes(si: u32, w: Window, p: vec3<f32>, tol: f32, max_dist: f32) -> u32 {
+fn tangent_cone_halfplanes(si: u32, p: vec3<f32>, tol: f32, max_dist: f32) -> u32 {
     let s = solids[si];
+    // Off the surface by more than rounding but within the tolerance, the f64 reference
+    // (whose tolerance is far smaller) may see the solid's own cone: flag.
+    if (abs(max_dist) > K_POS * U * (length(p) + params.scale) && abs(max_dist) <= tol) {
+        overflow = true;
+        return 0u;
+    }
     if (s.flat == 1u || max_dist < -tol) { return 0u; }
-    let o_minus_p = w.origin.xyz - p;
     var count = 0u;
     for (var f = 0u; f < s.plane_count; f++) { work++;
         let pl = planes[s.first_plane + f];
         if (dot(pl.xyz, p) - pl.w >= -tol) {
             if (count == MAX_HP) { overflow = true; return 0u; }
-            hp[count] = through_p(-pl.xyz, w, o_minus_p);
+            hp[count] = through_p(-pl.xyz);
+            hp_eps[count] = K_POS * U;
             count++;
         }
     }
@@ -270,13 +390,15 @@ fn tangent_cone_halfplanes(si: u32, w: Window, p: vec3<f32>, tol: f32, max_dist:
 // inwards, into `pyramid`.
 var<private> pyramid: array<vec3<f32>, 12>;
 
-fn pyramid_planes(n: u32, w: Window, o_minus_p: vec3<f32>) {
-    let inside = lift(w, poly_centroid(&poly_a, n), o_minus_p);
+fn pyramid_planes(n: u32) {
+    let inside = lift(poly_centroid(&poly_a, n));
     for (var i = 0u; i < n; i++) { work++;
-        let ra = lift(w, poly_a[i], o_minus_p);
-        let rb = lift(w, poly_a[(i + 1u) % n], o_minus_p);
+        let ra = lift(poly_a[i]);
+        let rb = lift(poly_a[(i + 1u) % n]);
         var nrm = cross(ra, rb - ra);
         if (dot(nrm, inside) < 0.0) { nrm = -nrm; }
+        // An edge shorter than rounding (a repeated vertex) has no reliable plane.
+        if (length(rb - ra) <= EDGE_LINE_TOL * length(ra)) { nrm = vec3<f32>(0.0); }
         pyramid[i] = nrm;
     }
 }
@@ -307,7 +429,7 @@ fn misses_cone(n: u32, count: u32) -> bool {
 }
 
 // Cuts the cone in `hp` (an interior object, luminance 0) out of every piece.
-fn subtract_convex(count: u32, min_area2: f32) {
+fn subtract_convex(count: u32, min_area2: f32, tau: f32) {
     let start = piece_count;
     for (var i = 0u; i < start; i++) { work++;
         if (work > params.work_budget) { overflow = true; break; }
@@ -323,6 +445,7 @@ fn subtract_convex(count: u32, min_area2: f32) {
             } else {
                 m = split_halfplane(&poly_c, n, hp[k], &poly_a, &poly_b);
             }
+            if (m.y > 0u && m.x > 0u) { err += hp_eps[k] * cut_angle() * jump * tau; }
             if (m.y > 0u && area2(&poly_b, m.y) > min_area2) { push_piece(&poly_b, m.y, owner); }
             n = m.x;
             if (n == 0u) { break; }
@@ -365,8 +488,7 @@ fn poly_centroid(poly: ptr<private, Poly>, n: u32) -> vec2<f32> {
 
 // Overlays exterior solid j (cone in `hp`): where it covers a piece and is nearer than
 // the piece's current owner, it takes that part over.
-fn overlay_exterior(count: u32, j: u32, w: Window, p: vec3<f32>, min_area2: f32) {
-    let o_minus_p = w.origin.xyz - p;
+fn overlay_exterior(count: u32, j: u32, p: vec3<f32>, min_area2: f32, tau: f32) {
     let start = piece_count;
     for (var i = 0u; i < start; i++) { work++;
         if (work > params.work_budget) { overflow = true; break; }
@@ -381,18 +503,33 @@ fn overlay_exterior(count: u32, j: u32, w: Window, p: vec3<f32>, min_area2: f32)
             copy_poly(&poly_c, &poly_b, ni);
         }
         if (ni == 0u || area2(&poly_b, ni) <= min_area2) { continue; }
-        let d = lift(w, poly_centroid(&poly_b, ni), o_minus_p);
+        let d = lift(poly_centroid(&poly_b, ni));
         let owner = piece_owner[i];
-        if (owner >= 0 && entry_depth(j, p, d) >= entry_depth(u32(owner), p, d)) { continue; }
-        piece_n[i] = 0u;
-        for (var k = 0u; k < count; k++) { work++;
-            let m = clip_halfplane(&poly_a, n, hp[k], -1.0, &poly_b);
-            if (m > 0u && area2(&poly_b, m) > min_area2) { push_piece(&poly_b, m, owner); }
-            n = clip_halfplane(&poly_a, n, hp[k], 1.0, &poly_c);
-            if (n == 0u) { break; }
-            copy_poly(&poly_c, &poly_a, n);
+        if (owner >= 0) {
+            let dj = entry_depth(j, p, d);
+            let dk = entry_depth(u32(owner), p, d);
+            // Depths equal to rounding: the owner is decided by noise (touching objects).
+            if (abs(dj - dk) <= K_POS * U * (dj + dk)) { overflow = true; return; }
+            if (dj >= dk) { continue; }
         }
-        if (n > 0u && area2(&poly_a, n) > min_area2) { push_piece(&poly_a, n, i32(j)); }
+        piece_n[i] = 0u;
+        // The rest inside the cone so far alternates between poly_a and poly_c.
+        for (var k = 0u; k < count; k++) { work++;
+            var m = vec2<u32>(0u);
+            if (k % 2u == 0u) {
+                m = split_halfplane(&poly_a, n, hp[k], &poly_c, &poly_b);
+            } else {
+                m = split_halfplane(&poly_c, n, hp[k], &poly_a, &poly_b);
+            }
+            if (m.y > 0u && m.x > 0u) { err += hp_eps[k] * cut_angle() * jump * tau; }
+            if (m.y > 0u && area2(&poly_b, m.y) > min_area2) { push_piece(&poly_b, m.y, owner); }
+            n = m.x;
+            if (n == 0u) { break; }
+        }
+        if (n > 0u) {
+            if (count % 2u == 1u) { copy_poly(&poly_c, &poly_a, n); }
+            if (area2(&poly_a, n) > min_area2) { push_piece(&poly_a, n, i32(j)); }
+        }
     }
     compact_pieces();
 }
@@ -431,14 +568,15 @@ fn edge_angle(y: f32, x: f32) -> f32 {
 
 // Lambert's boundary integral, C = 1/(2 pi) sum beta_l cos delta_l, of a polygon on the
 // window plane seen from P with normal n.
-fn configuration_factor(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: vec3<f32>, n: vec3<f32>) -> f32 {
+fn configuration_factor(poly: ptr<private, Poly>, m: u32, n: vec3<f32>) -> f32 {
     var sum = 0.0;
+    var beta_sum = 0.0;
     for (var i = 0u; i < m; i++) { work++; work++;
         let qa = (*poly)[i];
         let qb = (*poly)[(i + 1u) % m];
-        let ra = lift(w, qa, o_minus_p);
+        let ra = lift(qa);
         // Edge vector from the 2-D difference: no cancellation between two long vectors.
-        let edge = w.e1.xyz * (qb.x - qa.x) + w.e2.xyz * (qb.y - qa.y);
+        let edge = lift_edge(qb - qa);
         let rb = ra + edge;
         let c = cross(ra, edge);
         let cl = length(c);
@@ -446,9 +584,14 @@ fn configuration_factor(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: 
         // The angle from |a x b| and a.b: accurate at small angles, unlike acos.
         let beta = edge_angle(cl, dot(ra, rb));
         sum += beta * dot(n, c) / cl;
+        beta_sum += beta;
     }
+    cf_beta = beta_sum;
     return -sum / (2.0 * PI);
 }
+
+// Sum of the edge angles of the last configuration_factor (the scale of its rounding).
+var<private> cf_beta: f32;
 
 // atan2 for any sign of y, from edge_angle.
 fn atan2_accurate(y: f32, x: f32) -> f32 {
@@ -491,9 +634,9 @@ fn second_moment(m: u32, omega: f32, w: vec3<f32>) -> f32 {
 }
 
 // Integral of (n.u)(z.u) over the polygon `poly` (count m) seen from P.
-fn zenith_moment(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: vec3<f32>, n: vec3<f32>) -> f32 {
+fn zenith_moment(poly: ptr<private, Poly>, m: u32, n: vec3<f32>) -> f32 {
     for (var i = 0u; i < m; i++) { work++;
-        dirs[i] = normalize(lift(w, (*poly)[m - 1u - i], o_minus_p));
+        dirs[i] = normalize(lift((*poly)[m - 1u - i]));
     }
     let omega = solid_angle(m);
     let z = vec3<f32>(0.0, 0.0, 1.0);
@@ -501,31 +644,42 @@ fn zenith_moment(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: vec3<f3
 }
 
 // Sky part of a piece per unit sky luminance, divided by pi (see sky_factor in Rust).
-fn sky_factor(poly: ptr<private, Poly>, m: u32, w: Window, o_minus_p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let c = configuration_factor(poly, m, w, o_minus_p, n);
+fn sky_factor(poly: ptr<private, Poly>, m: u32, n: vec3<f32>) -> f32 {
+    let c = configuration_factor(poly, m, n);
     if (params.sky_model == 0u) { return c; }
-    return (c + 2.0 / PI * zenith_moment(poly, m, w, o_minus_p, n)) / 3.0;
+    return (c + 2.0 / PI * zenith_moment(poly, m, n)) / 3.0;
 }
 
-fn horizon_halfplane(w: Window, o_minus_p: vec3<f32>) -> vec3<f32> {
-    return through_p(vec3<f32>(0.0, 0.0, 1.0), w, o_minus_p);
+fn horizon_halfplane() -> vec3<f32> {
+    return through_p(vec3<f32>(0.0, 0.0, 1.0));
 }
 
-// Sky and ground configuration factors of the piece in poly_a (count n).
-fn horizon_split(n: u32, w: Window, o_minus_p: vec3<f32>, nrm: vec3<f32>, with_ground: bool) -> vec2<f32> {
-    let h = horizon_halfplane(w, o_minus_p);
+// Sky and ground configuration factors of the piece in poly_a (count n); adds the
+// rounding of their edge terms to the estimate (per unit luminance, times `lum_tau`).
+fn horizon_split(n: u32, nrm: vec3<f32>, with_ground: bool, lum_tau: f32) -> vec2<f32> {
+    let h = horizon_halfplane();
     var above = true;
     for (var i = 0u; i < n; i++) { work++;
         if (hp_eval(h, poly_a[i]) < 0.0) { above = false; break; }
     }
-    if (above) { return vec2<f32>(sky_factor(&poly_a, n, w, o_minus_p, nrm), 0.0); }
+    if (above) {
+        let c = sky_factor(&poly_a, n, nrm);
+        err += 0.5 * K_ARITH * U * lum_tau * params.sky_luminance * cf_beta;
+        return vec2<f32>(c, 0.0);
+    }
     var c_sky = 0.0;
     let ms = clip_halfplane(&poly_a, n, h, 1.0, &poly_b);
-    if (ms > 0u) { c_sky = sky_factor(&poly_b, ms, w, o_minus_p, nrm); }
+    if (ms > 0u) {
+        c_sky = sky_factor(&poly_b, ms, nrm);
+        err += 0.5 * K_ARITH * U * lum_tau * params.sky_luminance * cf_beta;
+    }
     var c_ground = 0.0;
     if (with_ground) {
         let mg = clip_halfplane(&poly_a, n, h, -1.0, &poly_c);
-        if (mg > 0u) { c_ground = configuration_factor(&poly_c, mg, w, o_minus_p, nrm); }
+        if (mg > 0u) {
+            c_ground = configuration_factor(&poly_c, mg, nrm);
+            err += 0.5 * K_ARITH * U * lum_tau * params.ground_luminance * cf_beta;
+        }
     }
     return vec2<f32>(c_sky, c_ground);
 }
@@ -534,12 +688,16 @@ fn horizon_split(n: u32, w: Window, o_minus_p: vec3<f32>, nrm: vec3<f32>, with_g
 fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bool) -> vec3<f32> {
     if (use_list && list.unlit == 1u) { return vec3<f32>(0.0); }
     let w = windows[wi];
-    let nv = window_tangent_clip(w, p, n);
+    if (!window_frame(w, p)) { return vec3<f32>(0.0); }
+    let tau = w.origin.w;
+    jump = params.max_luminance;
+    let nv = window_tangent_clip(w, n);
     if (nv == 0u) { return vec3<f32>(0.0); }
     let a2 = area2(&poly_a, nv);
     if (a2 <= 0.0) { return vec3<f32>(0.0); }
-    let min_area2 = 1e-9 * a2;
-    pyramid_planes(nv, w, w.origin.xyz - p);
+    let min_area2 = MIN_PIECE_AREA2;
+    window_edge_error(nv, tau);
+    pyramid_planes(nv);
     piece_count = 0u;
     pool_used = 0u;
     push_piece(&poly_a, nv, -1);
@@ -551,9 +709,9 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
         var si = k;
         if (use_list) { si = list_items[list.occ_first + k]; }
         if (outside_pyramid(si, p, nv)) { continue; }
-        let count = silhouette_halfplanes(si, w, p);
+        let count = silhouette_halfplanes(si, p);
         if (count == 0u) { continue; }
-        subtract_convex(count, min_area2);
+        subtract_convex(count, min_area2, tau);
         if (piece_count == 0u) { return vec3<f32>(0.0); }
     }
     for (var k = 0u; k < ext_count; k++) { work++;
@@ -561,25 +719,27 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
         var sj = params.interior_count + k;
         if (use_list) { sj = list_items[list.ext_first + k]; }
         if (outside_pyramid(sj, p, nv)) { continue; }
-        let count = silhouette_halfplanes(sj, w, p);
+        let count = silhouette_halfplanes(sj, p);
         if (count == 0u) { continue; }
-        overlay_exterior(count, sj, w, p, min_area2);
+        overlay_exterior(count, sj, p, min_area2, tau);
     }
-    let o_minus_p = w.origin.xyz - p;
     let with_ground = params.ground_luminance > 0.0;
     var out = vec3<f32>(0.0);
     for (var i = 0u; i < piece_count; i++) { work++;
         let m = load_piece(i);
         let owner = piece_owner[i];
         if (owner >= 0) {
-            out.z += solids[u32(owner)].inner.w * configuration_factor(&poly_a, m, w, o_minus_p, n);
+            let lum = solids[u32(owner)].inner.w;
+            out.z += lum * configuration_factor(&poly_a, m, n);
+            err += 0.5 * K_ARITH * U * tau * lum * cf_beta;
         } else {
-            let c = horizon_split(m, w, o_minus_p, n, with_ground);
+            let c = horizon_split(m, n, with_ground, tau);
             out.x += params.sky_luminance * c.x;
             out.y += params.ground_luminance * c.y;
         }
     }
-    return PI * w.origin.w * out;
+    // Integrals of non-negative luminances: a negative part is rounding, never light.
+    return max(PI * tau * out, vec3<f32>(0.0));
 }
 
 @compute @workgroup_size(64)
@@ -589,6 +749,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let s = samples[idx];
     if (s.skip == 1u) { results[idx] = vec4<f32>(0.0); return; }
     overflow = false;
+    err = 0.0;
     let n = normalize(s.n.xyz);
     var total = vec3<f32>(0.0);
     work = 0u;
@@ -599,6 +760,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (use_list) { list = lists[s.list_base + wi]; }
         total += evaluate_window(wi, s.p.xyz, n, list, use_list);
     }
+    // The accuracy contract: flag the sample for the f64 fallback when the estimate of its
+    // rounding error exceeds what the contract allows.
+    let e = total.x + total.y + total.z;
+    let e_h = params.horizontal_illuminance;
+    var allowed = ABS_TOL * e_h;
+    if (e > ABS_TOL * e_h) { allowed = REL_TOL * e; }
+    if (err > allowed) { overflow = true; }
     var status = 0.0;
     if (overflow) { status = 1.0; }
     results[idx] = vec4<f32>(total, status);

@@ -50,9 +50,10 @@ const SEPARATION_GAP: f64 = 1e-9;
 /// order 1e-12, below what the evaluation resolves.
 const HORIZON_TOL: f64 = 1e-12;
 
-/// Window-plane test, × scene scale: half the kernel's own cut-off
-/// (`window_tangent_clip` returns nothing for P within 1e-12 × (scale + |P|) of the window
-/// plane), so a face we call unlit this way is one the kernel returns exactly 0 for.
+/// Window-plane test, × scene scale: half the kernel's own plane tolerance
+/// (`direct::PLANE_TOL`, relative to |P − O| + scale ≥ scale), so a face we call unlit this
+/// way lies behind the window plane or in it, where the kernel evaluates the window from
+/// the plane itself.
 const WINDOW_PLANE_TOL: f64 = 0.5e-12;
 
 /// Umbra depth, × scene scale: each face-vertex → window-vertex segment must pass through
@@ -550,13 +551,16 @@ impl Context<'_> {
             return unlit;
         }
         // 2. The face on or outside the window plane: the height is affine in P, so every
-        //    point of the face is at most as high as its highest vertex, and the kernel
-        //    returns 0 for every P within its (larger) tolerance of the plane.
+        //    point of the face is at most as high as its highest vertex. Behind the plane
+        //    the kernel returns 0; in it (within its tolerance) it evaluates the limit from
+        //    the room side, which is 0 unless the face looks out through the glass (normal
+        //    against the window's: the back of a cabinet pressed on the pane).
         let plane_tol = WINDOW_PLANE_TOL * self.scale;
         if face
             .polygon
             .iter()
             .all(|f| win.normal.dot(*f - win.origin) <= plane_tol)
+            && face.normal.dot(win.normal) >= 0.0
         {
             return unlit;
         }

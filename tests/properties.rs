@@ -237,7 +237,7 @@ fn d_ground_is_linear_in_reflectance() {
 }
 
 #[test]
-fn e_a_point_in_a_windows_plane_gets_nothing_from_it() {
+fn e_a_point_in_a_windows_plane_beside_it_gets_nothing_and_on_it_gets_the_limit() {
     let south = window_main();
     let west = rect(0, 0.0, (1.0, 3.0), (0.8, 2.2));
     let both = scene(
@@ -251,22 +251,28 @@ fn e_a_point_in_a_windows_plane_gets_nothing_from_it() {
         DirectScene::new(&west_only),
         DirectScene::new(&south_only),
     );
-    // On the south wall (y = 0): beside, above, below the window, on its edge lines
-    // extended, on its outline, inside it; inward normal and tilted normals.
-    let on_wall = [
+    // On the south wall (y = 0) beside, above and below the window and on its edge lines
+    // extended: the window is seen edge-on, so it gives exactly nothing.
+    let beside = [
         v3(0.5, 0.0, 1.5),
         v3(5.5, 0.0, 0.9),
         v3(3.0, 0.0, 2.8),
         v3(3.0, 0.0, 0.3),
         v3(1.5, 0.0, 0.4),
-        v3(4.5, 0.0, 2.4),
-        v3(3.0, 0.0, 2.4),
-        v3(3.0, 0.0, 1.5),
         v3(0.0, 0.0, 1.0),
+    ];
+    // Inside its outline (on the glass): the limit of E as P approaches the glass from the
+    // room, i.e. the value a hair's breadth inside. (On the outline itself the limit
+    // depends on the direction of approach: there the edge's angle from P is
+    // atan(offset / height), and the offset is the inputs' rounding.)
+    let on_glass = [
+        v3(4.499, 0.0, 2.399),
+        v3(3.0, 0.0, 2.399),
+        v3(3.0, 0.0, 1.5),
     ];
     let normals = [DVec3::Y, unit(0.3, 1.0, 0.2), unit(-0.5, 1.0, -0.4)];
     let mut lit_by_west = 0;
-    for p in on_wall {
+    for p in beside {
         for n in normals {
             let a = direct_illuminance(&db, p, n);
             let w = direct_illuminance(&dw, p, n);
@@ -274,7 +280,7 @@ fn e_a_point_in_a_windows_plane_gets_nothing_from_it() {
             assert_eq!(
                 s.total(),
                 0.0,
-                "{p:?} {n:?}: light from the window whose plane holds P: {s:?}"
+                "{p:?} {n:?}: light from the window whose plane holds P beside it: {s:?}"
             );
             assert_eq!(
                 parts(&a),
@@ -285,8 +291,30 @@ fn e_a_point_in_a_windows_plane_gets_nothing_from_it() {
         }
     }
     assert!(
-        lit_by_west >= 10,
+        lit_by_west >= 8,
         "the check needs points the other window lights ({lit_by_west})"
+    );
+    let e_h = both.sky.horizontal_illuminance();
+    let mut lit_on_glass = 0;
+    for p in on_glass {
+        for n in normals {
+            let s = direct_illuminance(&ds, p, n).total();
+            for h in [1e-7, 1e-9, 1e-11] {
+                let near = direct_illuminance(&ds, p + DVec3::Y * h, n).total();
+                // Convergence like h·ln(1/h) (the edge terms' singularity on the outline),
+                // with lengths in metres of a room of a few metres.
+                let bound = 10.0 * e_h * h * (1.0 - h.ln());
+                assert!(
+                    (s - near).abs() <= bound,
+                    "{p:?} {n:?}: on the glass {s} lx, {h} m inside {near} lx"
+                );
+            }
+            lit_on_glass += (s > 1e-3 * e_h) as usize;
+        }
+    }
+    assert!(
+        lit_on_glass >= 4,
+        "too few lit points on the glass ({lit_on_glass})"
     );
 }
 

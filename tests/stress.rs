@@ -32,9 +32,9 @@ use common::*;
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use skylight::direct::{
-    area2, clip_halfplane, direct_illuminance, horizon_halfplane, outside_pyramid,
-    overlay_exterior, pyramid_planes, silhouette_halfplanes, subtract_convex, window_tangent_clip,
-    Breakdown, DirectScene, Piece,
+    clip_halfplane, direct_illuminance, horizon_halfplane, outside_pyramid, overlay_exterior,
+    silhouette_halfplanes, subtract_convex, visible_window, window_frame, Breakdown, DirectScene,
+    MIN_PIECE_AREA2,
 };
 use skylight::gpu::pack::{scene_origin, GpuSample, NO_LIST};
 use skylight::gpu::{GpuContext, GpuEvaluator, ListSet};
@@ -204,50 +204,50 @@ fn parts(ds: &DirectScene, p: DVec3, n: DVec3) -> Vec<Part> {
     let mut out = Vec::new();
     for w in 0..ds.windows.len() {
         let win = &ds.windows[w];
-        let visible = window_tangent_clip(ds, w, p, n);
-        let a2 = area2(&visible);
-        if visible.is_empty() || a2 <= 0.0 {
+        let Some(frame) = window_frame(ds, w, p) else {
             continue;
-        }
-        let min_area2 = 1e-14 * a2;
-        let o_minus_p = win.origin - p;
-        let pyramid = pyramid_planes(&visible, win, o_minus_p);
-        let mut pieces = vec![Piece {
-            poly: visible,
-            owner: None,
-        }];
+        };
+        let Some((mut pieces, pyramid)) = visible_window(ds, w, &frame, n) else {
+            continue;
+        };
         for k in ds.all_interior() {
             if outside_pyramid(ds, k, p, &pyramid) {
                 continue;
             }
-            let hps = silhouette_halfplanes(ds, k, w, p);
+            let hps = silhouette_halfplanes(ds, k, &frame, p);
             if !hps.is_empty() {
-                pieces = subtract_convex(pieces, &hps, min_area2);
+                pieces = subtract_convex(pieces, &hps, MIN_PIECE_AREA2);
             }
         }
         for j in ds.all_exterior() {
             if outside_pyramid(ds, j, p, &pyramid) {
                 continue;
             }
-            let hps = silhouette_halfplanes(ds, j, w, p);
+            let hps = silhouette_halfplanes(ds, j, &frame, p);
             if !hps.is_empty() {
-                pieces = overlay_exterior(ds, pieces, &hps, j, w, p, min_area2);
+                pieces = overlay_exterior(ds, pieces, &hps, j, &frame, p, MIN_PIECE_AREA2);
             }
         }
+        // Back to the window's (u, v) coordinates, where the bound's magnitudes are taken.
+        let to_uv = |poly: Vec<DVec2>| -> Vec<DVec2> {
+            poly.iter()
+                .map(|g| frame.foot + *g * frame.height)
+                .collect()
+        };
         let tau = win.transmittance;
         for piece in pieces {
             match piece.owner {
                 Some(j) => out.push(Part {
                     w,
-                    poly: piece.poly,
+                    poly: to_uv(piece.poly.clone()),
                     lum: tau * ds.solids[j as usize].luminance,
                 }),
                 None => {
-                    let h = horizon_halfplane(win, o_minus_p);
+                    let h = horizon_halfplane(&frame);
                     if piece.poly.iter().all(|q| h.eval(*q) >= 0.0) {
                         out.push(Part {
                             w,
-                            poly: piece.poly,
+                            poly: to_uv(piece.poly.clone()),
                             lum: tau * ds.sky_luminance,
                         });
                         continue;
@@ -256,7 +256,7 @@ fn parts(ds: &DirectScene, p: DVec3, n: DVec3) -> Vec<Part> {
                     if !sky.is_empty() {
                         out.push(Part {
                             w,
-                            poly: sky,
+                            poly: to_uv(sky),
                             lum: tau * ds.sky_luminance,
                         });
                     }
@@ -264,7 +264,7 @@ fn parts(ds: &DirectScene, p: DVec3, n: DVec3) -> Vec<Part> {
                     if !ground.is_empty() && ds.ground_luminance > 0.0 {
                         out.push(Part {
                             w,
-                            poly: ground,
+                            poly: to_uv(ground),
                             lum: tau * ds.ground_luminance,
                         });
                     }

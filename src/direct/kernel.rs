@@ -1,8 +1,100 @@
 //! The evaluation steps, one function each, mirrored by `shaders/direct.wgsl`.
 
-use super::pack::{DirectScene, PackedWindow};
+use super::pack::DirectScene;
 use glam::{DVec2, DVec3};
 use std::f64::consts::PI;
+
+// The construction's tolerances, named once (the f32 twins are the constants of the same
+// names in shaders/direct.wgsl; docs/numerics.md, "Tolerances", derives each). Lengths are
+// relative to the scene's scale and P's distances, areas are in P's unit-distance frame
+// (an upper bound of the solid angle), so no tolerance depends on the units of the scene,
+// on the window's size or on how close P is to the glass.
+
+/// P is on a window's plane when its height is within `PLANE_TOL · (|P − O| + scale)`;
+/// there the window is evaluated at that height (the limit h → 0⁺, see [`window_frame`]).
+pub const PLANE_TOL: f64 = 1e-12;
+/// P is on a solid's face plane when its distance is within `FACE_TOL · (scale + |P|)`.
+pub const FACE_TOL: f64 = 1e-10;
+/// P is on the line through a solid's edge when `|(a − P) × (b − a)|` is within
+/// `EDGE_LINE_TOL · |a − P| |b − a|` (the edge then projects to a point).
+pub const EDGE_LINE_TOL: f64 = 1e-14;
+/// A piece whose doubled area in P's unit-distance frame (at least twice its solid angle)
+/// is at most this is dropped.
+pub const MIN_PIECE_AREA2: f64 = 1e-24;
+/// A window reaching further than this from P's foot in P's frame (P closer to the glass
+/// than 1e-6 of the window's size) is split at a square of half-size √(its reach) before
+/// anything else ([`far_split`]), so that no vertex near P's foot is made from vertices
+/// that far away.
+pub const FAR_SPLIT: f64 = 1e6;
+
+/// P's unit-distance (gnomonic) frame for one window: a window-plane point with (u, v)
+/// coordinates q has frame coordinates g = (q − foot) / height, and the direction from P
+/// to it is [`ViewFrame::lift`]`(g) = e1 g.x + e2 g.y − normal`, i.e. the window plane
+/// seen at unit distance from P. Whatever the scene's units and however close P is to the
+/// glass, what P sees through the window has the size of its solid angle here.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewFrame {
+    /// The window's first in-plane axis.
+    pub e1: DVec3,
+    /// The window's second in-plane axis.
+    pub e2: DVec3,
+    /// The window's unit normal (into the room).
+    pub normal: DVec3,
+    /// P's foot on the window plane, in the window's (u, v) coordinates.
+    pub foot: DVec2,
+    /// P's height above the window plane (at least the plane tolerance, so > 0).
+    pub height: f64,
+}
+
+impl ViewFrame {
+    /// The direction from P (not normalised; unit distance to the plane) of frame point g.
+    pub fn lift(&self, g: DVec2) -> DVec3 {
+        self.e1 * g.x + self.e2 * g.y - self.normal
+    }
+
+    /// Frame coordinates of the window-plane point with (u, v) coordinates `q`.
+    pub fn to_frame(&self, q: DVec2) -> DVec2 {
+        (q - self.foot) / self.height
+    }
+
+    /// The direction from P of a window-plane edge vector given by its frame-coordinate
+    /// difference (no cancellation between two long vectors).
+    pub fn lift_edge(&self, dg: DVec2) -> DVec3 {
+        self.e1 * dg.x + self.e2 * dg.y
+    }
+}
+
+/// P's frame for window `w`, or None when the window gives P nothing: P behind the
+/// window's plane (outside the room), or in the plane beside the window (on its own wall,
+/// where the window is seen edge-on: the limit is 0). P in the plane over the window (on
+/// the glass, within the plane tolerance) is evaluated at the tolerance's height: the limit
+/// of E as P approaches the glass from the room, continuous in the height.
+pub fn window_frame(scene: &DirectScene, w: usize, p: DVec3) -> Option<ViewFrame> {
+    let win = &scene.windows[w];
+    let d = p - win.origin;
+    let h = win.normal.dot(d);
+    let tol = PLANE_TOL * (d.length() + scene.scale);
+    let foot = DVec2::new(d.dot(win.e1), d.dot(win.e2));
+    if h <= -tol || (h < tol && !foot_in_window(scene.window_polygon(w), foot, tol)) {
+        return None;
+    }
+    Some(ViewFrame {
+        e1: win.e1,
+        e2: win.e2,
+        normal: win.normal,
+        foot,
+        height: h.max(tol),
+    })
+}
+
+/// True when `q` lies in the convex window polygon (anticlockwise) grown by `tol`.
+pub fn foot_in_window(poly: &[DVec2], q: DVec2, tol: f64) -> bool {
+    let m = poly.len();
+    (0..m).all(|i| {
+        let e = poly[(i + 1) % m] - poly[i];
+        e.perp_dot(q - poly[i]) >= -tol * e.length()
+    })
+}
 
 /// A half-plane `a·u + b·v + c ≥ 0` in a window's (u, v) coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -22,12 +114,13 @@ impl HalfPlane {
     }
 
     /// The half-plane of window-plane points x with `normal · (x − P) ≥ 0`: the trace of a
-    /// half-space through P on the window plane.
-    pub fn through_p(normal: DVec3, win: &PackedWindow, o_minus_p: DVec3) -> Self {
+    /// half-space through P on the window plane, in P's unit-distance frame. It depends on
+    /// directions only, not on where P is.
+    pub fn through_p(normal: DVec3, frame: &ViewFrame) -> Self {
         HalfPlane {
-            a: normal.dot(win.e1),
-            b: normal.dot(win.e2),
-            c: normal.dot(o_minus_p),
+            a: normal.dot(frame.e1),
+            b: normal.dot(frame.e2),
+            c: -normal.dot(frame.normal),
         }
     }
 }
@@ -137,25 +230,126 @@ pub fn split_halfplane(poly: &[DVec2], h: HalfPlane) -> (Vec<DVec2>, Vec<DVec2>)
     (inside, outside)
 }
 
-/// The window clipped to P's tangent half-space, in (u, v); empty when P is not on the
-/// room side of the window plane or the window lies below P's horizon.
-pub fn window_tangent_clip(scene: &DirectScene, w: usize, p: DVec3, n: DVec3) -> Vec<DVec2> {
-    let win = &scene.windows[w];
-    let tol = 1e-12 * (scene.scale + p.length());
-    if win.height(p) <= tol {
-        return Vec::new();
-    }
-    let tangent = HalfPlane::through_p(n, win, win.origin - p);
-    clip_halfplane(scene.window_polygon(w), tangent, true)
+/// The window in P's frame clipped to P's tangent half-space; empty when the window lies
+/// below P's horizon.
+pub fn window_tangent_clip(
+    scene: &DirectScene,
+    w: usize,
+    frame: &ViewFrame,
+    n: DVec3,
+) -> Vec<DVec2> {
+    clip_halfplane(
+        &window_in_frame(scene, w, frame),
+        HalfPlane::through_p(n, frame),
+        true,
+    )
 }
 
-/// The visual cone of solid `s` from P as half-planes in window `w`'s (u, v) frame;
-/// empty when P sees none of its faces (P on or in it, or edge-on to a flat polygon).
-pub fn silhouette_halfplanes(scene: &DirectScene, s: u32, w: usize, p: DVec3) -> Vec<HalfPlane> {
+/// Window `w`'s vertices in P's frame.
+pub fn window_in_frame(scene: &DirectScene, w: usize, frame: &ViewFrame) -> Vec<DVec2> {
+    scene
+        .window_polygon(w)
+        .iter()
+        .map(|q| frame.to_frame(*q))
+        .collect()
+}
+
+/// Splits a convex polygon of P's frame that reaches further than [`FAR_SPLIT`] from the
+/// origin (P's foot) into the part inside the square |g|∞ ≤ R, R = √reach, and up to four
+/// convex parts outside it; otherwise returns it whole.
+///
+/// Why: a vertex made by clipping an edge is known to a few units of roundoff of the
+/// edge's endpoints' magnitudes, so a cut near the origin through an edge whose endpoints
+/// are 1e9 away (P 1e-9 of the window's size from the glass) would be off by 1e-7 there,
+/// the same order in the solid angle. After the split every vertex of the inner part is
+/// within √2 R of the origin (errors ~u·R) and every vertex of the outer parts at least R
+/// from it, where an error of u·reach is an angle of u·reach/R = u·R. f64 only: the GPU
+/// flags such samples instead (`far_crossing` in shaders/direct.wgsl).
+pub fn far_split(poly: Vec<DVec2>) -> Vec<Vec<DVec2>> {
+    let reach = poly
+        .iter()
+        .map(|g| g.abs().max_element())
+        .fold(0.0, f64::max);
+    if reach <= FAR_SPLIT {
+        return vec![poly];
+    }
+    let r = reach.sqrt();
+    let square = [
+        HalfPlane {
+            a: -1.0,
+            b: 0.0,
+            c: r,
+        },
+        HalfPlane {
+            a: 1.0,
+            b: 0.0,
+            c: r,
+        },
+        HalfPlane {
+            a: 0.0,
+            b: -1.0,
+            c: r,
+        },
+        HalfPlane {
+            a: 0.0,
+            b: 1.0,
+            c: r,
+        },
+    ];
+    let mut out = Vec::with_capacity(5);
+    let mut rest = poly;
+    for h in square {
+        let (inside, outside) = split_halfplane(&rest, h);
+        if !outside.is_empty() {
+            out.push(outside);
+        }
+        rest = inside;
+        if rest.is_empty() {
+            break;
+        }
+    }
+    if !rest.is_empty() {
+        out.push(rest);
+    }
+    out
+}
+
+/// What P sees of window `w` before any object: the window in P's frame, split far from
+/// P's foot ([`far_split`]), clipped to P's tangent half-space, as pieces owned by the sky;
+/// and the side planes of the pyramid over the visible window (for culling). None when
+/// nothing of the window is above P's horizon.
+pub fn visible_window(
+    scene: &DirectScene,
+    w: usize,
+    frame: &ViewFrame,
+    n: DVec3,
+) -> Option<(Vec<Piece>, Vec<DVec3>)> {
+    let tangent = HalfPlane::through_p(n, frame);
+    let whole = window_in_frame(scene, w, frame);
+    let visible = clip_halfplane(&whole, tangent, true);
+    if visible.is_empty() || area2(&visible) <= 0.0 {
+        return None;
+    }
+    let pyramid = pyramid_planes(&visible, frame);
+    let pieces: Vec<Piece> = far_split(whole)
+        .into_iter()
+        .map(|part| clip_halfplane(&part, tangent, true))
+        .filter(|part| !part.is_empty() && area2(part) > MIN_PIECE_AREA2)
+        .map(|poly| Piece { poly, owner: None })
+        .collect();
+    (!pieces.is_empty()).then_some((pieces, pyramid))
+}
+
+/// The visual cone of solid `s` from P as half-planes in P's frame of a window; empty
+/// when P sees none of its faces (P on or in it, or edge-on to a flat polygon).
+pub fn silhouette_halfplanes(
+    scene: &DirectScene,
+    s: u32,
+    frame: &ViewFrame,
+    p: DVec3,
+) -> Vec<HalfPlane> {
     let solid = &scene.solids[s as usize];
-    let win = &scene.windows[w];
-    let o_minus_p = win.origin - p;
-    let tol = 1e-10 * (scene.scale + p.length());
+    let tol = FACE_TOL * (scene.scale + p.length());
     let planes =
         &scene.planes[solid.first_plane as usize..(solid.first_plane + solid.plane_count) as usize];
     // A face is seen from P when P is strictly in front of its plane; P on the plane
@@ -170,7 +364,7 @@ pub fn silhouette_halfplanes(scene: &DirectScene, s: u32, w: usize, p: DVec3) ->
         .map(dist)
         .fold(f64::NEG_INFINITY, f64::max);
     if max_dist <= tol {
-        return tangent_cone_halfplanes(scene, s, w, p, tol, max_dist);
+        return tangent_cone_halfplanes(scene, s, frame, p, tol, max_dist);
     }
     let to_inner = solid.inner_point - p;
     let mut out = Vec::new();
@@ -184,14 +378,14 @@ pub fn silhouette_halfplanes(scene: &DirectScene, s: u32, w: usize, p: DVec3) ->
         let mut normal = ra.cross(e.b - e.a);
         let len = normal.length();
         // P on the line through the edge: the edge projects to a point and bounds nothing.
-        if len <= 1e-14 * ra.length() * (e.b - e.a).length() {
+        if len <= EDGE_LINE_TOL * ra.length() * (e.b - e.a).length() {
             continue;
         }
         if normal.dot(to_inner) < 0.0 {
             normal = -normal;
         }
         normal /= len;
-        out.push(HalfPlane::through_p(normal, win, o_minus_p));
+        out.push(HalfPlane::through_p(normal, frame));
     }
     out
 }
@@ -205,7 +399,7 @@ pub fn silhouette_halfplanes(scene: &DirectScene, s: u32, w: usize, p: DVec3) ->
 pub fn tangent_cone_halfplanes(
     scene: &DirectScene,
     s: u32,
-    w: usize,
+    frame: &ViewFrame,
     p: DVec3,
     tol: f64,
     max_dist: f64,
@@ -214,26 +408,30 @@ pub fn tangent_cone_halfplanes(
     if solid.flat || max_dist < -tol {
         return Vec::new();
     }
-    let win = &scene.windows[w];
-    let o_minus_p = win.origin - p;
     let planes =
         &scene.planes[solid.first_plane as usize..(solid.first_plane + solid.plane_count) as usize];
     planes
         .iter()
         .filter(|pl| pl.normal.dot(p) - pl.offset >= -tol)
-        .map(|pl| HalfPlane::through_p(-pl.normal, win, o_minus_p))
+        .map(|pl| HalfPlane::through_p(-pl.normal, frame))
         .collect()
 }
 
 /// The side planes of the pyramid from P over the visible window (normals through P,
-/// pointing inwards): a solid wholly outside one of them cannot be seen through it.
-pub fn pyramid_planes(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3) -> Vec<DVec3> {
-    let inside = win.lift(poly_centroid(poly), o_minus_p);
+/// pointing inwards; zero for an edge too short to have one): a solid wholly outside one of
+/// them cannot be seen through it.
+pub fn pyramid_planes(poly: &[DVec2], frame: &ViewFrame) -> Vec<DVec3> {
+    let inside = frame.lift(poly_centroid(poly));
     let m = poly.len();
     (0..m)
         .map(|i| {
-            let ra = win.lift(poly[i], o_minus_p);
-            let rb = win.lift(poly[(i + 1) % m], o_minus_p);
+            let ra = frame.lift(poly[i]);
+            let rb = frame.lift(poly[(i + 1) % m]);
+            // An edge shorter than rounding (a repeated vertex) has no reliable plane: it
+            // culls nothing.
+            if (rb - ra).length() <= EDGE_LINE_TOL * ra.length() {
+                return DVec3::ZERO;
+            }
             let nrm = ra.cross(rb - ra);
             if nrm.dot(inside) < 0.0 {
                 -nrm
@@ -340,12 +538,10 @@ pub fn overlay_exterior(
     pieces: Vec<Piece>,
     hps: &[HalfPlane],
     j: u32,
-    w: usize,
+    frame: &ViewFrame,
     p: DVec3,
     min_area2: f64,
 ) -> Vec<Piece> {
-    let win = &scene.windows[w];
-    let o_minus_p = win.origin - p;
     let mut out = Vec::with_capacity(pieces.len());
     for piece in pieces {
         if misses_cone(&piece.poly, hps) {
@@ -363,7 +559,7 @@ pub fn overlay_exterior(
             out.push(piece);
             continue;
         }
-        let d = win.lift(poly_centroid(&inside), o_minus_p);
+        let d = frame.lift(poly_centroid(&inside));
         let nearer = match piece.owner {
             None => true,
             Some(k) => entry_depth(scene, j, p, d) < entry_depth(scene, k, p, d),
@@ -374,14 +570,14 @@ pub fn overlay_exterior(
         }
         let mut rest = piece.poly;
         for h in hps {
-            let outside = clip_halfplane(&rest, *h, false);
+            let (inside, outside) = split_halfplane(&rest, *h);
             if area2(&outside) > min_area2 {
                 out.push(Piece {
                     poly: outside,
                     owner: piece.owner,
                 });
             }
-            rest = clip_halfplane(&rest, *h, true);
+            rest = inside;
             if rest.is_empty() {
                 break;
             }
@@ -403,16 +599,16 @@ pub fn edge_angle(y: f64, x: f64) -> f64 {
 }
 
 /// Lambert's boundary integral: the configuration factor from P (normal `n`) of a polygon
-/// on window `w`'s plane, C = 1/(2π) Σ β_l cos δ_l (the appendix of the seed paper).
-pub fn configuration_factor(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3, n: DVec3) -> f64 {
+/// in P's frame of a window, C = 1/(2π) Σ β_l cos δ_l (the appendix of the seed paper).
+pub fn configuration_factor(poly: &[DVec2], frame: &ViewFrame, n: DVec3) -> f64 {
     let m = poly.len();
     let mut sum = 0.0;
     for i in 0..m {
         let qa = poly[i];
         let qb = poly[(i + 1) % m];
-        let ra = win.lift(qa, o_minus_p);
+        let ra = frame.lift(qa);
         // The edge vector from the 2-D difference: no cancellation between two long vectors.
-        let edge = win.e1 * (qb.x - qa.x) + win.e2 * (qb.y - qa.y);
+        let edge = frame.lift_edge(qb - qa);
         let rb = ra + edge;
         let c = ra.cross(edge);
         let cl = c.length();
@@ -426,9 +622,10 @@ pub fn configuration_factor(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3
     -sum / (2.0 * PI)
 }
 
-/// The sky half-plane of window `w` for P: window-plane points above P's horizontal plane.
-pub fn horizon_halfplane(win: &PackedWindow, o_minus_p: DVec3) -> HalfPlane {
-    HalfPlane::through_p(DVec3::Z, win, o_minus_p)
+/// The sky half-plane in P's frame of a window: window-plane points above P's horizontal
+/// plane.
+pub fn horizon_halfplane(frame: &ViewFrame) -> HalfPlane {
+    HalfPlane::through_p(DVec3::Z, frame)
 }
 
 /// The solid angle of a spherical polygon given by unit directions in positive
@@ -478,12 +675,12 @@ pub fn second_moment(dirs: &[DVec3], omega: f64, w: DVec3) -> f64 {
 /// ∫ (n·u)(z·u) dω over a polygon on window `w`'s plane seen from P: the first moment
 /// about the zenith that the CIE overcast sky adds to Lambert's integral,
 /// ¼ [M2(n + z) − M2(n − z)].
-pub fn zenith_moment(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3, n: DVec3) -> f64 {
+pub fn zenith_moment(poly: &[DVec2], frame: &ViewFrame, n: DVec3) -> f64 {
     // Pieces run anticlockwise seen from P; the moment formulas want the opposite.
     let dirs: Vec<DVec3> = poly
         .iter()
         .rev()
-        .map(|q| win.lift(*q, o_minus_p).normalize())
+        .map(|q| frame.lift(*q).normalize())
         .collect();
     let omega = solid_angle(&dirs);
     0.25 * (second_moment(&dirs, omega, n + DVec3::Z) - second_moment(&dirs, omega, n - DVec3::Z))
@@ -492,18 +689,12 @@ pub fn zenith_moment(poly: &[DVec2], win: &PackedWindow, o_minus_p: DVec3, n: DV
 /// The sky's part of a piece above the horizon, per unit sky luminance and divided by π:
 /// C for the uniform sky; (C + 2/π ∫(n·u)(z·u)dω)/3 for the CIE overcast sky,
 /// L(θ) = Lz (1 + 2 sin θ)/3 with sin θ = z·u.
-pub fn sky_factor(
-    poly: &[DVec2],
-    win: &PackedWindow,
-    o_minus_p: DVec3,
-    n: DVec3,
-    cie: bool,
-) -> f64 {
-    let c = configuration_factor(poly, win, o_minus_p, n);
+pub fn sky_factor(poly: &[DVec2], frame: &ViewFrame, n: DVec3, cie: bool) -> f64 {
+    let c = configuration_factor(poly, frame, n);
     if !cie {
         return c;
     }
-    (c + 2.0 / PI * zenith_moment(poly, win, o_minus_p, n)) / 3.0
+    (c + 2.0 / PI * zenith_moment(poly, frame, n)) / 3.0
 }
 
 /// Splits a piece that shows no exterior object into its sky part (above the horizon) and
@@ -511,29 +702,28 @@ pub fn sky_factor(
 /// skipped without ground.
 pub fn horizon_split(
     poly: &[DVec2],
-    win: &PackedWindow,
-    o_minus_p: DVec3,
+    frame: &ViewFrame,
     n: DVec3,
     with_ground: bool,
     cie: bool,
 ) -> (f64, f64) {
-    let h = horizon_halfplane(win, o_minus_p);
+    let h = horizon_halfplane(frame);
     let above = poly.iter().all(|q| h.eval(*q) >= 0.0);
     if above {
-        return (sky_factor(poly, win, o_minus_p, n, cie), 0.0);
+        return (sky_factor(poly, frame, n, cie), 0.0);
     }
     let sky = clip_halfplane(poly, h, true);
     let s_sky = if sky.is_empty() {
         0.0
     } else {
-        sky_factor(&sky, win, o_minus_p, n, cie)
+        sky_factor(&sky, frame, n, cie)
     };
     let c_ground = if with_ground {
         let ground = clip_halfplane(poly, h, false);
         if ground.is_empty() {
             0.0
         } else {
-            configuration_factor(&ground, win, o_minus_p, n)
+            configuration_factor(&ground, frame, n)
         }
     } else {
         0.0
@@ -568,26 +758,21 @@ pub fn evaluate_window(
     exteriors: &[u32],
 ) -> Breakdown {
     let win = &scene.windows[w];
-    let visible = window_tangent_clip(scene, w, p, n);
-    let a2 = area2(&visible);
-    if visible.is_empty() || a2 <= 0.0 {
+    let Some(frame) = window_frame(scene, w, p) else {
         return Breakdown::default();
-    }
-    let min_area2 = 1e-14 * a2;
-    let pyramid = pyramid_planes(&visible, win, win.origin - p);
-    let mut pieces = vec![Piece {
-        poly: visible,
-        owner: None,
-    }];
+    };
+    let Some((mut pieces, pyramid)) = visible_window(scene, w, &frame, n) else {
+        return Breakdown::default();
+    };
     for &k in occluders {
         if outside_pyramid(scene, k, p, &pyramid) {
             continue;
         }
-        let hps = silhouette_halfplanes(scene, k, w, p);
+        let hps = silhouette_halfplanes(scene, k, &frame, p);
         if hps.is_empty() {
             continue;
         }
-        pieces = subtract_convex(pieces, &hps, min_area2);
+        pieces = subtract_convex(pieces, &hps, MIN_PIECE_AREA2);
         if pieces.is_empty() {
             return Breakdown::default();
         }
@@ -596,40 +781,35 @@ pub fn evaluate_window(
         if outside_pyramid(scene, j, p, &pyramid) {
             continue;
         }
-        let hps = silhouette_halfplanes(scene, j, w, p);
+        let hps = silhouette_halfplanes(scene, j, &frame, p);
         if hps.is_empty() {
             continue;
         }
-        pieces = overlay_exterior(scene, pieces, &hps, j, w, p, min_area2);
+        pieces = overlay_exterior(scene, pieces, &hps, j, &frame, p, MIN_PIECE_AREA2);
     }
-    let o_minus_p = win.origin - p;
     let with_ground = scene.ground_luminance > 0.0;
     let mut out = Breakdown::default();
     for piece in &pieces {
         match piece.owner {
             Some(j) => {
                 out.exterior += scene.solids[j as usize].luminance
-                    * configuration_factor(&piece.poly, win, o_minus_p, n)
+                    * configuration_factor(&piece.poly, &frame, n)
             }
             None => {
-                let (c_sky, c_ground) = horizon_split(
-                    &piece.poly,
-                    win,
-                    o_minus_p,
-                    n,
-                    with_ground,
-                    scene.cie_overcast,
-                );
+                let (c_sky, c_ground) =
+                    horizon_split(&piece.poly, &frame, n, with_ground, scene.cie_overcast);
                 out.sky += scene.sky_luminance * c_sky;
                 out.ground += scene.ground_luminance * c_ground;
             }
         }
     }
+    // Every part is an integral of a non-negative luminance: a negative sum is rounding
+    // (at most a few units of roundoff of the edge terms), never light.
     let k = PI * win.transmittance;
     Breakdown {
-        sky: k * out.sky,
-        ground: k * out.ground,
-        exterior: k * out.exterior,
+        sky: (k * out.sky).max(0.0),
+        ground: (k * out.ground).max(0.0),
+        exterior: (k * out.exterior).max(0.0),
     }
 }
 

@@ -209,6 +209,31 @@ impl DirectScene {
         (self.interior_count..self.solids.len() as u32).collect()
     }
 
+    /// The sky's unobstructed horizontal illuminance E_h (see
+    /// [`crate::scene::Sky::horizontal_illuminance`]).
+    pub fn horizontal_illuminance(&self) -> f64 {
+        use crate::scene::{Sky, SkyModel};
+        let model = if self.cie_overcast {
+            SkyModel::CieOvercast
+        } else {
+            SkyModel::Uniform
+        };
+        Sky {
+            model,
+            luminance: self.sky_luminance,
+        }
+        .horizontal_illuminance()
+    }
+
+    /// The largest luminance anything seen through a window has: the sky's (its zenith
+    /// for the CIE sky), the ground's, the exterior objects'.
+    pub fn max_luminance(&self) -> f64 {
+        self.solids
+            .iter()
+            .map(|s| s.luminance)
+            .fold(self.sky_luminance.max(self.ground_luminance), f64::max)
+    }
+
     /// Vertices of window `w` in its (u, v) frame.
     pub fn window_polygon(&self, w: usize) -> &[DVec2] {
         let win = &self.windows[w];

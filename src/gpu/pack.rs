@@ -128,8 +128,12 @@ pub struct GpuParams {
     /// Loop iterations a sample may spend before it is flagged for the CPU (see
     /// [`work_budget`]).
     pub work_budget: u32,
-    /// Padding.
-    pub _pad: [u32; 2],
+    /// The sky's unobstructed horizontal illuminance E_h (lux), the scale of the accuracy
+    /// contract's absolute part.
+    pub horizontal_illuminance: f32,
+    /// The largest luminance of sky, ground and exterior objects (the largest jump a
+    /// boundary can carry, for the error estimate).
+    pub max_luminance: f32,
 }
 
 /// The per-sample loop budget for an adapter. llvmpipe (lavapipe) silently leaves every
@@ -208,11 +212,16 @@ pub struct GpuPixel {
 /// `list_base` meaning "no list: all objects".
 pub const NO_LIST: u32 = u32::MAX;
 
-/// The scene's static buffers in f32, relative to `origin`.
+/// The scene's static buffers in f32, relative to `origin` and in units of `unit`.
 #[derive(Clone, Debug)]
 pub struct GpuScene {
     /// Subtracted from every position before conversion to f32.
     pub origin: DVec3,
+    /// The length every position is divided by (a power of two near the room's diameter,
+    /// so the division is exact): the kernels work at unit scale, where f32 neither
+    /// overflows (a scene in kilometres squared) nor loses its tolerances (in micrometres).
+    /// Illuminance is scale-free, so nothing is scaled back but positions.
+    pub unit: f64,
     /// Windows.
     pub windows: Vec<GpuWindow>,
     /// Window vertices in (u, v).
@@ -233,15 +242,23 @@ fn v4(v: DVec3, w: f32) -> [f32; 4] {
     [v.x as f32, v.y as f32, v.z as f32, w]
 }
 
+/// The power of two nearest to `scale` (the GPU's length unit).
+pub fn length_unit(scale: f64) -> f64 {
+    2f64.powi(scale.log2().round() as i32)
+}
+
 impl GpuScene {
-    /// Converts the packed f64 scene; the origin is the centre of the room's bounds
-    /// (rounded to whole metres so that printed room-local values stay readable).
+    /// Converts the packed f64 scene: positions relative to `origin`, in units of
+    /// [`length_unit`]`(scale)`.
     pub fn new(ds: &DirectScene, origin: DVec3) -> Self {
+        let unit = length_unit(ds.scale);
+        let inv = 1.0 / unit;
+        let local = |x: DVec3, w: f32| v4((x - origin) * inv, w);
         let windows = ds
             .windows
             .iter()
             .map(|w| GpuWindow {
-                origin: v4(w.origin - origin, w.transmittance as f32),
+                origin: local(w.origin, w.transmittance as f32),
                 e1: v4(w.e1, 0.0),
                 e2: v4(w.e2, 0.0),
                 normal: v4(w.normal, 0.0),
@@ -253,15 +270,15 @@ impl GpuScene {
         let window_uv = ds
             .window_uv
             .iter()
-            .map(|q| [q.x as f32, q.y as f32])
+            .map(|q| [(q.x * inv) as f32, (q.y * inv) as f32])
             .collect();
         let solids = ds
             .solids
             .iter()
             .map(|s| GpuSolid {
-                inner: v4(s.inner_point - origin, s.luminance as f32),
-                bbox_min: v4(s.bbox_min - origin, 0.0),
-                bbox_max: v4(s.bbox_max - origin, 0.0),
+                inner: local(s.inner_point, s.luminance as f32),
+                bbox_min: local(s.bbox_min, 0.0),
+                bbox_max: local(s.bbox_max, 0.0),
                 first_plane: s.first_plane,
                 plane_count: s.plane_count,
                 first_edge: s.first_edge,
@@ -272,16 +289,17 @@ impl GpuScene {
             })
             .collect();
         // Plane offsets relative to the origin: n·(x − o) = offset − n·o, computed in f64.
-        let rel =
-            |p: &crate::direct::PackedPlane| v4(p.normal, (p.offset - p.normal.dot(origin)) as f32);
+        let rel = |p: &crate::direct::PackedPlane| {
+            v4(p.normal, ((p.offset - p.normal.dot(origin)) * inv) as f32)
+        };
         let planes = ds.planes.iter().map(rel).collect();
         let room_planes = ds.room_planes.iter().map(rel).collect();
         let edges = ds
             .edges
             .iter()
             .map(|e| GpuEdge {
-                a: v4(e.a - origin, 0.0),
-                b: v4(e.b - origin, 0.0),
+                a: local(e.a, 0.0),
+                b: local(e.b, 0.0),
                 face_left: e.face_left,
                 face_right: e.face_right,
                 _pad: [0; 2],
@@ -294,14 +312,16 @@ impl GpuScene {
             solid_count: ds.solids.len() as u32,
             sky_luminance: ds.sky_luminance as f32,
             ground_luminance: ds.ground_luminance as f32,
-            scale: ds.scale as f32,
+            scale: (ds.scale * inv) as f32,
             sample_offset: 0,
             sky_model: ds.cie_overcast as u32,
             work_budget: u32::MAX,
-            _pad: [0; 2],
+            horizontal_illuminance: ds.horizontal_illuminance() as f32,
+            max_luminance: ds.max_luminance() as f32,
         };
         GpuScene {
             origin,
+            unit,
             windows,
             window_uv,
             solids,
@@ -316,7 +336,7 @@ impl GpuScene {
     pub fn camera(&self, cam: &crate::scene::Camera, ground: bool) -> GpuCamera {
         let frame = crate::render::CameraFrame::new(cam);
         GpuCamera {
-            eye: v4(cam.eye - self.origin, 0.0),
+            eye: v4((cam.eye - self.origin) / self.unit, 0.0),
             forward: v4(frame.forward, frame.tan_half_fov as f32),
             right: v4(frame.right, frame.aspect as f32),
             up: v4(frame.up, 0.0),
@@ -342,7 +362,7 @@ impl GpuScene {
     /// A sample at world position `p` with normal `n`.
     pub fn sample(&self, p: DVec3, n: DVec3, list_base: u32) -> GpuSample {
         GpuSample {
-            p: v4(p - self.origin, 0.0),
+            p: v4((p - self.origin) / self.unit, 0.0),
             n: v4(n.normalize(), 0.0),
             list_base,
             skip: 0,
@@ -351,10 +371,20 @@ impl GpuScene {
     }
 }
 
-/// The origin used for a scene: the centre of the room's bounds, rounded to metres.
+impl GpuScene {
+    /// The world position of a GPU sample's position.
+    pub fn world_position(&self, s: &GpuSample) -> DVec3 {
+        DVec3::new(s.p[0] as f64, s.p[1] as f64, s.p[2] as f64) * self.unit + self.origin
+    }
+}
+
+/// The origin used for a scene: the centre of the room's bounds, rounded to a multiple of
+/// the GPU's length unit (whole metres for rooms of a few metres, so that printed
+/// room-local values stay readable).
 pub fn scene_origin(scene: &crate::scene::Scene) -> DVec3 {
     let (lo, hi) = scene.room.solid.bounds();
-    ((lo + hi) * 0.5).round()
+    let unit = length_unit(scene.scale().max(f64::MIN_POSITIVE));
+    ((lo + hi) * (0.5 / unit)).round() * unit
 }
 
 #[cfg(test)]
@@ -491,7 +521,10 @@ mod tests {
                 (ground_luminance, "ground_luminance"),
                 (scale, "scale"),
                 (sample_offset, "sample_offset"),
-                (sky_model, "sky_model")
+                (sky_model, "sky_model"),
+                (work_budget, "work_budget"),
+                (horizontal_illuminance, "horizontal_illuminance"),
+                (max_luminance, "max_luminance")
             ]
         );
     }

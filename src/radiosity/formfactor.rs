@@ -30,8 +30,8 @@
 use super::pack::PatchScene;
 use super::patches::Patches;
 use crate::direct::{
-    area2, configuration_factor, outside_pyramid, pyramid_planes, silhouette_halfplanes,
-    subtract_convex, window_tangent_clip, DirectScene, Piece,
+    configuration_factor, outside_pyramid, silhouette_halfplanes, subtract_convex, visible_window,
+    window_frame, DirectScene, MIN_PIECE_AREA2,
 };
 use glam::DVec3;
 use rayon::prelude::*;
@@ -43,40 +43,33 @@ use std::time::{Duration, Instant};
 /// without the sky/ground split (with sky = ground luminance 1/π and transmittance 1 the
 /// two are equal; see the unit test).
 pub fn polygon_factor(ds: &DirectScene, w: usize, p: DVec3, n: DVec3, occluders: &[u32]) -> f64 {
-    let win = &ds.windows[w];
-    let visible = window_tangent_clip(ds, w, p, n);
-    let a2 = area2(&visible);
-    if visible.is_empty() || a2 <= 0.0 {
+    let Some(frame) = window_frame(ds, w, p) else {
         return 0.0;
-    }
-    let min_area2 = 1e-14 * a2;
-    let o_minus_p = win.origin - p;
-    let pyramid = pyramid_planes(&visible, win, o_minus_p);
-    let mut pieces = vec![Piece {
-        poly: visible,
-        owner: None,
-    }];
+    };
+    let Some((mut pieces, pyramid)) = visible_window(ds, w, &frame, n) else {
+        return 0.0;
+    };
     for &k in occluders {
         if outside_pyramid(ds, k, p, &pyramid) {
             continue;
         }
-        let hps = silhouette_halfplanes(ds, k, w, p);
+        let hps = silhouette_halfplanes(ds, k, &frame, p);
         if hps.is_empty() {
             continue;
         }
-        pieces = subtract_convex(pieces, &hps, min_area2);
+        pieces = subtract_convex(pieces, &hps, MIN_PIECE_AREA2);
         if pieces.is_empty() {
             return 0.0;
         }
     }
     pieces
         .iter()
-        .map(|pc| configuration_factor(&pc.poly, win, o_minus_p, n))
+        .map(|pc| configuration_factor(&pc.poly, &frame, n))
         .sum()
 }
 
-/// Culling tolerance for a point of height `h` above a plane: the kernel's own
-/// (`window_tangent_clip` returns nothing within 1e-12 × (scale + |P|)).
+/// Culling tolerance for a point of height `h` above a plane, of the order of the kernel's
+/// own plane tolerance (`direct::PLANE_TOL`).
 fn plane_tol(scale: f64, p: DVec3) -> f64 {
     1e-12 * (scale + p.length())
 }

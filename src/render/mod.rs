@@ -311,7 +311,7 @@ fn render_with(
             },
             indirect: 0.0,
             luminance: g.luminance as f64,
-            position: DVec3::new(smp.p[0] as f64, smp.p[1] as f64, smp.p[2] as f64) + packed.origin,
+            position: packed.world_position(smp),
             normal: DVec3::new(smp.n[0] as f64, smp.n[1] as f64, smp.n[2] as f64),
         })
         .collect();
@@ -328,7 +328,7 @@ fn render_with(
             .par_iter()
             .map(|&i| {
                 let s = gs[i];
-                let p = DVec3::new(s.p[0] as f64, s.p[1] as f64, s.p[2] as f64) + packed.origin;
+                let p = packed.world_position(&s);
                 let n = DVec3::new(s.n[0] as f64, s.n[1] as f64, s.n[2] as f64);
                 (
                     i,
