@@ -12,7 +12,8 @@
 @group(0) @binding(6) var<storage, read> samples: array<Sample>;
 @group(0) @binding(7) var<storage, read> lists: array<List>;
 @group(0) @binding(8) var<storage, read> list_items: array<u32>;
-// Per sample: x sky, y ground, z exterior (lux), w status (0 ok, 1 capacity overflow).
+// Per sample: x sky, y ground, z exterior (lux), w status (0 ok, else the FLAG_* reason
+// the f64 fallback must recompute it for).
 @group(0) @binding(9) var<storage, read_write> results: array<vec4<f32>>;
 
 // Fixed per-invocation capacities; a sample that exceeds one is flagged and recomputed on
@@ -26,7 +27,8 @@ const PI: f32 = 3.14159265358979;
 // The construction's tolerances: the f32 twins of the constants of the same names in
 // src/direct/kernel.rs (docs/numerics.md, "Tolerances"). Positions are in units of the
 // scene's scale (gpu::pack), areas in P's unit-distance frame.
-const PLANE_TOL: f32 = 4.8e-7;       // P on a window's plane: |h| <= PLANE_TOL (|P| + |O| + scale)
+const PLANE_TOL: f32 = 4.8e-7;       // P on a window's plane: |h| <= PLANE_TOL (|P| + |O| + scale);
+                                     // also the rounding band of P on a solid's surface and of equal depths
 const FACE_TOL: f32 = 1e-5;          // P on a solid's face plane: distance <= FACE_TOL (scale + |P|)
 const EDGE_LINE_TOL: f32 = 1e-6;     // P on an edge's line (relative)
 const MIN_PIECE_AREA2: f32 = 1e-12;  // pieces with a smaller doubled frame area are dropped
@@ -35,14 +37,15 @@ const MIN_PIECE_AREA2: f32 = 1e-12;  // pieces with a smaller doubled frame area
 // REL_TOL where E > ABS_TOL E_h, else ABS_TOL E_h absolute.
 const REL_TOL: f32 = 1e-4;
 const ABS_TOL: f32 = 1e-7;
-// The per-sample error estimate (GPU only: it bounds f32 rounding, which the f64 path does
-// not have). U is f32's unit roundoff; K_POS the roundings in a position or a direction
-// built from positions, K_ARITH those of one edge term (docs/numerics.md, "The error
-// model"); a clipped vertex made from endpoints more than FAR_RATIO times farther from P's
-// foot than itself carries their rounding.
+// The per-sample error estimate (GPU only: it estimates f32 rounding, which the f64 path
+// does not have; docs/numerics.md, "The error model"). U is f32's unit roundoff; K_POS the
+// roundings of a position or a direction built from positions, each counted at the sum of
+// the magnitudes involved; K_ARITH those of one edge term, relative to its angle; a clipped
+// vertex made from endpoints more than FAR_RATIO times farther from P's foot than itself
+// carries their rounding.
 const U: f32 = 5.9604645e-8;
-const K_POS: f32 = 8.0;
-const K_ARITH: f32 = 16.0;
+const K_POS: f32 = 1.0;
+const K_ARITH: f32 = 4.0;
 const FAR_RATIO: f32 = 16.0;
 
 alias Poly = array<vec2<f32>, 12>;
@@ -63,6 +66,20 @@ var<private> poly_a: Poly;
 var<private> poly_b: Poly;
 var<private> poly_c: Poly;
 var<private> overflow: bool;
+// Why the sample was flagged (the first reason; 0: not flagged). Keep in sync with the
+// FLAG_* constants of src/gpu/pack.rs.
+var<private> flag: u32;
+const FLAG_CAPACITY: u32 = 1u;   // a fixed capacity (vertices, pieces, half-planes) overflowed
+const FLAG_BUDGET: u32 = 2u;     // the per-sample loop budget (CPU adapters) ran out
+const FLAG_PLANE: u32 = 3u;      // P within rounding of a window's plane, over the window
+const FLAG_SURFACE: u32 = 4u;    // P near a solid's surface but not on it within rounding
+const FLAG_DEPTH: u32 = 5u;      // two exterior objects at equal depth within rounding
+const FLAG_ESTIMATE: u32 = 6u;   // the error estimate exceeds the accuracy contract
+
+fn raise(reason: u32) {
+    if (!overflow) { flag = reason; }
+    overflow = true;
+}
 // Loop iterations this invocation has spent. lavapipe (llvmpipe) leaves every loop of a
 // SIMD group of 8 invocations after 65535 iterations in all, silently; past the budget
 // the sample is flagged and stops, so that neither it nor its neighbours are truncated.
@@ -80,7 +97,8 @@ var<private> fr_h: f32;
 // The error estimate of this sample (lux), and what feeds it for the current window: the
 // uncertainty of P's position (scene units), the luminance jump any boundary can carry,
 // and the crossing points of the last split (cut_n of them, the first two kept).
-var<private> err: f32;
+var<private> err: f32;                // sum of squares of the contributions (add_error)
+var<private> s_normal: vec3<f32>;     // the sample's unit normal
 var<private> pos_eps: f32;
 var<private> jump: f32;
 var<private> cut_n: u32;
@@ -114,8 +132,15 @@ fn far_crossing(a: vec2<f32>, b: vec2<f32>, x: vec2<f32>) {
     let far2 = max(dot(a, a), dot(b, b));
     let near2 = 1.0 + dot(x, x);
     if (far2 > FAR_RATIO * FAR_RATIO * near2) {
-        err += PI * jump * 4.0 * U * sqrt(far2 / near2);
+        add_error(PI * jump * 4.0 * U * sqrt(far2 / near2));
     }
+}
+
+// GPU only: adds one independent contribution to the error estimate. Each is the effect of
+// a few roundings of unknown sign, so they add in quadrature (`err` holds the sum of
+// squares); a single ill-conditioned one still dominates.
+fn add_error(e: f32) {
+    err += e * e;
 }
 
 // GPU only: the angle between the directions of the last split's two crossing points (the
@@ -147,12 +172,12 @@ fn clip_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, sign: f32, dst:
         let sa = sign * hp_eval(h, a);
         let sb = sign * hp_eval(h, b);
         if (sa >= 0.0) {
-            if (m == MAX_V) { overflow = true; return 0u; }
+            if (m == MAX_V) { raise(FLAG_CAPACITY); return 0u; }
             (*dst)[m] = a;
             m++;
         }
         if ((sa > 0.0 && sb < 0.0) || (sa < 0.0 && sb > 0.0)) {
-            if (m == MAX_V) { overflow = true; return 0u; }
+            if (m == MAX_V) { raise(FLAG_CAPACITY); return 0u; }
             let x = a + (b - a) * (sa / (sa - sb));
             far_crossing(a, b, x);
             (*dst)[m] = x;
@@ -176,7 +201,7 @@ fn split_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, inside: ptr<pr
         let b = (*src)[i];
         let sb = hp_eval(h, b);
         if ((sa > 0.0 && sb < 0.0) || (sa < 0.0 && sb > 0.0)) {
-            if (ni == MAX_V || no == MAX_V) { overflow = true; return vec2<u32>(0u); }
+            if (ni == MAX_V || no == MAX_V) { raise(FLAG_CAPACITY); return vec2<u32>(0u); }
             let x = a + (b - a) * (sa / (sa - sb));
             far_crossing(a, b, x);
             record_cut(x);
@@ -187,12 +212,12 @@ fn split_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, inside: ptr<pr
         }
         if (sb == 0.0) { record_cut(b); }
         if (sb >= 0.0) {
-            if (ni == MAX_V) { overflow = true; return vec2<u32>(0u); }
+            if (ni == MAX_V) { raise(FLAG_CAPACITY); return vec2<u32>(0u); }
             (*inside)[ni] = b;
             ni++;
         }
         if (sb <= 0.0) {
-            if (no == MAX_V) { overflow = true; return vec2<u32>(0u); }
+            if (no == MAX_V) { raise(FLAG_CAPACITY); return vec2<u32>(0u); }
             (*outside)[no] = b;
             no++;
         }
@@ -202,6 +227,11 @@ fn split_halfplane(src: ptr<private, Poly>, n: u32, h: vec3<f32>, inside: ptr<pr
     if (ni < 3u) { ni = 0u; }
     if (no < 3u) { no = 0u; }
     return vec2<u32>(ni, no);
+}
+
+// GPU only: the unit normal of the plane through P whose trace is half-plane h.
+fn hp_normal(h: vec3<f32>) -> vec3<f32> {
+    return normalize(fr_e1 * h.x + fr_e2 * h.y - fr_nw * h.z);
 }
 
 // GPU only: keeps the first two points of a split that lie on its line.
@@ -215,7 +245,7 @@ fn copy_poly(src: ptr<private, Poly>, dst: ptr<private, Poly>, n: u32) {
 }
 
 fn push_piece(src: ptr<private, Poly>, n: u32, owner: i32) {
-    if (piece_count == MAX_PIECES || pool_used + n > POOL) { overflow = true; return; }
+    if (piece_count == MAX_PIECES || pool_used + n > POOL) { raise(FLAG_CAPACITY); return; }
     for (var i = 0u; i < n; i++) { work++; pool[pool_used + i] = (*src)[i]; }
     piece_first[piece_count] = pool_used;
     piece_n[piece_count] = n;
@@ -274,24 +304,25 @@ fn foot_in_window(w: Window, q: vec2<f32>, tol: f32) -> bool {
 fn window_frame(w: Window, p: vec3<f32>) -> bool {
     let d = p - w.origin.xyz;
     let h = dot(w.normal.xyz, d);
-    // P, the window's origin and its vertices are each rounded once to f32 and subtracted.
+    // P, the window's origin and its vertices are each rounded to f32 and subtracted: the
+    // side of the plane P is on is certain only beyond a few roundings of them.
     let tol = PLANE_TOL * (length(p) + length(w.origin.xyz) + params.scale);
     let foot = vec2<f32>(dot(d, w.e1.xyz), dot(d, w.e2.xyz));
     if (h <= -tol) { return false; }
-    if (h < tol && foot_in_window(w, foot, tol)) { overflow = true; return false; }
+    if (h < tol && foot_in_window(w, foot, tol)) { raise(FLAG_PLANE); return false; }
     fr_e1 = w.e1.xyz;
     fr_e2 = w.e2.xyz;
     fr_nw = w.normal.xyz;
     fr_foot = foot;
     fr_h = max(h, tol);
-    pos_eps = tol + (fr_h - h);
+    pos_eps = K_POS * U * (length(p) + length(d) + params.scale) + (fr_h - h);
     return true;
 }
 
 // The window in P's frame clipped to P's tangent half-space, left in poly_a; returns its
 // vertex count.
 fn window_tangent_clip(w: Window, n: vec3<f32>) -> u32 {
-    if (w.vertex_count > MAX_V) { overflow = true; return 0u; }
+    if (w.vertex_count > MAX_V) { raise(FLAG_CAPACITY); return 0u; }
     let inv_h = 1.0 / fr_h;
     for (var i = 0u; i < w.vertex_count; i++) { work++;
         poly_b[i] = (window_uv[w.first_vertex + i] - fr_foot) * inv_h;
@@ -299,22 +330,11 @@ fn window_tangent_clip(w: Window, n: vec3<f32>) -> u32 {
     return clip_halfplane(&poly_b, w.vertex_count, through_p(n), 1.0, &poly_a);
 }
 
-// GPU only: the visible window's edges (in poly_a) lie on the planes through P and the
-// window's edges, each off by P's position uncertainty over its distance from P.
-fn window_edge_error(nv: u32, tau: f32) {
-    for (var i = 0u; i < nv; i++) { work++;
-        let ga = poly_a[i];
-        let gb = poly_a[(i + 1u) % nv];
-        let ra = lift(ga);
-        let edge = lift_edge(gb - ga);
-        let c = cross(ra, edge);
-        let cl = length(c);
-        if (cl <= 0.0) { continue; }
-        let beta = edge_angle(cl, dot(ra, ra + edge));
-        // Distance from P to the edge's line: cl / |edge| frame units, i.e. that times h.
-        let eps = pos_eps * length(edge) / (fr_h * cl) + K_POS * U;
-        err += tau * jump * beta * eps;
-    }
+// GPU only: the largest cosine to P's normal along an arc in the plane of unit normal m
+// (the weight of the solid angle a small turn of that plane sweeps).
+fn arc_cosine(m: vec3<f32>) -> f32 {
+    let c = dot(s_normal, m);
+    return sqrt(max(1.0 - c * c, 0.0));
 }
 
 fn sees_face(s: Solid, f: u32, p: vec3<f32>, tol: f32) -> bool {
@@ -353,11 +373,11 @@ fn silhouette_halfplanes(si: u32, p: vec3<f32>) -> u32 {
         let led = length(ed);
         if (len <= EDGE_LINE_TOL * length(ra) * led) { continue; }
         if (dot(normal, to_inner) < 0.0) { normal = -normal; }
-        if (count == MAX_HP) { overflow = true; return 0u; }
+        if (count == MAX_HP) { raise(FLAG_CAPACITY); return 0u; }
         hp[count] = through_p(normal / len);
-        // The plane through P and the edge turns by P's and the endpoints' rounding over
-        // the distance from P to the edge's line (len / |ed|).
-        hp_eps[count] = K_POS * U * ((length(ra) + led + length(p) + params.scale) * led / len + 1.0);
+        // The plane through P and the edge turns by the endpoints' rounding over the
+        // distance from P to the edge's line (len / |ed|); P's own is in the pieces' term.
+        hp_eps[count] = K_POS * U * ((length(ra) + led) * led / len + 1.0);
         count++;
     }
     return count;
@@ -368,8 +388,8 @@ fn tangent_cone_halfplanes(si: u32, p: vec3<f32>, tol: f32, max_dist: f32) -> u3
     let s = solids[si];
     // Off the surface by more than rounding but within the tolerance, the f64 reference
     // (whose tolerance is far smaller) may see the solid's own cone: flag.
-    if (abs(max_dist) > K_POS * U * (length(p) + params.scale) && abs(max_dist) <= tol) {
-        overflow = true;
+    if (abs(max_dist) > PLANE_TOL * (length(p) + params.scale) && abs(max_dist) <= tol) {
+        raise(FLAG_SURFACE);
         return 0u;
     }
     if (s.flat == 1u || max_dist < -tol) { return 0u; }
@@ -377,7 +397,7 @@ fn tangent_cone_halfplanes(si: u32, p: vec3<f32>, tol: f32, max_dist: f32) -> u3
     for (var f = 0u; f < s.plane_count; f++) { work++;
         let pl = planes[s.first_plane + f];
         if (dot(pl.xyz, p) - pl.w >= -tol) {
-            if (count == MAX_HP) { overflow = true; return 0u; }
+            if (count == MAX_HP) { raise(FLAG_CAPACITY); return 0u; }
             hp[count] = through_p(-pl.xyz);
             hp_eps[count] = K_POS * U;
             count++;
@@ -432,7 +452,7 @@ fn misses_cone(n: u32, count: u32) -> bool {
 fn subtract_convex(count: u32, min_area2: f32, tau: f32) {
     let start = piece_count;
     for (var i = 0u; i < start; i++) { work++;
-        if (work > params.work_budget) { overflow = true; break; }
+        if (work > params.work_budget) { raise(FLAG_BUDGET); break; }
         var n = load_piece(i);
         if (misses_cone(n, count)) { continue; }
         let owner = piece_owner[i];
@@ -445,7 +465,7 @@ fn subtract_convex(count: u32, min_area2: f32, tau: f32) {
             } else {
                 m = split_halfplane(&poly_c, n, hp[k], &poly_a, &poly_b);
             }
-            if (m.y > 0u && m.x > 0u) { err += hp_eps[k] * cut_angle() * jump * tau; }
+            if (m.y > 0u && m.x > 0u) { add_error(hp_eps[k] * cut_angle() * arc_cosine(hp_normal(hp[k])) * jump * tau); }
             if (m.y > 0u && area2(&poly_b, m.y) > min_area2) { push_piece(&poly_b, m.y, owner); }
             n = m.x;
             if (n == 0u) { break; }
@@ -491,7 +511,7 @@ fn poly_centroid(poly: ptr<private, Poly>, n: u32) -> vec2<f32> {
 fn overlay_exterior(count: u32, j: u32, p: vec3<f32>, min_area2: f32, tau: f32) {
     let start = piece_count;
     for (var i = 0u; i < start; i++) { work++;
-        if (work > params.work_budget) { overflow = true; break; }
+        if (work > params.work_budget) { raise(FLAG_BUDGET); break; }
         var n = load_piece(i);
         if (misses_cone(n, count)) { continue; }
         // The part inside the cone, in poly_b.
@@ -509,10 +529,18 @@ fn overlay_exterior(count: u32, j: u32, p: vec3<f32>, min_area2: f32, tau: f32) 
             let dj = entry_depth(j, p, d);
             let dk = entry_depth(u32(owner), p, d);
             // Depths equal to rounding: the owner is decided by noise (touching objects).
-            if (abs(dj - dk) <= K_POS * U * (dj + dk)) { overflow = true; return; }
+            if (abs(dj - dk) <= PLANE_TOL * (dj + dk)) { raise(FLAG_DEPTH); return; }
             if (dj >= dk) { continue; }
         }
         piece_n[i] = 0u;
+        // The luminance jump across the cone's boundary: this object's against the owner's
+        // (sky or ground when there is none).
+        let lj = solids[j].inner.w;
+        if (owner >= 0) {
+            jump = abs(lj - solids[u32(owner)].inner.w);
+        } else {
+            jump = max(abs(lj - params.sky_luminance), abs(lj - params.ground_luminance));
+        }
         // The rest inside the cone so far alternates between poly_a and poly_c.
         for (var k = 0u; k < count; k++) { work++;
             var m = vec2<u32>(0u);
@@ -521,7 +549,7 @@ fn overlay_exterior(count: u32, j: u32, p: vec3<f32>, min_area2: f32, tau: f32) 
             } else {
                 m = split_halfplane(&poly_c, n, hp[k], &poly_a, &poly_b);
             }
-            if (m.y > 0u && m.x > 0u) { err += hp_eps[k] * cut_angle() * jump * tau; }
+            if (m.y > 0u && m.x > 0u) { add_error(hp_eps[k] * cut_angle() * arc_cosine(hp_normal(hp[k])) * jump * tau); }
             if (m.y > 0u && area2(&poly_b, m.y) > min_area2) { push_piece(&poly_b, m.y, owner); }
             n = m.x;
             if (n == 0u) { break; }
@@ -571,6 +599,7 @@ fn edge_angle(y: f32, x: f32) -> f32 {
 fn configuration_factor(poly: ptr<private, Poly>, m: u32, n: vec3<f32>) -> f32 {
     var sum = 0.0;
     var beta_sum = 0.0;
+    var pos_sum = 0.0;
     for (var i = 0u; i < m; i++) { work++; work++;
         let qa = (*poly)[i];
         let qb = (*poly)[(i + 1u) % m];
@@ -583,15 +612,24 @@ fn configuration_factor(poly: ptr<private, Poly>, m: u32, n: vec3<f32>) -> f32 {
         if (cl <= 0.0) { continue; }
         // The angle from |a x b| and a.b: accurate at small angles, unlike acos.
         let beta = edge_angle(cl, dot(ra, rb));
-        sum += beta * dot(n, c) / cl;
-        beta_sum += beta;
+        let term = beta * dot(n, c) / cl;
+        sum += term;
+        // GPU only, for the error estimate: the terms' magnitudes (their rounding), and the
+        // turn of the edge's plane that P's position uncertainty makes, over the distance
+        // from P to the edge's line (cl / |edge| frame units, times h), times the edge's
+        // angle and the largest cosine along it (the solid angle swept, weighted).
+        beta_sum += abs(term) + U * beta;
+        let eps = pos_eps * length(edge) / (fr_h * cl) + K_POS * U;
+        pos_sum += beta * eps * arc_cosine(c / cl);
     }
-    cf_beta = beta_sum;
+    cf_err = 0.5 * K_ARITH * U * beta_sum + pos_sum;
     return -sum / (2.0 * PI);
 }
 
-// Sum of the edge angles of the last configuration_factor (the scale of its rounding).
-var<private> cf_beta: f32;
+// The error estimate of the last configuration_factor per unit luminance and
+// transmittance: the rounding of its edge terms (which cancel where P sees the polygon at
+// a grazing angle) and the uncertainty of P's position against its edges.
+var<private> cf_err: f32;
 
 // atan2 for any sign of y, from edge_angle.
 fn atan2_accurate(y: f32, x: f32) -> f32 {
@@ -664,21 +702,21 @@ fn horizon_split(n: u32, nrm: vec3<f32>, with_ground: bool, lum_tau: f32) -> vec
     }
     if (above) {
         let c = sky_factor(&poly_a, n, nrm);
-        err += 0.5 * K_ARITH * U * lum_tau * params.sky_luminance * cf_beta;
+        add_error(lum_tau * params.sky_luminance * cf_err);
         return vec2<f32>(c, 0.0);
     }
     var c_sky = 0.0;
     let ms = clip_halfplane(&poly_a, n, h, 1.0, &poly_b);
     if (ms > 0u) {
         c_sky = sky_factor(&poly_b, ms, nrm);
-        err += 0.5 * K_ARITH * U * lum_tau * params.sky_luminance * cf_beta;
+        add_error(lum_tau * params.sky_luminance * cf_err);
     }
     var c_ground = 0.0;
     if (with_ground) {
         let mg = clip_halfplane(&poly_a, n, h, -1.0, &poly_c);
         if (mg > 0u) {
             c_ground = configuration_factor(&poly_c, mg, nrm);
-            err += 0.5 * K_ARITH * U * lum_tau * params.ground_luminance * cf_beta;
+            add_error(lum_tau * params.ground_luminance * cf_err);
         }
     }
     return vec2<f32>(c_sky, c_ground);
@@ -696,7 +734,6 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
     let a2 = area2(&poly_a, nv);
     if (a2 <= 0.0) { return vec3<f32>(0.0); }
     let min_area2 = MIN_PIECE_AREA2;
-    window_edge_error(nv, tau);
     pyramid_planes(nv);
     piece_count = 0u;
     pool_used = 0u;
@@ -705,7 +742,7 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
     var ext_count = params.solid_count - params.interior_count;
     if (use_list) { occ_count = list.occ_count; ext_count = list.ext_count; }
     for (var k = 0u; k < occ_count; k++) { work++;
-        if (overflow || work > params.work_budget) { overflow = true; return vec3<f32>(0.0); }
+        if (overflow || work > params.work_budget) { raise(FLAG_BUDGET); return vec3<f32>(0.0); }
         var si = k;
         if (use_list) { si = list_items[list.occ_first + k]; }
         if (outside_pyramid(si, p, nv)) { continue; }
@@ -715,7 +752,7 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
         if (piece_count == 0u) { return vec3<f32>(0.0); }
     }
     for (var k = 0u; k < ext_count; k++) { work++;
-        if (overflow || work > params.work_budget) { overflow = true; return vec3<f32>(0.0); }
+        if (overflow || work > params.work_budget) { raise(FLAG_BUDGET); return vec3<f32>(0.0); }
         var sj = params.interior_count + k;
         if (use_list) { sj = list_items[list.ext_first + k]; }
         if (outside_pyramid(sj, p, nv)) { continue; }
@@ -723,6 +760,7 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
         if (count == 0u) { continue; }
         overlay_exterior(count, sj, p, min_area2, tau);
     }
+    jump = params.max_luminance;
     let with_ground = params.ground_luminance > 0.0;
     var out = vec3<f32>(0.0);
     for (var i = 0u; i < piece_count; i++) { work++;
@@ -731,7 +769,7 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
         if (owner >= 0) {
             let lum = solids[u32(owner)].inner.w;
             out.z += lum * configuration_factor(&poly_a, m, n);
-            err += 0.5 * K_ARITH * U * tau * lum * cf_beta;
+            add_error(tau * lum * cf_err);
         } else {
             let c = horizon_split(m, n, with_ground, tau);
             out.x += params.sky_luminance * c.x;
@@ -749,8 +787,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let s = samples[idx];
     if (s.skip == 1u) { results[idx] = vec4<f32>(0.0); return; }
     overflow = false;
+    flag = 0u;
     err = 0.0;
     let n = normalize(s.n.xyz);
+    s_normal = n;
     var total = vec3<f32>(0.0);
     work = 0u;
     for (var wi = 0u; wi < params.window_count; wi++) { work++;
@@ -766,8 +806,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let e_h = params.horizontal_illuminance;
     var allowed = ABS_TOL * e_h;
     if (e > ABS_TOL * e_h) { allowed = REL_TOL * e; }
-    if (err > allowed) { overflow = true; }
-    var status = 0.0;
-    if (overflow) { status = 1.0; }
-    results[idx] = vec4<f32>(total, status);
+    if (err > allowed * allowed) { raise(FLAG_ESTIMATE); }
+    results[idx] = vec4<f32>(total, f32(flag));
 }

@@ -21,8 +21,10 @@ pub struct ListSet {
 /// What a GPU evaluation did besides producing numbers.
 #[derive(Clone, Debug, Default)]
 pub struct GpuStats {
-    /// Samples that overflowed a kernel capacity and were recomputed on the CPU.
+    /// Samples the kernel flagged and the CPU recomputed in f64.
     pub overflowed: usize,
+    /// The same, by reason.
+    pub flags: super::pack::FlagCounts,
     /// Kernel time including upload and readback.
     pub kernel_time: Duration,
 }
@@ -98,10 +100,12 @@ impl<'a> GpuEvaluator<'a> {
             results.extend(run.results);
         }
         let mut overflowed = Vec::new();
+        let mut flags = super::pack::FlagCounts::default();
         let mut out: Vec<Breakdown> = results
             .iter()
             .enumerate()
             .map(|(i, r)| {
+                flags.add(r[3]);
                 if r[3] != 0.0 {
                     overflowed.push(i);
                 }
@@ -122,6 +126,7 @@ impl<'a> GpuEvaluator<'a> {
             out,
             GpuStats {
                 overflowed: overflowed.len(),
+                flags,
                 kernel_time,
             },
         ))

@@ -209,6 +209,49 @@ pub struct GpuPixel {
     pub depth: f32,
 }
 
+/// Why the direct kernel flagged a sample for the f64 fallback, by the status it writes
+/// (index 0: not flagged). Keep in sync with the `FLAG_*` constants of shaders/direct.wgsl.
+pub const FLAG_REASONS: [&str; 7] = [
+    "not flagged",
+    "capacity",
+    "loop budget",
+    "window plane",
+    "near a surface",
+    "equal depth",
+    "error estimate",
+];
+
+/// Samples flagged by the direct kernel, counted by reason (see [`FLAG_REASONS`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FlagCounts(pub [usize; 7]);
+
+impl FlagCounts {
+    /// Counts one kernel status (0 or a reason; anything unknown counts as capacity).
+    pub fn add(&mut self, status: f32) {
+        let i = status as usize;
+        self.0[if i < self.0.len() { i } else { 1 }] += 1;
+    }
+
+    /// Flagged samples, all reasons.
+    pub fn flagged(&self) -> usize {
+        self.0[1..].iter().sum()
+    }
+}
+
+impl std::fmt::Display for FlagCounts {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let parts: Vec<String> = (1..self.0.len())
+            .filter(|&i| self.0[i] > 0)
+            .map(|i| format!("{} {}", self.0[i], FLAG_REASONS[i]))
+            .collect();
+        if parts.is_empty() {
+            write!(f, "none")
+        } else {
+            write!(f, "{}", parts.join(", "))
+        }
+    }
+}
+
 /// `list_base` meaning "no list: all objects".
 pub const NO_LIST: u32 = u32::MAX;
 

@@ -116,8 +116,10 @@ pub struct RenderStats {
     pub kernel_time: Duration,
     /// Whole render.
     pub total_time: Duration,
-    /// Samples recomputed on the CPU after a kernel capacity overflow.
+    /// Samples the kernel flagged and the CPU recomputed in f64.
     pub overflowed: usize,
+    /// The same, by reason.
+    pub flags: crate::gpu::pack::FlagCounts,
     /// Where it ran.
     pub backend: String,
 }
@@ -315,6 +317,10 @@ fn render_with(
             normal: DVec3::new(smp.n[0] as f64, smp.n[1] as f64, smp.n[2] as f64),
         })
         .collect();
+    let mut flags = crate::gpu::pack::FlagCounts::default();
+    for r in &results {
+        flags.add(r[3]);
+    }
     let overflowed: Vec<usize> = results
         .iter()
         .enumerate()
@@ -350,6 +356,7 @@ fn render_with(
             kernel_time,
             total_time: start.elapsed(),
             overflowed: overflowed.len(),
+            flags,
             backend: format!("gpu: {}", ctx.describe()),
         },
     })
@@ -431,6 +438,7 @@ pub fn render_cpu(
             kernel_time: elapsed,
             total_time: elapsed,
             overflowed: 0,
+            flags: Default::default(),
             backend: "cpu: f64 reference".into(),
         },
     })
