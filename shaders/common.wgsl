@@ -76,7 +76,7 @@ struct Params {
     sky_model: u32,         // 0 uniform, 1 CIE standard overcast
     work_budget: u32,       // loop iterations a sample may spend before it is flagged
     horizontal_illuminance: f32, // E_h of the sky (lux): the accuracy contract's scale
-    max_luminance: f32,     // the largest luminance of sky, ground and exterior objects
+    max_exterior_luminance: f32, // the largest luminance of the exterior objects (0: none)
 }
 
 const NO_LIST: u32 = 0xffffffffu;

@@ -132,7 +132,8 @@ fn far_crossing(a: vec2<f32>, b: vec2<f32>, x: vec2<f32>) {
     let far2 = max(dot(a, a), dot(b, b));
     let near2 = 1.0 + dot(x, x);
     if (far2 > FAR_RATIO * FAR_RATIO * near2) {
-        add_error(PI * jump * 4.0 * U * sqrt(far2 / near2));
+        // An angle of that over |x| at the vertex, sweeping about a radian of boundary.
+        add_error(jump * K_POS * U * sqrt(far2 / near2));
     }
 }
 
@@ -315,7 +316,7 @@ fn window_frame(w: Window, p: vec3<f32>) -> bool {
     fr_nw = w.normal.xyz;
     fr_foot = foot;
     fr_h = max(h, tol);
-    pos_eps = K_POS * U * (length(p) + length(d) + params.scale) + (fr_h - h);
+    pos_eps = K_POS * U * (length(p) + length(d)) + (fr_h - h);
     return true;
 }
 
@@ -328,6 +329,48 @@ fn window_tangent_clip(w: Window, n: vec3<f32>) -> u32 {
         poly_b[i] = (window_uv[w.first_vertex + i] - fr_foot) * inv_h;
     }
     return clip_halfplane(&poly_b, w.vertex_count, through_p(n), 1.0, &poly_a);
+}
+
+// GPU only: the visible window's edges (in poly_a) lie on the planes through P and the
+// window's edges (or P's tangent plane), each turned by P's position uncertainty over its
+// distance from P. Returns the solid angle they sweep, cosine-weighted; times the
+// brightest luminance left in the pieces at the end (none when the window is hidden) and
+// the transmittance, it is the estimate's window term.
+fn window_edge_error(nv: u32) -> f32 {
+    var swept = 0.0;
+    for (var i = 0u; i < nv; i++) { work++;
+        let ga = poly_a[i];
+        let gb = poly_a[(i + 1u) % nv];
+        let ra = lift(ga);
+        let edge = lift_edge(gb - ga);
+        let c = cross(ra, edge);
+        let cl = length(c);
+        if (cl <= 0.0) { continue; }
+        let beta = edge_angle(cl, dot(ra, ra + edge));
+        // Distance from P to the edge's line: cl / |edge| frame units, i.e. that times h.
+        let eps = pos_eps * length(edge) / (fr_h * cl) + K_POS * U;
+        swept += beta * eps * arc_cosine(c / cl);
+    }
+    return swept;
+}
+
+// GPU only: the luminance jump across the last cut between exterior luminance lj and what
+// the piece showed before: another exterior's (lk >= 0), else the sky's above P's horizon
+// and the ground's below it, judged by where the cut's ends lie.
+fn cut_jump(lj: f32, lk: f32) -> f32 {
+    if (lk >= 0.0) { return abs(lj - lk); }
+    let h = horizon_halfplane();
+    let sa = hp_eval(h, cut_a);
+    let sb = hp_eval(h, cut_b);
+    var j = 0.0;
+    if (sa > 0.0 || sb > 0.0) { j = abs(lj - params.sky_luminance); }
+    if (sa < 0.0 || sb < 0.0) { j = max(j, abs(lj - params.ground_luminance)); }
+    return j;
+}
+
+// GPU only: the largest luminance anything seen through a window has.
+fn max_luminance() -> f32 {
+    return max(params.max_exterior_luminance, max(params.sky_luminance, params.ground_luminance));
 }
 
 // GPU only: the largest cosine to P's normal along an arc in the plane of unit normal m
@@ -375,9 +418,9 @@ fn silhouette_halfplanes(si: u32, p: vec3<f32>) -> u32 {
         if (dot(normal, to_inner) < 0.0) { normal = -normal; }
         if (count == MAX_HP) { raise(FLAG_CAPACITY); return 0u; }
         hp[count] = through_p(normal / len);
-        // The plane through P and the edge turns by the endpoints' rounding over the
-        // distance from P to the edge's line (len / |ed|); P's own is in the pieces' term.
-        hp_eps[count] = K_POS * U * ((length(ra) + led) * led / len + 1.0);
+        // The plane through P and the edge turns by P's and the endpoints' rounding over
+        // the distance from P to the edge's line (len / |ed|).
+        hp_eps[count] = (K_POS * U * (length(ra) + led) + pos_eps) * led / len + K_POS * U;
         count++;
     }
     return count;
@@ -534,13 +577,10 @@ fn overlay_exterior(count: u32, j: u32, p: vec3<f32>, min_area2: f32, tau: f32) 
         }
         piece_n[i] = 0u;
         // The luminance jump across the cone's boundary: this object's against the owner's
-        // (sky or ground when there is none).
+        // (sky or ground when there is none: see cut_jump).
         let lj = solids[j].inner.w;
-        if (owner >= 0) {
-            jump = abs(lj - solids[u32(owner)].inner.w);
-        } else {
-            jump = max(abs(lj - params.sky_luminance), abs(lj - params.ground_luminance));
-        }
+        var lk = -1.0;
+        if (owner >= 0) { lk = solids[u32(owner)].inner.w; }
         // The rest inside the cone so far alternates between poly_a and poly_c.
         for (var k = 0u; k < count; k++) { work++;
             var m = vec2<u32>(0u);
@@ -549,7 +589,7 @@ fn overlay_exterior(count: u32, j: u32, p: vec3<f32>, min_area2: f32, tau: f32) 
             } else {
                 m = split_halfplane(&poly_c, n, hp[k], &poly_a, &poly_b);
             }
-            if (m.y > 0u && m.x > 0u) { add_error(hp_eps[k] * cut_angle() * arc_cosine(hp_normal(hp[k])) * jump * tau); }
+            if (m.y > 0u && m.x > 0u) { add_error(hp_eps[k] * cut_angle() * arc_cosine(hp_normal(hp[k])) * cut_jump(lj, lk) * tau); }
             if (m.y > 0u && area2(&poly_b, m.y) > min_area2) { push_piece(&poly_b, m.y, owner); }
             n = m.x;
             if (n == 0u) { break; }
@@ -599,7 +639,6 @@ fn edge_angle(y: f32, x: f32) -> f32 {
 fn configuration_factor(poly: ptr<private, Poly>, m: u32, n: vec3<f32>) -> f32 {
     var sum = 0.0;
     var beta_sum = 0.0;
-    var pos_sum = 0.0;
     for (var i = 0u; i < m; i++) { work++; work++;
         let qa = (*poly)[i];
         let qb = (*poly)[(i + 1u) % m];
@@ -614,21 +653,16 @@ fn configuration_factor(poly: ptr<private, Poly>, m: u32, n: vec3<f32>) -> f32 {
         let beta = edge_angle(cl, dot(ra, rb));
         let term = beta * dot(n, c) / cl;
         sum += term;
-        // GPU only, for the error estimate: the terms' magnitudes (their rounding), and the
-        // turn of the edge's plane that P's position uncertainty makes, over the distance
-        // from P to the edge's line (cl / |edge| frame units, times h), times the edge's
-        // angle and the largest cosine along it (the solid angle swept, weighted).
+        // GPU only, for the error estimate: the terms' magnitudes (their rounding).
         beta_sum += abs(term) + U * beta;
-        let eps = pos_eps * length(edge) / (fr_h * cl) + K_POS * U;
-        pos_sum += beta * eps * arc_cosine(c / cl);
     }
-    cf_err = 0.5 * K_ARITH * U * beta_sum + pos_sum;
+    cf_err = 0.5 * K_ARITH * U * beta_sum;
     return -sum / (2.0 * PI);
 }
 
 // The error estimate of the last configuration_factor per unit luminance and
 // transmittance: the rounding of its edge terms (which cancel where P sees the polygon at
-// a grazing angle) and the uncertainty of P's position against its edges.
+// a grazing angle).
 var<private> cf_err: f32;
 
 // atan2 for any sign of y, from edge_angle.
@@ -728,12 +762,13 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
     let w = windows[wi];
     if (!window_frame(w, p)) { return vec3<f32>(0.0); }
     let tau = w.origin.w;
-    jump = params.max_luminance;
+    jump = max_luminance();
     let nv = window_tangent_clip(w, n);
     if (nv == 0u) { return vec3<f32>(0.0); }
     let a2 = area2(&poly_a, nv);
     if (a2 <= 0.0) { return vec3<f32>(0.0); }
     let min_area2 = MIN_PIECE_AREA2;
+    let window_swept = window_edge_error(nv);
     pyramid_planes(nv);
     piece_count = 0u;
     pool_used = 0u;
@@ -760,9 +795,10 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
         if (count == 0u) { continue; }
         overlay_exterior(count, sj, p, min_area2, tau);
     }
-    jump = params.max_luminance;
+    jump = max_luminance();
     let with_ground = params.ground_luminance > 0.0;
     var out = vec3<f32>(0.0);
+    var brightest = 0.0;
     for (var i = 0u; i < piece_count; i++) { work++;
         let m = load_piece(i);
         let owner = piece_owner[i];
@@ -770,12 +806,16 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
             let lum = solids[u32(owner)].inner.w;
             out.z += lum * configuration_factor(&poly_a, m, n);
             add_error(tau * lum * cf_err);
+            brightest = max(brightest, lum);
         } else {
             let c = horizon_split(m, n, with_ground, tau);
             out.x += params.sky_luminance * c.x;
             out.y += params.ground_luminance * c.y;
+            brightest = max(brightest, select(0.0, params.sky_luminance, c.x != 0.0));
+            brightest = max(brightest, select(0.0, params.ground_luminance, c.y != 0.0));
         }
     }
+    add_error(tau * brightest * window_swept);
     // Integrals of non-negative luminances: a negative part is rounding, never light.
     return max(PI * tau * out, vec3<f32>(0.0));
 }

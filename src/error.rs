@@ -39,6 +39,10 @@ pub enum Error {
     /// No usable GPU adapter, or the GPU failed.
     #[error("GPU: {0}")]
     Gpu(String),
+    /// Coordinates beyond what the f64 evaluation resolves to its accuracy contract
+    /// (see [`crate::scene::Scene::check_precision`]).
+    #[error("{0}")]
+    Precision(String),
     /// Some other runtime failure.
     #[error("{0}")]
     Runtime(String),
@@ -49,7 +53,7 @@ impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Scene { .. } | Error::Input { .. } | Error::Usage(_) => 2,
-            Error::Io { .. } | Error::Gpu(_) | Error::Runtime(_) => 1,
+            Error::Io { .. } | Error::Gpu(_) | Error::Precision(_) | Error::Runtime(_) => 1,
         }
     }
 

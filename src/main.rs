@@ -180,14 +180,17 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// Loads a scene; a scene file that does not exist is a bad argument (exit status 2).
+/// Loads a scene; a scene file that does not exist is a bad argument (exit status 2), one
+/// whose coordinates f64 cannot resolve a runtime limit (exit status 1).
 fn load_scene(path: &Path) -> Result<scene::Scene> {
-    scene::load(path).map_err(|e| match e {
+    let scene = scene::load(path).map_err(|e| match e {
         Error::Io { ref source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
             Error::Usage(format!("{}: scene file not found", path.display()))
         }
         e => e,
-    })
+    })?;
+    scene.check_precision()?;
+    Ok(scene)
 }
 
 /// The scene's interreflection solution (cached per scene content), with a progress bar.

@@ -64,14 +64,38 @@ struct Comparison {
     max_abs_dark: f64,
     worst: Vec<(f64, DVec3, DVec3, f64, f64)>,
     compared: usize,
+    /// Samples beyond the accuracy contract (unflagged ones only are compared).
+    violations: usize,
 }
 
-/// Relative error where E > 1 lx (the accuracy the GPU path promises), and the largest
-/// absolute error where E ≤ 1 lx (checked separately against [`dark_floor`]).
-fn compare(gpu: &[f64], cpu: &[f64], pts: &[(DVec3, DVec3)]) -> Comparison {
+/// The accuracy contract of the GPU path (docs/numerics.md): 1e-4 relative where
+/// E > 1e-7 E_h, 1e-7 E_h absolute below.
+fn allowed(e: f64, e_h: f64) -> f64 {
+    if e > 1e-7 * e_h {
+        1e-4 * e
+    } else {
+        1e-7 * e_h
+    }
+}
+
+/// Relative error where E > 1 lx, the largest absolute error where E ≤ 1 lx, and how
+/// many samples miss the contract; samples in `flagged` (recomputed in f64, so equal to
+/// the reference by construction) are left out: they say nothing about the kernel.
+fn compare(
+    gpu: &[f64],
+    cpu: &[f64],
+    pts: &[(DVec3, DVec3)],
+    flagged: &[usize],
+    e_h: f64,
+) -> Comparison {
     let mut errs: Vec<(f64, DVec3, DVec3, f64, f64)> = Vec::new();
     let mut max_abs_dark: f64 = 0.0;
+    let mut violations = 0;
     for i in 0..gpu.len() {
+        if flagged.binary_search(&i).is_ok() {
+            continue;
+        }
+        violations += ((gpu[i] - cpu[i]).abs() > allowed(cpu[i], e_h)) as usize;
         if cpu[i] <= 1.0 {
             max_abs_dark = max_abs_dark.max((gpu[i] - cpu[i]).abs());
             continue;
@@ -92,6 +116,7 @@ fn compare(gpu: &[f64], cpu: &[f64], pts: &[(DVec3, DVec3)]) -> Comparison {
         compared: errs.len(),
         max_abs_dark,
         worst: errs.into_iter().take(5).collect(),
+        violations,
     }
 }
 
@@ -101,6 +126,19 @@ fn compare(gpu: &[f64], cpu: &[f64], pts: &[(DVec3, DVec3)]) -> Comparison {
 /// 6e-8 × E_h — 1e-7 × E_h, i.e. 3.1e-4 lx under a 1000 cd/m² uniform sky.
 fn dark_floor(scene: &Scene) -> f64 {
     1e-7 * scene.sky.horizontal_illuminance()
+}
+
+/// The largest fraction of random points (on faces and inside, random normals) each scene
+/// may send to the f64 fallback: the kernel flags what its error estimate cannot vouch
+/// for, and a flag for every sample would pass any comparison. About 1.5 × what was
+/// measured on lavapipe (docs/numerics.md, "What is flagged"): random normals make many
+/// grazing, dim samples whose edge terms cancel, and 2–5 % of the samples really are beyond
+/// the contract in f32.
+fn max_flagged_fraction(scene: &str) -> f64 {
+    match scene {
+        "computer-room.toml" => 0.30,
+        _ => 0.10,
+    }
 }
 
 fn report(name: &str, c: &Comparison) {
@@ -147,12 +185,29 @@ fn gpu_matches_cpu_on_random_points_of_every_scene() {
             .map(|(p, n)| direct_illuminance(&ds, *p, *n).total())
             .collect();
         let gpu: Vec<f64> = gpu.iter().map(|b| b.total()).collect();
-        let c = compare(&gpu, &cpu, &pts);
+        let e_h = scene.sky.horizontal_illuminance();
+        let c = compare(&gpu, &cpu, &pts, &stats.flagged, e_h);
         report(&name, &c);
+        let fraction = stats.overflowed as f64 / pts.len() as f64;
         eprintln!(
-            "   {} samples overflowed and were recomputed on the CPU",
-            stats.overflowed
+            "   {} samples ({:.2} %) flagged and recomputed on the CPU: {}",
+            stats.overflowed,
+            100.0 * fraction,
+            stats.flags
         );
+        if fraction > max_flagged_fraction(&name) {
+            failures.push(format!(
+                "{name}: {:.2} % of the samples flagged (at most {:.0} %)",
+                100.0 * fraction,
+                100.0 * max_flagged_fraction(&name)
+            ));
+        }
+        if c.violations > 0 {
+            failures.push(format!(
+                "{name}: {} unflagged samples beyond the accuracy contract",
+                c.violations
+            ));
+        }
         if c.max_rel > TOLERANCE {
             failures.push(format!("{name}: max rel {:.3e}", c.max_rel));
         }
@@ -189,7 +244,7 @@ fn comparison_detects_a_perturbed_input() {
         .map(|(p, n)| direct_illuminance(&ds, *p, *n).total())
         .collect();
     let gpu: Vec<f64> = gpu.iter().map(|b| b.total()).collect();
-    let c = compare(&gpu, &cpu, &pts);
+    let c = compare(&gpu, &cpu, &pts, &[], scene.sky.horizontal_illuminance());
     report("perturbed", &c);
     assert!(
         c.max_rel > TOLERANCE,
@@ -215,4 +270,68 @@ fn batched_points_match_one_batch() {
     eval.max_batch = Some(97);
     let (batched, _) = eval.evaluate_points(&pts).unwrap();
     assert_eq!(whole, batched);
+}
+
+/// A plain, well-conditioned configuration — the work plane of a simple room, away from
+/// the walls — must not send a single sample to the fallback: the flags are for
+/// ill-conditioned samples, not a way around the comparison.
+#[test]
+fn a_plain_work_plane_flags_nothing() {
+    let Some(ctx) = gpu_support::gpu_or_skip("a_plain_work_plane_flags_nothing") else {
+        return;
+    };
+    for name in ["simple-room.toml", "desks.toml"] {
+        let (_, scene) = scenes().into_iter().find(|s| s.0 == name).unwrap();
+        let (lo, hi) = scene.room.solid.bounds();
+        let mut pts = Vec::new();
+        for i in 0..24 {
+            for j in 0..16 {
+                let x = lo.x + 0.5 + (hi.x - lo.x - 1.0) * (i as f64 + 0.5) / 24.0;
+                let y = lo.y + 0.5 + (hi.y - lo.y - 1.0) * (j as f64 + 0.5) / 16.0;
+                pts.push((DVec3::new(x, y, 0.85), DVec3::Z));
+            }
+        }
+        let eval = GpuEvaluator::new(&ctx, &scene);
+        let (gpu, stats) = eval.evaluate_points(&pts).unwrap();
+        let ds = DirectScene::new(&scene);
+        let cpu: Vec<f64> = pts
+            .iter()
+            .map(|(p, n)| direct_illuminance(&ds, *p, *n).total())
+            .collect();
+        let gpu: Vec<f64> = gpu.iter().map(|b| b.total()).collect();
+        let c = compare(&gpu, &cpu, &pts, &[], scene.sky.horizontal_illuminance());
+        report(name, &c);
+        assert_eq!(stats.overflowed, 0, "{name}: flagged {}", stats.flags);
+        assert_eq!(c.violations, 0, "{name}: samples beyond the contract");
+    }
+}
+
+/// The flags on rendered frames (what `render` sends to the CPU): a small fraction per
+/// scene, counted by reason.
+#[test]
+fn rendered_frames_flag_little() {
+    let Some(ctx) = gpu_support::gpu_or_skip("rendered_frames_flag_little") else {
+        return;
+    };
+    for (name, mut scene) in scenes() {
+        let Some(cam) = scene.camera.as_mut() else {
+            continue;
+        };
+        cam.width = 160;
+        cam.height = 160;
+        let c = skylight::classify::classify(&scene);
+        let frame = skylight::render::render_gpu(&ctx, &scene, &c).unwrap();
+        let fraction = frame.stats.overflowed as f64 / frame.pixels.len() as f64;
+        eprintln!(
+            "{name}: {:.2} % of the pixels flagged: {}",
+            100.0 * fraction,
+            frame.stats.flags
+        );
+        assert!(
+            fraction <= 0.02,
+            "{name}: {:.2} % of the pixels flagged ({})",
+            100.0 * fraction,
+            frame.stats.flags
+        );
+    }
 }

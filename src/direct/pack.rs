@@ -155,7 +155,7 @@ impl DirectScene {
             sky_luminance: scene.sky.luminance,
             cie_overcast: scene.sky.model == crate::scene::SkyModel::CieOvercast,
             ground_luminance: scene.ground_luminance(),
-            scale: scene.scale().max(1e-9),
+            scale: scene.scale().max(f64::MIN_POSITIVE),
         };
         let mut face_base = scene.room.solid.faces.len() as u32;
         for o in &scene.objects {
@@ -225,13 +225,10 @@ impl DirectScene {
         .horizontal_illuminance()
     }
 
-    /// The largest luminance anything seen through a window has: the sky's (its zenith
-    /// for the CIE sky), the ground's, the exterior objects'.
-    pub fn max_luminance(&self) -> f64 {
-        self.solids
-            .iter()
-            .map(|s| s.luminance)
-            .fold(self.sky_luminance.max(self.ground_luminance), f64::max)
+    /// The largest luminance of the exterior objects (0 without any; interior solids
+    /// have luminance 0 in the direct computation).
+    pub fn max_exterior_luminance(&self) -> f64 {
+        self.solids.iter().map(|s| s.luminance).fold(0.0, f64::max)
     }
 
     /// Vertices of window `w` in its (u, v) frame.

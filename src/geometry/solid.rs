@@ -294,6 +294,19 @@ impl ConvexSolid {
         s
     }
 
+    /// The same solid with every length multiplied by `factor` (> 0) about the origin.
+    pub fn scaled(&self, factor: f64) -> Self {
+        let mut s = self.clone();
+        for v in &mut s.vertices {
+            *v *= factor;
+        }
+        for f in &mut s.faces {
+            f.plane.offset *= factor;
+        }
+        s.inner_point *= factor;
+        s
+    }
+
     /// Entry distance of the ray `origin + t·dir` (t > 0) into the solid, if it hits.
     /// For a flat polygon: the distance to its plane if the hit lies inside the polygon.
     pub fn ray_entry(&self, origin: DVec3, dir: DVec3) -> Option<f64> {

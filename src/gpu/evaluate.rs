@@ -23,6 +23,8 @@ pub struct ListSet {
 pub struct GpuStats {
     /// Samples the kernel flagged and the CPU recomputed in f64.
     pub overflowed: usize,
+    /// Their indices (ascending): these values are the f64 reference's, not the kernel's.
+    pub flagged: Vec<usize>,
     /// The same, by reason.
     pub flags: super::pack::FlagCounts,
     /// Kernel time including upload and readback.
@@ -126,6 +128,7 @@ impl<'a> GpuEvaluator<'a> {
             out,
             GpuStats {
                 overflowed: overflowed.len(),
+                flagged: overflowed,
                 flags,
                 kernel_time,
             },

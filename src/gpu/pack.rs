@@ -131,9 +131,9 @@ pub struct GpuParams {
     /// The sky's unobstructed horizontal illuminance E_h (lux), the scale of the accuracy
     /// contract's absolute part.
     pub horizontal_illuminance: f32,
-    /// The largest luminance of sky, ground and exterior objects (the largest jump a
-    /// boundary can carry, for the error estimate).
-    pub max_luminance: f32,
+    /// The largest luminance of the exterior objects, 0 without any (with the sky's and
+    /// the ground's, the largest jump a boundary can carry, for the error estimate).
+    pub max_exterior_luminance: f32,
 }
 
 /// The per-sample loop budget for an adapter. llvmpipe (lavapipe) silently leaves every
@@ -360,7 +360,7 @@ impl GpuScene {
             sky_model: ds.cie_overcast as u32,
             work_budget: u32::MAX,
             horizontal_illuminance: ds.horizontal_illuminance() as f32,
-            max_luminance: ds.max_luminance() as f32,
+            max_exterior_luminance: ds.max_exterior_luminance() as f32,
         };
         GpuScene {
             origin,
@@ -567,7 +567,7 @@ mod tests {
                 (sky_model, "sky_model"),
                 (work_budget, "work_budget"),
                 (horizontal_illuminance, "horizontal_illuminance"),
-                (max_luminance, "max_luminance")
+                (max_exterior_luminance, "max_exterior_luminance")
             ]
         );
     }

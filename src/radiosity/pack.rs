@@ -270,7 +270,7 @@ pub fn from_polygons(
         sky_luminance: 1.0 / PI,
         cie_overcast: false,
         ground_luminance: 1.0 / PI,
-        scale: scale.max(1e-9),
+        scale: scale.max(f64::MIN_POSITIVE),
     };
     for p in polygons {
         let first = ds.window_uv.len() as u32;

@@ -128,6 +128,15 @@ pub struct Interreflection {
     pub patch_size: f64,
 }
 
+/// The shortest room diameter and the longest coordinate the f64 evaluation accepts:
+/// squares and cross products of lengths stay far inside f64's range (1e±308).
+pub const MIN_LENGTH: f64 = 1e-100;
+/// See [`MIN_LENGTH`].
+pub const MAX_LENGTH: f64 = 1e100;
+/// How far from the origin a room may be, in room diameters: f64's spacing there is
+/// 2.2e-16 × that = 2.2e-9 of the room, about what the 1e-9 contract allows.
+pub const MAX_OFFSET_RATIO: f64 = 1e7;
+
 /// A validated scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
@@ -166,6 +175,74 @@ impl Scene {
     /// A length scale of the scene (the room's diameter), for tolerances.
     pub fn scale(&self) -> f64 {
         crate::geometry::diameter(&self.room.solid.vertices)
+    }
+
+    /// The same scene with every length multiplied by `factor` (> 0) about the origin (the
+    /// ground stays at z = 0; the patch size scales too). Illuminance is scale-free: at
+    /// points scaled alike every value is the same.
+    pub fn scaled(&self, factor: f64) -> Scene {
+        let mut s = self.clone();
+        s.room.solid = s.room.solid.scaled(factor);
+        for w in &mut s.windows {
+            for v in &mut w.polygon {
+                *v *= factor;
+            }
+            w.plane.offset *= factor;
+        }
+        for o in &mut s.objects {
+            o.solid = o.solid.scaled(factor);
+        }
+        for e in &mut s.exteriors {
+            e.solid = e.solid.scaled(factor);
+        }
+        if let Some(c) = &mut s.camera {
+            c.eye *= factor;
+            c.look_at *= factor;
+        }
+        s.interreflection.patch_size *= factor;
+        s
+    }
+
+    /// Refuses a scene whose coordinates the f64 evaluation cannot resolve to its accuracy
+    /// contract (1e-9 relative): lengths whose squares leave f64's range, or a room so far
+    /// from the origin, for its size, that f64's spacing there is more than 1e-9 of it
+    /// ([`MAX_OFFSET_RATIO`]). A runtime limit, not bad input: [`crate::Error::Precision`].
+    pub fn check_precision(&self) -> crate::Result<()> {
+        let scale = self.scale();
+        let mut reach: f64 = 0.0;
+        let mut note = |v: DVec3| reach = reach.max(v.abs().max_element());
+        self.room.solid.vertices.iter().for_each(|v| note(*v));
+        self.objects
+            .iter()
+            .flat_map(|o| o.solid.vertices.iter())
+            .chain(self.exteriors.iter().flat_map(|e| e.solid.vertices.iter()))
+            .for_each(|v| note(*v));
+        let fail = |what: String| {
+            Err(crate::Error::Precision(format!(
+                "{}: {what}; the f64 evaluation cannot meet its 1e-9 accuracy there",
+                self.source.display()
+            )))
+        };
+        if !(MIN_LENGTH..=MAX_LENGTH).contains(&scale) || reach > MAX_LENGTH {
+            return fail(format!(
+                "the room is {scale:.3e} m across and coordinates reach {reach:.3e} m \
+                 (lengths must lie within {MIN_LENGTH:e} … {MAX_LENGTH:e} m)"
+            ));
+        }
+        let room_reach = self
+            .room
+            .solid
+            .vertices
+            .iter()
+            .map(|v| v.abs().max_element())
+            .fold(0.0, f64::max);
+        if room_reach > MAX_OFFSET_RATIO * scale {
+            return fail(format!(
+                "the room is {scale:.3e} m across but {room_reach:.3e} m from the origin \
+                 (at most {MAX_OFFSET_RATIO:e} times its size: move the origin near the room)"
+            ));
+        }
+        Ok(())
     }
 
     /// The same scene moved by `offset` (ground stays at z = 0 only if offset.z = 0).
