@@ -208,10 +208,36 @@ fn gpu_backend_succeeds_or_exits_1() {
         &pts,
         &["--backend", "gpu"],
     );
-    // A build with a GPU backend may succeed here; one without it must fail with status 1.
+    // With an adapter it must succeed. Without one it fails with status 1 and says why;
+    // that is accepted (with a loud skip) only outside CI and only when this test process
+    // cannot find an adapter either: under CI=true (lavapipe installed by ci/test), or
+    // where an adapter exists, a failure fails the test.
     match o.status.code() {
-        Some(0) => assert!(String::from_utf8_lossy(&o.stdout).starts_with(HEADER)),
-        Some(1) => assert!(stderr(&o).contains("GPU"), "{}", stderr(&o)),
+        Some(0) => {
+            let out = String::from_utf8_lossy(&o.stdout);
+            assert!(out.starts_with(HEADER), "{out}");
+            assert_eq!(out.lines().count(), 2, "{out}");
+        }
+        Some(1) => {
+            let err = stderr(&o);
+            assert!(err.contains("GPU"), "{err}");
+            let ci = std::env::var("CI")
+                .map(|v| v == "true" || v == "1")
+                .unwrap_or(false);
+            assert!(
+                !ci,
+                "CI=true but `--backend gpu` failed (exit 1) — lavapipe must be installed (ci/test installs it): {err}"
+            );
+            if let Ok(ctx) = skylight::gpu::GpuContext::new() {
+                panic!(
+                    "`--backend gpu` failed (exit 1) although this process found the adapter {}: {err}",
+                    ctx.describe()
+                );
+            }
+            eprintln!(
+                "\n!!!!!!!! gpu_backend_succeeds_or_exits_1: SKIPPED — no GPU adapter: {err} !!!!!!!!\n"
+            );
+        }
         c => panic!("unexpected status {c:?}: {}", stderr(&o)),
     }
 }

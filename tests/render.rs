@@ -1,6 +1,7 @@
 //! Rendering: GPU frames against the CPU f64 frames pixel by pixel on every scene, and
 //! smoke tests of the images (size, finite values, shadows dark, sky brightest).
 
+mod common;
 mod gpu_support;
 
 use skylight::classify::classify;
@@ -107,6 +108,103 @@ fn compare_frames(gpu: &Frame, cpu: &Frame) -> PixelComparison {
     }
 }
 
+/// The CPU side of the GPU comparison, sharing nothing with the GPU side's
+/// classification: f64 primary visibility, then at every surface pixel the direct
+/// illuminance with *every* interior and exterior object
+/// ([`skylight::direct::direct_illuminance`], the `points` path), not the face lists.
+fn cpu_frame_with_all_objects(scene: &Scene) -> Frame {
+    use rayon::prelude::*;
+    use skylight::direct::{direct_illuminance, DirectScene};
+    use skylight::render::{gbuffer::trace_primary, CameraFrame, Pixel};
+    let cam = scene.camera.unwrap();
+    let ds = DirectScene::new(scene);
+    let cf = CameraFrame::new(&cam);
+    let pixels: Vec<Pixel> = (0..cam.width * cam.height)
+        .into_par_iter()
+        .map(|i| {
+            let hit = trace_primary(&ds, &cam, &cf, i % cam.width, i / cam.width);
+            let mut px = Pixel {
+                kind: hit.kind,
+                face: hit.face,
+                luminance: hit.luminance,
+                position: hit.p,
+                normal: hit.n,
+                ..Default::default()
+            };
+            if is_surface(hit.kind) {
+                px.direct = direct_illuminance(&ds, hit.p, hit.n);
+            }
+            px
+        })
+        .collect();
+    Frame {
+        width: cam.width,
+        height: cam.height,
+        pixels,
+        stats: Default::default(),
+    }
+}
+
+/// The unit direction of the camera ray through the centre of pixel (x, y), written out
+/// from the camera's definition (vertical field of view, row 0 at the top).
+fn pixel_direction(cam: &skylight::scene::Camera, x: u32, y: u32) -> glam::DVec3 {
+    let f = (cam.look_at - cam.eye).normalize();
+    let r = f.cross(cam.up).normalize();
+    let u = r.cross(f);
+    let t = (0.5 * cam.fov_deg.to_radians()).tan();
+    let (w, h) = (cam.width as f64, cam.height as f64);
+    let sx = (2.0 * (x as f64 + 0.5) / w - 1.0) * t * w / h;
+    let sy = (1.0 - 2.0 * (y as f64 + 0.5) / h) * t;
+    (f + r * sx + u * sy).normalize()
+}
+
+/// Window pixels: the luminance seen (sky, ground or exterior object, × transmittance)
+/// against the independent ray caster of `tests/common/brute.rs` along the pixel's
+/// direction.
+struct WindowComparison {
+    compared: usize,
+    max_rel: f64,
+    /// Pixels whose luminance differs by more than [`WINDOW_TOLERANCE`].
+    mismatched: usize,
+}
+
+/// The GPU computes the window luminance in f32 from an f32 ray direction: the sky term
+/// Lz (1 + 2 d_z) / 3 and the products with the transmittance carry a relative error of
+/// a few f32 ulps (~3e-7); 1e-5 leaves a 30-fold margin. A pixel whose ray passes within
+/// ~1e-6 rad of an edge between sources (horizon, an exterior silhouette, the window's
+/// border) may see a different source in f32: such pixels are counted, and allowed as
+/// rarely as visibility mismatches (one in a thousand pixels).
+const WINDOW_TOLERANCE: f64 = 1e-5;
+
+fn compare_window_pixels(
+    scene: &Scene,
+    brute: &common::BruteScene,
+    frame: &Frame,
+) -> WindowComparison {
+    let cam = scene.camera.unwrap();
+    let mut out = WindowComparison {
+        compared: 0,
+        max_rel: 0.0,
+        mismatched: 0,
+    };
+    for (i, p) in frame.pixels.iter().enumerate() {
+        if p.kind != PixelKind::Window {
+            continue;
+        }
+        let i = i as u32;
+        let d = pixel_direction(&cam, i % cam.width, i / cam.width);
+        let (_, want) = brute.radiance(cam.eye, d);
+        let rel = (p.luminance - want).abs() / want.abs().max(1e-3);
+        out.compared += 1;
+        if rel > WINDOW_TOLERANCE {
+            out.mismatched += 1;
+        } else {
+            out.max_rel = out.max_rel.max(rel);
+        }
+    }
+    out
+}
+
 /// Pixels sit on surfaces found by an f32 ray cast versus an f64 one, so they differ by
 /// ~1e-6 m; where E changes steeply (penumbra edges) that moves E by more than the point
 /// comparison's 1e-4, hence the looser bound here.
@@ -119,21 +217,37 @@ fn gpu_frames_match_cpu_frames() {
     };
     let renderer = GpuRenderer::new(&ctx);
     let mut failures = Vec::new();
+    let mut window_pixels = 0;
     for (name, scene) in scenes() {
         let c = classify(&scene);
         let gpu = renderer.render(&scene, &c, None).unwrap();
-        let cpu = render_cpu(&scene, &c, || {}).unwrap();
+        let cpu = cpu_frame_with_all_objects(&scene);
         let r = compare_frames(&gpu, &cpu);
+        let brute = common::BruteScene::new(&scene);
+        let wg = compare_window_pixels(&scene, &brute, &gpu);
+        let wc = compare_window_pixels(&scene, &brute, &cpu);
         eprintln!(
-            "{name}: {} pixels compared, max rel {:.3e}, rms rel {:.3e}, {} visibility mismatches, {} overflowed",
-            r.compared, r.max_rel, r.rms_rel, r.kind_mismatch, gpu.stats.overflowed
+            "{name}: {} pixels compared, max rel {:.3e}, rms rel {:.3e}, {} visibility mismatches, {} overflowed; \
+             window pixels: {} (gpu) max rel {:.3e}, {} mismatched; {} (cpu) max rel {:.3e}, {} mismatched",
+            r.compared, r.max_rel, r.rms_rel, r.kind_mismatch, gpu.stats.overflowed,
+            wg.compared, wg.max_rel, wg.mismatched, wc.compared, wc.max_rel, wc.mismatched
         );
         let total = gpu.pixels.len();
-        if r.max_rel > PIXEL_TOLERANCE || r.rms_rel > 1e-4 || r.kind_mismatch * 1000 > total {
+        window_pixels += wg.compared;
+        if r.max_rel > PIXEL_TOLERANCE
+            || r.rms_rel > 1e-4
+            || r.kind_mismatch * 1000 > total
+            || wg.mismatched * 1000 > total
+            || wc.mismatched * 1000 > total
+        {
             write_failure_images(&name, &gpu, &cpu);
             failures.push(name);
         }
     }
+    assert!(
+        window_pixels > 1000,
+        "too few window pixels in view: {window_pixels}"
+    );
     assert!(
         failures.is_empty(),
         "GPU frames differ from the CPU frames: {failures:?}"
@@ -268,9 +382,7 @@ fn banded_rendering_matches_one_band() {
 /// band, in order (read back from the written PNG).
 #[test]
 fn df_legend_colours_match_the_image_bands() {
-    use skylight::render::df::{
-        band_color, band_of, overlay_bands, with_legend, DEFAULT_BANDS, LEGEND_HEIGHT,
-    };
+    use skylight::render::df::{overlay_bands, with_legend, DEFAULT_BANDS, LEGEND_HEIGHT};
     let (_, scene) = scenes()
         .into_iter()
         .find(|s| s.0 == "computer-room")
@@ -285,6 +397,7 @@ fn df_legend_colours_match_the_image_bands() {
     let path = failure_dir().join("df-legend-check.png");
     skylight::render::tonemap::write_png(&path, f.width, h, &img).unwrap();
     let back = image::open(&path).unwrap().to_rgb8();
+    assert_eq!(DEFAULT_BANDS, DEFAULT_THRESHOLDS);
     let n = DEFAULT_BANDS.len();
     let mut checked = 0;
     for (i, p) in f.pixels.iter().enumerate() {
@@ -293,8 +406,8 @@ fn df_legend_colours_match_the_image_bands() {
         }
         let df = 100.0 * p.direct.total() / e_h;
         let px = back.get_pixel(i as u32 % f.width, i as u32 / f.width).0;
-        let expected = match band_of(df, DEFAULT_BANDS) {
-            Some(k) => band_color(k, n).map(|c| c / 2),
+        let expected = match default_band(df) {
+            Some(k) => DEFAULT_BAND_COLOURS[k].map(|c| c / 2),
             None => [0, 0, 0],
         };
         // Band boundaries are drawn darker (a quarter); everything else is the band colour.
@@ -311,13 +424,217 @@ fn df_legend_colours_match_the_image_bands() {
     let mut seen = Vec::new();
     for x in 0..f.width {
         let c = back.get_pixel(x, y).0;
-        if (0..n).any(|k| band_color(k, n) == c) && seen.last() != Some(&c) {
+        if DEFAULT_BAND_COLOURS.contains(&c) && seen.last() != Some(&c) {
             seen.push(c);
         }
     }
-    let expected: Vec<[u8; 3]> = (0..n).map(|k| band_color(k, n)).collect();
+    let expected: Vec<[u8; 3]> = DEFAULT_BAND_COLOURS.to_vec();
+    assert_eq!(expected.len(), n);
     assert_eq!(
         seen, expected,
         "legend boxes are not the band colours in order"
     );
+}
+
+// ---------------------------------------------------------------------------------------
+// The daylight-factor bands written out (not computed with the crate's `band_of` /
+// `band_color`): the thresholds of `docs/SCENE_FORMAT.md`'s default scale, the band of a
+// DF value (half-open [b_k, b_{k+1}), the last band open above, none below the first
+// threshold), and the colour of each band.
+
+/// The default thresholds, percent.
+const DEFAULT_THRESHOLDS: &[f64] = &[0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0];
+
+/// The seven default band colours, blue → cyan → green → yellow → orange → red → magenta.
+const DEFAULT_BAND_COLOURS: [[u8; 3]; 7] = [
+    [40, 70, 230],
+    [0, 190, 230],
+    [30, 200, 60],
+    [235, 225, 30],
+    [245, 140, 20],
+    [225, 30, 30],
+    [220, 40, 220],
+];
+
+/// The default band of a DF value, spelt out threshold by threshold.
+fn default_band(df: f64) -> Option<usize> {
+    if df < 0.5 {
+        None
+    } else if df < 1.0 {
+        Some(0)
+    } else if df < 2.0 {
+        Some(1)
+    } else if df < 3.0 {
+        Some(2)
+    } else if df < 5.0 {
+        Some(3)
+    } else if df < 7.0 {
+        Some(4)
+    } else if df < 10.0 {
+        Some(5)
+    } else {
+        Some(6)
+    }
+}
+
+#[test]
+fn df_bands_and_colours_are_the_documented_ones() {
+    use skylight::render::df::{band_color, band_of, DEFAULT_BANDS};
+    assert_eq!(DEFAULT_BANDS, DEFAULT_THRESHOLDS);
+    let table: &[(f64, Option<usize>)] = &[
+        (0.0, None),
+        (0.4, None),
+        (0.4999, None),
+        (0.5, Some(0)),
+        (0.99, Some(0)),
+        (1.0, Some(1)),
+        (1.99, Some(1)),
+        (2.0, Some(2)),
+        (2.5, Some(2)),
+        (3.0, Some(3)),
+        (4.99, Some(3)),
+        (5.0, Some(4)),
+        (6.99, Some(4)),
+        (7.0, Some(5)),
+        (9.999, Some(5)),
+        (10.0, Some(6)),
+        (250.0, Some(6)),
+    ];
+    for &(df, want) in table {
+        assert_eq!(band_of(df, DEFAULT_BANDS), want, "band of DF {df}");
+        assert_eq!(default_band(df), want, "the test's own table at {df}");
+    }
+    // Other thresholds: three bands [2, 4), [4, 8), [8, ∞).
+    let three = [2.0, 4.0, 8.0];
+    for (df, want) in [
+        (1.99, None),
+        (2.0, Some(0)),
+        (3.99, Some(0)),
+        (4.0, Some(1)),
+        (7.99, Some(1)),
+        (8.0, Some(2)),
+        (100.0, Some(2)),
+    ] {
+        assert_eq!(band_of(df, &three), want, "band of DF {df} in {three:?}");
+    }
+    assert_eq!(band_of(5.0, &[]), None);
+
+    // Colours: the seven default bands are the ramp's seven colours; fewer bands sample
+    // it evenly (interpolating, rounded half away from zero).
+    for (k, c) in DEFAULT_BAND_COLOURS.iter().enumerate() {
+        assert_eq!(band_color(k, 7), *c, "colour of band {k} of 7");
+    }
+    let sampled: &[(usize, &[[u8; 3]])] = &[
+        (1, &[[40, 70, 230]]),
+        (2, &[[40, 70, 230], [220, 40, 220]]),
+        (3, &[[40, 70, 230], [235, 225, 30], [220, 40, 220]]),
+        (
+            4,
+            &[[40, 70, 230], [30, 200, 60], [245, 140, 20], [220, 40, 220]],
+        ),
+        (
+            5,
+            &[
+                [40, 70, 230],
+                [15, 195, 145],
+                [235, 225, 30],
+                [235, 85, 25],
+                [220, 40, 220],
+            ],
+        ),
+    ];
+    for (n, colours) in sampled {
+        for (k, c) in colours.iter().enumerate() {
+            assert_eq!(band_color(k, *n), *c, "colour of band {k} of {n}");
+        }
+    }
+}
+
+/// `overlay_bands` on a made-up frame: 2 × 2 blocks of surface pixels with given DF (E_h
+/// = 100 lx, so DF = E), then a block of window pixels, over a black image. A tinted
+/// pixel is half its band's colour; a pixel whose right neighbour is in another band is
+/// a quarter of that; below the first threshold and window pixels stay black.
+#[test]
+fn df_overlay_pixels_are_the_band_colours() {
+    use skylight::direct::Breakdown;
+    use skylight::render::df::{overlay_bands, DEFAULT_BANDS};
+    use skylight::render::Pixel;
+    let dfs = [0.4, 0.5, 1.5, 2.0, 4.0, 6.99, 7.0, 10.0, 300.0];
+    let blocks = dfs.len() + 1;
+    let (w, h) = (2 * blocks, 2);
+    let mut pixels = Vec::new();
+    for _ in 0..h {
+        for x in 0..w {
+            let b = x / 2;
+            pixels.push(match dfs.get(b) {
+                Some(&df) => Pixel {
+                    kind: PixelKind::Room,
+                    direct: Breakdown {
+                        sky: 0.25 * df,
+                        ground: 0.25 * df,
+                        exterior: 0.5 * df,
+                    },
+                    ..Default::default()
+                },
+                None => Pixel {
+                    kind: PixelKind::Window,
+                    luminance: 1000.0,
+                    ..Default::default()
+                },
+            });
+        }
+    }
+    let frame = Frame {
+        width: w as u32,
+        height: h as u32,
+        pixels,
+        stats: Default::default(),
+    };
+    let mut rgb = vec![0u8; w * h * 3];
+    overlay_bands(&frame, &mut rgb, 100.0, DEFAULT_BANDS);
+    let px = |x: usize, y: usize| -> [u8; 3] {
+        let i = (y * w + x) * 3;
+        [rgb[i], rgb[i + 1], rgb[i + 2]]
+    };
+    // DF → band, written out: 0.4 none, 0.5 → 0, 1.5 → 1, 2 → 2, 4 → 3, 6.99 → 4,
+    // 7 → 5, 10 → 6, 300 → 6.
+    let bands = [
+        None,
+        Some(0),
+        Some(1),
+        Some(2),
+        Some(3),
+        Some(4),
+        Some(5),
+        Some(6),
+        Some(6),
+    ];
+    let tint = |b: Option<usize>| b.map_or([0, 0, 0], |k| DEFAULT_BAND_COLOURS[k].map(|c| c / 2));
+    for (j, band) in bands.iter().enumerate() {
+        let inside = tint(*band);
+        assert_eq!(px(2 * j, 0), inside, "DF {}: block {j} top left", dfs[j]);
+        assert_eq!(px(2 * j, 1), inside, "DF {}: block {j} bottom left", dfs[j]);
+        // The right column borders the next block: a boundary when its band differs
+        // (the window block after the last is no surface, so no boundary there).
+        let next = bands.get(j + 1).copied();
+        let boundary = matches!(next, Some(nb) if nb != *band);
+        let right = if boundary {
+            inside.map(|c| c / 4)
+        } else {
+            inside
+        };
+        assert_eq!(px(2 * j + 1, 0), right, "DF {}: block {j} right", dfs[j]);
+        assert_eq!(px(2 * j + 1, 1), right, "DF {}: block {j} right", dfs[j]);
+    }
+    for x in 2 * dfs.len()..w {
+        for y in 0..h {
+            assert_eq!(px(x, y), [0, 0, 0], "window pixel ({x}, {y}) tinted");
+        }
+    }
+    // Spot checks in plain numbers: band 0 (DF 0.5) is [20, 35, 115], band 4 (6.99) is
+    // [122, 70, 10], the top band (10 and 300) [110, 20, 110].
+    assert_eq!(px(2, 0), [20, 35, 115]);
+    assert_eq!(px(10, 0), [122, 70, 10]);
+    assert_eq!(px(14, 0), [110, 20, 110]);
+    assert_eq!(px(16, 0), [110, 20, 110]);
 }
