@@ -342,9 +342,15 @@ fn box_t_interval(p: DVec3, s: f64, b: &Aabb, lam0: f64, lam1: f64) -> Option<(f
     let (ya, yb) = slab(p.y, -p.y, b.lo.y, b.hi.y)?;
     let la = xa.max(ya).max(lam0);
     let lb = xb.min(yb).min(lam1);
-    if la >= lb || la <= 0.0 {
+    if la >= lb {
         return None;
     }
+    // (P is never straight above or below a box in these cases, so the ray enters it at
+    // λ > 0 and the division below is safe.)
+    assert!(
+        la > 0.0,
+        "P = {p:?} lies over or under the box {b:?}: not handled"
+    );
     // z = P.z + λ u with u = t − P.z must reach [zlo, zhi] for some λ in [la, lb].
     let (zlo, zhi) = (b.lo.z - p.z, b.hi.z - p.z);
     let u0 = (zlo / la).min(zlo / lb);
