@@ -265,9 +265,10 @@ fn cmd_points(
             let (direct, stats) = eval.evaluate_points(&pairs)?;
             if stats.overflowed > 0 {
                 eprintln!(
-                    "skylight: {} of {} points exceeded the kernel's capacities and were computed on the CPU",
+                    "skylight: {} of {} points were flagged by the GPU kernel and computed on the CPU in f64 ({})",
                     stats.overflowed,
-                    pairs.len()
+                    pairs.len(),
+                    stats.flags
                 );
             }
             let e_h = scene.sky.horizontal_illuminance();
@@ -312,7 +313,7 @@ fn cmd_grid(args: &skylight::grid::GridArgs) -> Result<()> {
     bar.finish_and_clear();
     if values.overflowed > 0 {
         eprintln!(
-            "skylight: {} of {} grid points exceeded the kernel's capacities and were computed on the CPU",
+            "skylight: {} of {} grid points were flagged by the GPU kernel and computed on the CPU in f64",
             values.overflowed,
             g.used()
         );
@@ -422,14 +423,15 @@ fn cmd_render(
     if stats {
         let s = &frame.stats;
         eprintln!(
-            "skylight: {}x{} on {}: classification {:.3} s, kernels {:.3} s, total {:.3} s, {} samples recomputed on the CPU",
+            "skylight: {}x{} on {}: classification {:.3} s, kernels {:.3} s, total {:.3} s, {} samples flagged and recomputed on the CPU in f64 ({})",
             frame.width,
             frame.height,
             s.backend,
             s.classify_time.as_secs_f64(),
             s.kernel_time.as_secs_f64(),
             s.total_time.as_secs_f64() + s.classify_time.as_secs_f64(),
-            s.overflowed
+            s.overflowed,
+            s.flags
         );
     }
     Ok(())
