@@ -102,6 +102,7 @@ var<private> s_normal: vec3<f32>;     // the sample's unit normal
 var<private> pos_eps: f32;
 var<private> jump: f32;
 var<private> cut_n: u32;
+var<private> far_possible: bool;      // the window reaches FAR_RATIO frame units from the foot
 var<private> cut_a: vec2<f32>;
 var<private> cut_b: vec2<f32>;
 
@@ -129,6 +130,7 @@ fn lift_edge(dg: vec2<f32>) -> vec3<f32> {
 // made far from them (P near the glass, the window's far vertices a million frame units
 // away) that is an angle of that over |x|, which the estimate must carry.
 fn far_crossing(a: vec2<f32>, b: vec2<f32>, x: vec2<f32>) {
+    if (!far_possible) { return; }
     let far2 = max(dot(a, a), dot(b, b));
     let near2 = 1.0 + dot(x, x);
     if (far2 > FAR_RATIO * FAR_RATIO * near2) {
@@ -325,9 +327,14 @@ fn window_frame(w: Window, p: vec3<f32>) -> bool {
 fn window_tangent_clip(w: Window, n: vec3<f32>) -> u32 {
     if (w.vertex_count > MAX_V) { raise(FLAG_CAPACITY); return 0u; }
     let inv_h = 1.0 / fr_h;
+    var reach2 = 0.0;
     for (var i = 0u; i < w.vertex_count; i++) { work++;
         poly_b[i] = (window_uv[w.first_vertex + i] - fr_foot) * inv_h;
+        reach2 = max(reach2, dot(poly_b[i], poly_b[i]));
     }
+    // Every vertex made later lies in the window: no crossing can be far (see
+    // far_crossing) unless the window reaches that far.
+    far_possible = reach2 > FAR_RATIO * FAR_RATIO;
     return clip_halfplane(&poly_b, w.vertex_count, through_p(n), 1.0, &poly_a);
 }
 
