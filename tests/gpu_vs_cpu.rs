@@ -168,6 +168,23 @@ fn scenes() -> Vec<(String, Scene)> {
     out
 }
 
+/// Total direct illuminance at `pts` from the GPU path (flagged samples recomputed in f64)
+/// and from the f64 reference with every object, with the GPU's statistics.
+fn gpu_and_cpu(
+    ctx: &skylight::gpu::GpuContext,
+    scene: &Scene,
+    pts: &[(DVec3, DVec3)],
+) -> (Vec<f64>, Vec<f64>, skylight::gpu::GpuStats) {
+    let eval = GpuEvaluator::new(ctx, scene);
+    let (gpu, stats) = eval.evaluate_points(pts).unwrap();
+    let ds = DirectScene::new(scene);
+    let cpu: Vec<f64> = pts
+        .iter()
+        .map(|(p, n)| direct_illuminance(&ds, *p, *n).total())
+        .collect();
+    (gpu.iter().map(|b| b.total()).collect(), cpu, stats)
+}
+
 #[test]
 fn gpu_matches_cpu_on_random_points_of_every_scene() {
     let Some(ctx) = gpu_support::gpu_or_skip("gpu_matches_cpu_on_random_points_of_every_scene")
@@ -177,14 +194,7 @@ fn gpu_matches_cpu_on_random_points_of_every_scene() {
     let mut failures = Vec::new();
     for (name, scene) in scenes() {
         let pts = random_points(&scene, 3000, 0x5eed_1234);
-        let eval = GpuEvaluator::new(&ctx, &scene);
-        let (gpu, stats) = eval.evaluate_points(&pts).unwrap();
-        let ds = DirectScene::new(&scene);
-        let cpu: Vec<f64> = pts
-            .iter()
-            .map(|(p, n)| direct_illuminance(&ds, *p, *n).total())
-            .collect();
-        let gpu: Vec<f64> = gpu.iter().map(|b| b.total()).collect();
+        let (gpu, cpu, stats) = gpu_and_cpu(&ctx, &scene, &pts);
         let e_h = scene.sky.horizontal_illuminance();
         let c = compare(&gpu, &cpu, &pts, &stats.flagged, e_h);
         report(&name, &c);
@@ -291,14 +301,7 @@ fn a_plain_work_plane_flags_nothing() {
                 pts.push((DVec3::new(x, y, 0.85), DVec3::Z));
             }
         }
-        let eval = GpuEvaluator::new(&ctx, &scene);
-        let (gpu, stats) = eval.evaluate_points(&pts).unwrap();
-        let ds = DirectScene::new(&scene);
-        let cpu: Vec<f64> = pts
-            .iter()
-            .map(|(p, n)| direct_illuminance(&ds, *p, *n).total())
-            .collect();
-        let gpu: Vec<f64> = gpu.iter().map(|b| b.total()).collect();
+        let (gpu, cpu, stats) = gpu_and_cpu(&ctx, &scene, &pts);
         let c = compare(&gpu, &cpu, &pts, &[], scene.sky.horizontal_illuminance());
         report(name, &c);
         assert_eq!(stats.overflowed, 0, "{name}: flagged {}", stats.flags);

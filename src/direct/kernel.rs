@@ -324,14 +324,13 @@ pub fn visible_window(
     frame: &ViewFrame,
     n: DVec3,
 ) -> Option<(Vec<Piece>, Vec<DVec3>)> {
-    let tangent = HalfPlane::through_p(n, frame);
-    let whole = window_in_frame(scene, w, frame);
-    let visible = clip_halfplane(&whole, tangent, true);
+    let visible = window_tangent_clip(scene, w, frame, n);
     if visible.is_empty() || area2(&visible) <= 0.0 {
         return None;
     }
     let pyramid = pyramid_planes(&visible, frame);
-    let pieces: Vec<Piece> = far_split(whole)
+    let tangent = HalfPlane::through_p(n, frame);
+    let pieces: Vec<Piece> = far_split(window_in_frame(scene, w, frame))
         .into_iter()
         .map(|part| clip_halfplane(&part, tangent, true))
         .filter(|part| !part.is_empty() && area2(part) > MIN_PIECE_AREA2)
