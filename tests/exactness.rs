@@ -164,6 +164,155 @@ fn edge_distance(x: f64, z: f64) -> f64 {
     (x - WIN.0).min(WIN.1 - x).min(z - WIN.2).min(WIN.3 - z)
 }
 
+// ---------------------------------------------------------------------------------------
+// The street at a finite height: every region P sees is a convex polygon in its source's
+// own plane (the window's, the facade's, the eave's underside), clipped and integrated
+// here with code of this file only.
+
+/// Clips a convex 3-D polygon to `n·(x − o) ≥ 0`.
+fn clip3(poly: &[DVec3], n: DVec3, o: DVec3) -> Vec<DVec3> {
+    let mut out = Vec::new();
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        let (sa, sb) = (n.dot(a - o), n.dot(b - o));
+        if sa >= 0.0 {
+            out.push(a);
+        }
+        if (sa > 0.0 && sb < 0.0) || (sa < 0.0 && sb > 0.0) {
+            out.push(a + (b - a) * (sa / (sa - sb)));
+        }
+    }
+    if out.len() < 3 {
+        out.clear();
+    }
+    out
+}
+
+/// The configuration factor of a polygon wholly in front of P's tangent plane, by
+/// Lambert's formula over vectors from P (either orientation).
+fn factor3(poly: &[DVec3], p: DVec3, n: DVec3) -> f64 {
+    let m = poly.len();
+    let mut s = 0.0;
+    for i in 0..m {
+        let (a, b) = (poly[i] - p, poly[(i + 1) % m] - p);
+        let c = a.cross(b);
+        let cl = c.length();
+        if cl > 0.0 {
+            s += cl.atan2(a.dot(b)) * n.dot(c) / cl;
+        }
+    }
+    (s / (2.0 * PI)).abs()
+}
+
+fn rect_y(y: f64, (x0, x1): (f64, f64), (z0, z1): (f64, f64)) -> Vec<DVec3> {
+    vec![
+        DVec3::new(x0, y, z0),
+        DVec3::new(x1, y, z0),
+        DVec3::new(x1, y, z1),
+        DVec3::new(x0, y, z1),
+    ]
+}
+
+/// E at P = (x, h, z), h > 0: the window split at P's horizon (sky above, ground below),
+/// less what the facade and the eave take of it, each clipped to the window's projection
+/// from P onto its own plane and to P's tangent half-space.
+fn street_at(x: f64, h: f64, z: f64, n: DVec3) -> f64 {
+    let p = DVec3::new(x, h, z);
+    let front = |poly: Vec<DVec3>| clip3(&poly, n, p);
+    let (x0, x1, z0, z1) = WIN;
+    let zc = z.clamp(z0, z1);
+    let w_up = front(rect_y(0.0, (x0, x1), (zc, z1)));
+    let w_down = front(rect_y(0.0, (x0, x1), (z0, zc)));
+    // The window seen on the facade's plane (parallel): scaled by (h + FD) / h about P.
+    let s = (h + FD) / h;
+    let (px0, px1) = (x + s * (x0 - x), x + s * (x1 - x));
+    let (pz0, pz1) = (z + s * (z0 - z), z + s * (z1 - z));
+    let fx = (px0.max(-FX), px1.min(FX));
+    let fz = (pz0.max(0.0), pz1.min(FH));
+    let (f_up, f_down) = if fx.0 < fx.1 && fz.0 < fz.1 {
+        (
+            front(rect_y(-FD, fx, (fz.0.max(z), fz.1.max(z)))),
+            front(rect_y(-FD, fx, (fz.0.min(z), fz.1.min(z)))),
+        )
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    // The window seen on the eave's underside (z = EZ): rays through window points above
+    // P reach it at y = h (1 − t), x = x + t (x_w − x), t = (EZ − z)/(z_w − z) ≥ 1, i.e.
+    // the wedge y ≤ h (1 − (EZ − z)/(z1 − z)) between the jambs' images.
+    let mut eave = vec![
+        DVec3::new(EX0, -EW, EZ),
+        DVec3::new(EX1, -EW, EZ),
+        DVec3::new(EX1, 0.0, EZ),
+        DVec3::new(EX0, 0.0, EZ),
+    ];
+    let apex = DVec3::new(x, h, EZ); // where every jamb image meets (t = 0)
+    let head_y = h * (1.0 - (EZ - z) / (z1 - z));
+    eave = clip3(&eave, -DVec3::Y, DVec3::new(0.0, head_y, EZ));
+    for (xw, side) in [(x0, 1.0), (x1, -1.0)] {
+        // The jamb x_w's image: through the apex and (x + t (x_w − x), h (1 − t)) at t = 1.
+        let dir = DVec3::new(xw - x, -h, 0.0);
+        let normal = DVec3::Z.cross(dir) * side;
+        if !eave.is_empty() {
+            eave = clip3(&eave, normal, apex);
+        }
+    }
+    let v_eave = if eave.is_empty() {
+        0.0
+    } else {
+        factor3(&front(eave), p, n)
+    };
+    let c = |poly: &[DVec3]| {
+        if poly.is_empty() {
+            0.0
+        } else {
+            factor3(poly, p, n)
+        }
+    };
+    let (cu, cd, fu, fd) = (c(&w_up), c(&w_down), c(&f_up), c(&f_down));
+    let lg = RHO_G * L0;
+    PI * (L0 * (cu - fu - v_eave) + lg * (cd - fd) + L_FACADE * (fu + fd) + L_EAVE * v_eave)
+}
+
+/// At finite heights the f64 construction against the polygon oracle above, which shares
+/// no code with the crate: 1e-9 relative from 1e-1 m down to 1e-9 m (where the oracle's
+/// own rounding, a few units of 1e-16 over h, is still far below it).
+#[test]
+fn near_plane_sweep_matches_the_polygon_oracle() {
+    let scene = scene("street", &street());
+    let ds = DirectScene::new(&scene);
+    let mut failures = Vec::new();
+    let mut worst: f64 = 0.0;
+    for (x, z, n) in glass_points() {
+        for k in 1..=9 {
+            let h = 10f64.powi(-k);
+            let e = direct_illuminance(&ds, DVec3::new(x, h, z), n).total();
+            let oracle = street_at(x, h, z, n);
+            let rel = (e - oracle).abs() / oracle;
+            worst = worst.max(rel);
+            if rel > 1e-9 {
+                failures.push(format!(
+                    "({x}, {h:e}, {z}) {n:?}: f64 {e} lx, polygon oracle {oracle} lx ({rel:.2e})"
+                ));
+            }
+        }
+        // The oracle tends to the closed-form limit (by the outline's effect, at most
+        // 4 L h / d), which checks the oracle itself. (Much closer than 1e-9 m its own
+        // vectors from P lose the digits the frame keeps: a cut edge through P's foot is
+        // seen from 1e-12 m as two nearly opposite vectors.)
+        let h = 1e-9;
+        let near = street_at(x, h, z, n);
+        let limit = street_limit(x, z, n);
+        let slack = 4.0 * L0 * h / edge_distance(x, z);
+        assert!(
+            (near - limit).abs() <= 1e-9 * limit + slack,
+            "({x}, {z}) {n:?}: oracle {near} at 1e-9 m, limit {limit}"
+        );
+    }
+    eprintln!("f64 against the polygon oracle, 1e-1 … 1e-9 m: worst {worst:.2e}");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 /// The closed form must be right where the brute force can check it: P 5 cm inside the
 /// room sees the window's outline too, so compare at the glass's limit only where that
 /// outline matters little, against the independent ray caster at 200 000 rays.
