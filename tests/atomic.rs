@@ -5,7 +5,11 @@
 //! target a new inode and leaves the old inode's content alone; a write that fails
 //! part-way (a file-size limit, `ulimit -f`) must not touch the target.
 
+mod common;
+
+use common::skylight_ok;
 use skylight::output::write_atomic;
+use std::ffi::OsStr;
 use std::io::Read;
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
@@ -122,22 +126,16 @@ fn failed_write_leaves_the_old_file_and_no_temporary() {
     assert_eq!(names(&d), before, "a temporary was left behind");
 
     // Without the limit the same command replaces it.
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_skylight"))
-        .arg("points")
-        .arg(&scene)
-        .arg("--points")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .args(["--backend", "cpu"])
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    skylight_ok(&[
+        OsStr::new("points"),
+        scene.as_os_str(),
+        OsStr::new("--points"),
+        input.as_os_str(),
+        OsStr::new("-o"),
+        out.as_os_str(),
+        OsStr::new("--backend"),
+        OsStr::new("cpu"),
+    ]);
     let text = std::fs::read_to_string(&out).unwrap();
     assert_eq!(text.lines().count(), 401);
     assert!(text.len() > 8192);

@@ -5,8 +5,12 @@
 
 mod gpu_support;
 
+mod common;
+
+use common::skylight_ok;
 use glam::DVec3;
 use skylight::direct::{direct_illuminance, DirectScene};
+use std::ffi::OsStr;
 use std::path::Path;
 
 /// Gauss–Legendre nodes and weights on [-1, 1] by Newton iteration on P_n.
@@ -565,20 +569,14 @@ fn cie_daylight_factor_from_the_command_line() {
     }
     let input = dir.join("in.csv");
     std::fs::write(&input, csv).unwrap();
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_skylight"))
-        .arg("points")
-        .arg(&scene)
-        .arg("--points")
-        .arg(&input)
-        .args(["--backend", "cpu"])
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let o = skylight_ok(&[
+        OsStr::new("points"),
+        scene.as_os_str(),
+        OsStr::new("--points"),
+        input.as_os_str(),
+        OsStr::new("--backend"),
+        OsStr::new("cpu"),
+    ]);
     let out = String::from_utf8(o.stdout).unwrap();
     let mut lines = out.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

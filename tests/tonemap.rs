@@ -3,7 +3,11 @@
 //! luminances are known exactly from the scene (window pixels showing the uniform sky,
 //! the ground and two exterior buildings).
 
+mod common;
+
+use common::skylight_ok;
 use skylight::render::tonemap::srgb_encode;
+use std::ffi::OsStr;
 use std::path::Path;
 
 /// IEC 61966-2-1: C' = 12.92 C for C ≤ 0.0031308, else 1.055 C^(1/2.4) − 0.055; C clamped
@@ -178,20 +182,16 @@ fn rendered_png_pixels_are_srgb_of_luminance_over_white() {
     let scene = dir.join("window-view.toml");
     std::fs::write(&scene, WINDOW_VIEW).unwrap();
     let png = dir.join("out.png");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_skylight"))
-        .arg("render")
-        .arg(&scene)
-        .arg("-o")
-        .arg(&png)
-        .args(["--backend", "cpu", "--exposure", "800"])
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    skylight_ok(&[
+        OsStr::new("render"),
+        scene.as_os_str(),
+        OsStr::new("-o"),
+        png.as_os_str(),
+        OsStr::new("--backend"),
+        OsStr::new("cpu"),
+        OsStr::new("--exposure"),
+        OsStr::new("800"),
+    ]);
     let img = image::open(&png).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (64, 48));
     let lum: Vec<Vec<f64>> = (0..48)

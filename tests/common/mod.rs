@@ -8,7 +8,25 @@ pub use brute::*;
 
 use glam::DVec3;
 use skylight::scene::Scene;
+use std::ffi::OsStr;
 use std::path::Path;
+
+/// Runs the `skylight` binary with `args` and asserts that it exits with status 0 (the
+/// message is its standard error); returns its output.
+pub fn skylight_ok<S: AsRef<OsStr>>(args: &[S]) -> std::process::Output {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_skylight"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "skylight {:?}: {}",
+        args.iter().map(|a| a.as_ref()).collect::<Vec<_>>(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
 
 /// Parses a scene from TOML text, panicking with the error message on failure.
 pub fn scene(name: &str, toml: &str) -> Scene {
