@@ -95,12 +95,11 @@ var<private> fr_nw: vec3<f32>;
 var<private> fr_foot: vec2<f32>;
 var<private> fr_h: f32;
 // The error estimate of this sample (lux), and what feeds it for the current window: the
-// uncertainty of P's position (scene units), the luminance jump any boundary can carry,
-// and the crossing points of the last split (cut_n of them, the first two kept).
+// uncertainty of P's position (scene units) and the crossing points of the last split
+// (cut_n of them, the first two kept).
 var<private> err: f32;                // sum of squares of the contributions (add_error)
 var<private> s_normal: vec3<f32>;     // the sample's unit normal
 var<private> pos_eps: f32;
-var<private> jump: f32;
 var<private> cut_n: u32;
 var<private> far_possible: bool;      // the window reaches FAR_RATIO frame units from the foot
 var<private> cut_a: vec2<f32>;
@@ -135,7 +134,7 @@ fn far_crossing(a: vec2<f32>, b: vec2<f32>, x: vec2<f32>) {
     let near2 = 1.0 + dot(x, x);
     if (far2 > FAR_RATIO * FAR_RATIO * near2) {
         // An angle of that over |x| at the vertex, sweeping about a radian of boundary.
-        add_error(jump * K_POS * U * sqrt(far2 / near2));
+        add_error(max_luminance() * K_POS * U * sqrt(far2 / near2));
     }
 }
 
@@ -515,7 +514,7 @@ fn subtract_convex(count: u32, min_area2: f32, tau: f32) {
             } else {
                 m = split_halfplane(&poly_c, n, hp[k], &poly_a, &poly_b);
             }
-            if (m.y > 0u && m.x > 0u) { add_error(hp_eps[k] * cut_angle() * arc_cosine(hp_normal(hp[k])) * jump * tau); }
+            if (m.y > 0u && m.x > 0u) { add_error(hp_eps[k] * cut_angle() * arc_cosine(hp_normal(hp[k])) * max_luminance() * tau); }
             if (m.y > 0u && area2(&poly_b, m.y) > min_area2) { push_piece(&poly_b, m.y, owner); }
             n = m.x;
             if (n == 0u) { break; }
@@ -769,7 +768,6 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
     let w = windows[wi];
     if (!window_frame(w, p)) { return vec3<f32>(0.0); }
     let tau = w.origin.w;
-    jump = max_luminance();
     let nv = window_tangent_clip(w, n);
     if (nv == 0u) { return vec3<f32>(0.0); }
     let a2 = area2(&poly_a, nv);
@@ -802,7 +800,6 @@ fn evaluate_window(wi: u32, p: vec3<f32>, n: vec3<f32>, list: List, use_list: bo
         if (count == 0u) { continue; }
         overlay_exterior(count, sj, p, min_area2, tau);
     }
-    jump = max_luminance();
     let with_ground = params.ground_luminance > 0.0;
     var out = vec3<f32>(0.0);
     var brightest = 0.0;
