@@ -73,13 +73,27 @@ struct Params {
     ground_luminance: f32,
     scale: f32,             // length scale for tolerances (room diameter)
     sample_offset: u32,     // first sample of this dispatch (tiling)
-    sky_model: u32,         // 0 uniform, 1 CIE standard overcast
+    sky_model: u32,         // SKY_UNIFORM or SKY_CIE_OVERCAST
     work_budget: u32,       // loop iterations a sample may spend before it is flagged
     horizontal_illuminance: f32, // E_h of the sky (lux): the accuracy contract's scale
     max_exterior_luminance: f32, // the largest luminance of the exterior objects (0: none)
 }
 
 const NO_LIST: u32 = 0xffffffffu;
+
+// Sky models: the codes of SkyModel::gpu_code in src/sky.rs (a unit test of gpu::pack
+// compares them).
+const SKY_UNIFORM: u32 = 0u;
+const SKY_CIE_OVERCAST: u32 = 1u;
+
+// Luminance toward the unit direction d (d.z >= 0) relative to the sky's reference
+// luminance: the twin of SkyModel::relative_luminance, the one place in WGSL where the
+// distribution is written. An unknown code counts as uniform (the Rust side cannot make
+// one).
+fn sky_relative_luminance(model: u32, d: vec3<f32>) -> f32 {
+    if (model == SKY_CIE_OVERCAST) { return (1.0 + 2.0 * d.z) / 3.0; }
+    return 1.0;
+}
 
 // The camera and what primary visibility needs besides the scene buffers.
 struct Camera {
@@ -95,7 +109,7 @@ struct Camera {
     solid_count: u32,
     sky_luminance: f32,
     ground_luminance: f32,
-    sky_model: u32,         // 0 uniform, 1 CIE overcast
+    sky_model: u32,         // SKY_UNIFORM or SKY_CIE_OVERCAST
     has_ground: u32,
     row_offset: u32,        // first image row of this band (large images are tiled)
     band_rows: u32,         // rows in this band

@@ -497,6 +497,33 @@ fn misses_cone(n: u32, count: u32) -> bool {
     return false;
 }
 
+// Cuts the cone in `hp` out of the piece of n vertices in poly_a: the parts outside it go
+// to the pool with `owner`; returns the vertex count of the part inside every half-plane,
+// left in poly_a (count even) or poly_c (count odd). Each cut adds its error term: the
+// luminance jump across it is an exterior's against the owner's (`exterior`: lj, lk, see
+// cut_jump) or, for an interior object, the brightest luminance behind the window.
+fn carve(n0: u32, count: u32, owner: i32, exterior: bool, lj: f32, lk: f32, min_area2: f32, tau: f32) -> u32 {
+    var n = n0;
+    // The rest inside the cone so far alternates between poly_a and poly_c.
+    for (var k = 0u; k < count; k++) { work++;
+        var m = vec2<u32>(0u);
+        if (k % 2u == 0u) {
+            m = split_halfplane(&poly_a, n, hp[k], &poly_c, &poly_b);
+        } else {
+            m = split_halfplane(&poly_c, n, hp[k], &poly_a, &poly_b);
+        }
+        if (m.y > 0u && m.x > 0u) {
+            var jump = 0.0;
+            if (exterior) { jump = cut_jump(lj, lk); } else { jump = max_luminance(); }
+            add_error(hp_eps[k] * cut_angle() * arc_cosine(hp_normal(hp[k])) * jump * tau);
+        }
+        if (m.y > 0u && area2(&poly_b, m.y) > min_area2) { push_piece(&poly_b, m.y, owner); }
+        n = m.x;
+        if (n == 0u) { break; }
+    }
+    return n;
+}
+
 // Cuts the cone in `hp` (an interior object, luminance 0) out of every piece.
 fn subtract_convex(count: u32, min_area2: f32, tau: f32) {
     let start = piece_count;
@@ -504,22 +531,9 @@ fn subtract_convex(count: u32, min_area2: f32, tau: f32) {
         if (work > params.work_budget) { raise(FLAG_BUDGET); break; }
         var n = load_piece(i);
         if (misses_cone(n, count)) { continue; }
-        let owner = piece_owner[i];
         piece_n[i] = 0u;
-        // The rest inside the cone so far alternates between poly_a and poly_c.
-        for (var k = 0u; k < count; k++) { work++;
-            var m = vec2<u32>(0u);
-            if (k % 2u == 0u) {
-                m = split_halfplane(&poly_a, n, hp[k], &poly_c, &poly_b);
-            } else {
-                m = split_halfplane(&poly_c, n, hp[k], &poly_a, &poly_b);
-            }
-            if (m.y > 0u && m.x > 0u) { add_error(hp_eps[k] * cut_angle() * arc_cosine(hp_normal(hp[k])) * max_luminance() * tau); }
-            if (m.y > 0u && area2(&poly_b, m.y) > min_area2) { push_piece(&poly_b, m.y, owner); }
-            n = m.x;
-            if (n == 0u) { break; }
-        }
         // What is left inside every half-plane is hidden by the object.
+        carve(n, count, piece_owner[i], false, 0.0, 0.0, min_area2, tau);
     }
     compact_pieces();
 }
@@ -587,19 +601,7 @@ fn overlay_exterior(count: u32, j: u32, p: vec3<f32>, min_area2: f32, tau: f32) 
         let lj = solids[j].inner.w;
         var lk = -1.0;
         if (owner >= 0) { lk = solids[u32(owner)].inner.w; }
-        // The rest inside the cone so far alternates between poly_a and poly_c.
-        for (var k = 0u; k < count; k++) { work++;
-            var m = vec2<u32>(0u);
-            if (k % 2u == 0u) {
-                m = split_halfplane(&poly_a, n, hp[k], &poly_c, &poly_b);
-            } else {
-                m = split_halfplane(&poly_c, n, hp[k], &poly_a, &poly_b);
-            }
-            if (m.y > 0u && m.x > 0u) { add_error(hp_eps[k] * cut_angle() * arc_cosine(hp_normal(hp[k])) * cut_jump(lj, lk) * tau); }
-            if (m.y > 0u && area2(&poly_b, m.y) > min_area2) { push_piece(&poly_b, m.y, owner); }
-            n = m.x;
-            if (n == 0u) { break; }
-        }
+        n = carve(n, count, owner, true, lj, lk, min_area2, tau);
         if (n > 0u) {
             if (count % 2u == 1u) { copy_poly(&poly_c, &poly_a, n); }
             if (area2(&poly_a, n) > min_area2) { push_piece(&poly_a, n, i32(j)); }
@@ -724,7 +726,7 @@ fn zenith_moment(poly: ptr<private, Poly>, m: u32, n: vec3<f32>) -> f32 {
 // Sky part of a piece per unit sky luminance, divided by pi (see sky_factor in Rust).
 fn sky_factor(poly: ptr<private, Poly>, m: u32, n: vec3<f32>) -> f32 {
     let c = configuration_factor(poly, m, n);
-    if (params.sky_model == 0u) { return c; }
+    if (params.sky_model != SKY_CIE_OVERCAST) { return c; }
     return (c + 2.0 / PI * zenith_moment(poly, m, n)) / 3.0;
 }
 

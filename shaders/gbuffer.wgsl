@@ -107,10 +107,8 @@ fn outside_luminance(wi: u32, x: vec3<f32>, d: vec3<f32>) -> f32 {
     if (t_best == FAR) {
         if (d.z < 0.0) {
             lum = camera.ground_luminance;
-        } else if (camera.sky_model == 1u) {
-            lum = camera.sky_luminance * (1.0 + 2.0 * d.z) / 3.0;
         } else {
-            lum = camera.sky_luminance;
+            lum = camera.sky_luminance * sky_relative_luminance(camera.sky_model, d);
         }
     }
     return lum * windows[wi].origin.w;

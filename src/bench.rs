@@ -38,6 +38,20 @@ pub struct RenderBench {
     pub overflowed: usize,
 }
 
+impl RenderBench {
+    /// The times of a row in table order (seconds): classification, GPU kernels, GPU
+    /// total, CPU total, and the speed-up CPU total / GPU kernels.
+    fn seconds(&self) -> [f64; 5] {
+        [
+            self.classify.as_secs_f64(),
+            self.gpu_kernel.as_secs_f64(),
+            self.gpu_total.as_secs_f64(),
+            self.cpu_total.as_secs_f64(),
+            self.cpu_total.as_secs_f64() / self.gpu_kernel.as_secs_f64(),
+        ]
+    }
+}
+
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
@@ -142,20 +156,14 @@ pub fn format_table(adapter: &str, rows: &[RenderBench]) -> String {
         "overflow"
     );
     for r in rows {
-        let _ = writeln!(
-            s,
-            "{:<16} {:>9} {:>11.4} {:>11.4} {:>11.4} {:>11.4} {:>9.2} {:>10.2e} {:>10.2e} {:>9}",
-            r.scene,
-            format!("{}x{}", r.width, r.height),
-            r.classify.as_secs_f64(),
-            r.gpu_kernel.as_secs_f64(),
-            r.gpu_total.as_secs_f64(),
-            r.cpu_total.as_secs_f64(),
-            r.cpu_total.as_secs_f64() / r.gpu_kernel.as_secs_f64(),
-            r.max_rel,
-            r.rms_rel,
-            r.overflowed
+        let [classify, kernel, gpu, cpu, ratio] = r.seconds();
+        let size = format!("{}x{}", r.width, r.height);
+        let times = format!("{classify:>11.4} {kernel:>11.4} {gpu:>11.4} {cpu:>11.4} {ratio:>9.2}");
+        let errors = format!(
+            "{:>10.2e} {:>10.2e} {:>9}",
+            r.max_rel, r.rms_rel, r.overflowed
         );
+        let _ = writeln!(s, "{:<16} {size:>9} {times} {errors}", r.scene);
     }
     s
 }
@@ -164,21 +172,16 @@ pub fn format_table(adapter: &str, rows: &[RenderBench]) -> String {
 pub fn format_csv(adapter: &str, rows: &[RenderBench]) -> String {
     let mut s = String::from("scene,width,height,adapter,classify_s,gpu_kernel_s,gpu_total_s,cpu_f64_s,cpu_over_gpu,max_rel,rms_rel,overflowed\n");
     for r in rows {
+        let times: Vec<String> = r.seconds().iter().map(|t| t.to_string()).collect();
+        let adapter = adapter.replace('"', "'");
+        let errors = format!("{},{},{}", r.max_rel, r.rms_rel, r.overflowed);
         let _ = writeln!(
             s,
-            "{},{},{},\"{}\",{},{},{},{},{},{},{},{}",
+            "{},{},{},\"{adapter}\",{},{errors}",
             r.scene,
             r.width,
             r.height,
-            adapter.replace('"', "'"),
-            r.classify.as_secs_f64(),
-            r.gpu_kernel.as_secs_f64(),
-            r.gpu_total.as_secs_f64(),
-            r.cpu_total.as_secs_f64(),
-            r.cpu_total.as_secs_f64() / r.gpu_kernel.as_secs_f64(),
-            r.max_rel,
-            r.rms_rel,
-            r.overflowed
+            times.join(",")
         );
     }
     s

@@ -528,65 +528,89 @@ enum Beyond {
 
 impl Context<'_> {
     fn classify_pair(&self, face: &ReceivingFace, face_set: &ConvexSet, w: usize) -> FaceWindow {
-        let unlit = FaceWindow {
-            class: FaceClass::Unlit,
-            occluders: Vec::new(),
-            exteriors: Vec::new(),
-        };
         let win = &self.windows[w];
         let own = match face.owner {
             FaceOwner::Object(k) => Some(k as usize),
             FaceOwner::Room => None,
         };
-        // 1. The window behind the face: n·(x − P) is affine in P and x, so its maximum
-        //    over face × window is at a vertex pair. The kernel clips the window to
-        //    n·(x − P) ≥ 0, which leaves nothing of positive area.
+        if self.window_behind_face(face, win)
+            || self.face_outside_window_plane(face, win)
+            || self.in_umbra(face, face_set, win, own)
+        {
+            return FaceWindow {
+                class: FaceClass::Unlit,
+                occluders: Vec::new(),
+                exteriors: Vec::new(),
+            };
+        }
+        self.lists(face, face_set, win, own)
+    }
+
+    /// Step 1: the window behind the face. n·(x − P) is affine in P and x, so its maximum
+    /// over face × window is at a vertex pair. The kernel clips the window to
+    /// n·(x − P) ≥ 0, which leaves nothing of positive area.
+    fn window_behind_face(&self, face: &ReceivingFace, win: &WindowData) -> bool {
         let horizon = HORIZON_TOL * self.scale;
-        let faces_away = face.polygon.iter().all(|f| {
+        face.polygon.iter().all(|f| {
             win.polygon
                 .iter()
                 .all(|x| face.normal.dot(*x - *f) <= horizon)
-        });
-        if faces_away {
-            return unlit;
-        }
-        // 2. The face on or outside the window plane: the height is affine in P, so every
-        //    point of the face is at most as high as its highest vertex. Behind the plane
-        //    the kernel returns 0; in it (within its tolerance) it evaluates the limit from
-        //    the room side, which is 0 unless the face looks out through the glass (normal
-        //    against the window's: the back of a cabinet pressed on the pane).
+        })
+    }
+
+    /// Step 2: the face on or outside the window plane. The height is affine in P, so
+    /// every point of the face is at most as high as its highest vertex. Behind the plane
+    /// the kernel returns 0; in it (within its tolerance) it evaluates the limit from the
+    /// room side, which is 0 unless the face looks out through the glass (normal against
+    /// the window's: the back of a cabinet pressed on the pane).
+    fn face_outside_window_plane(&self, face: &ReceivingFace, win: &WindowData) -> bool {
         let plane_tol = WINDOW_PLANE_TOL * self.scale;
-        if face
-            .polygon
+        face.polygon
             .iter()
             .all(|f| win.normal.dot(*f - win.origin) <= plane_tol)
             && face.normal.dot(win.normal) >= 0.0
-        {
-            return unlit;
-        }
-        // 3. Umbra of one interior object O (not the face's own): for a fixed window
-        //    point x, the set of P whose segment to x meets a convex O is convex (it is
-        //    x + {t(o − x) : o ∈ O, t ≥ 1}); so if every face vertex's segment to every
-        //    window vertex meets O, every face point's segment to every window vertex does,
-        //    and by the same argument with the roles swapped, to every window point. The
-        //    margin makes the hiding robust; the clearance keeps P where the kernel
-        //    considers O at all.
+    }
+
+    /// Step 3: the umbra of one interior object O (not the face's own). For a fixed
+    /// window point x, the set of P whose segment to x meets a convex O is convex (it is
+    /// x + {t(o − x) : o ∈ O, t ≥ 1}); so if every face vertex's segment to every window
+    /// vertex meets O, every face point's segment to every window vertex does, and by the
+    /// same argument with the roles swapped, to every window point. The margin makes the
+    /// hiding robust; the clearance keeps P where the kernel considers O at all.
+    fn in_umbra(
+        &self,
+        face: &ReceivingFace,
+        face_set: &ConvexSet,
+        win: &WindowData,
+        own: Option<usize>,
+    ) -> bool {
         let margin = UMBRA_MARGIN * self.scale;
-        for (k, sd) in self.solids[..self.interior_count].iter().enumerate() {
-            if Some(k) == own || sd.solid.flat {
-                continue;
-            }
-            let hides = face.polygon.iter().all(|f| {
-                win.polygon
-                    .iter()
-                    .all(|x| segment_penetrates(sd.solid, *f, *x, margin))
-            });
-            if hides && face_set.separated(&sd.set, UMBRA_CLEARANCE * self.scale) {
-                return unlit;
-            }
-        }
-        // 4. Lists: a solid matters only if some ray from a face point through a window
-        //    point meets it — before the window (conv(F ∪ W)) or beyond it.
+        self.solids[..self.interior_count]
+            .iter()
+            .enumerate()
+            .any(|(k, sd)| {
+                if Some(k) == own || sd.solid.flat {
+                    return false;
+                }
+                let hides = face.polygon.iter().all(|f| {
+                    win.polygon
+                        .iter()
+                        .all(|x| segment_penetrates(sd.solid, *f, *x, margin))
+                });
+                hides && face_set.separated(&sd.set, UMBRA_CLEARANCE * self.scale)
+            })
+    }
+
+    /// Step 4: the lists. A solid matters only if some ray from a face point through a
+    /// window point meets it — before the window (conv(F ∪ W)) or beyond it.
+    fn lists(
+        &self,
+        face: &ReceivingFace,
+        face_set: &ConvexSet,
+        win: &WindowData,
+        own: Option<usize>,
+    ) -> FaceWindow {
+        let plane_tol = WINDOW_PLANE_TOL * self.scale;
         let gap = SEPARATION_GAP * self.scale;
         let hull = face_set.hull_with(&win.set);
         let beyond = if face_set.separated(&win.set, gap) {

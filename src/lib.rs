@@ -7,6 +7,7 @@
 pub mod backend;
 pub mod bench;
 pub mod classify;
+pub mod cli;
 pub mod direct;
 pub mod error;
 pub mod geometry;
@@ -14,10 +15,12 @@ pub mod gpu;
 pub mod grid;
 pub mod montecarlo;
 pub mod output;
+pub mod pipeline;
 pub mod points;
 pub mod preview;
 pub mod radiosity;
 pub mod render;
 pub mod scene;
+pub mod sky;
 
 pub use error::{Error, Result};

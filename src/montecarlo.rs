@@ -6,13 +6,8 @@
 //! numbers.
 
 use crate::direct::DirectScene;
-use crate::gpu::direct::{bind_buffers, output_buffer, read_buffer, storage, SceneBuffers};
-use crate::gpu::pack::{GpuCamera, GpuPixel, GpuSample, NO_LIST};
-use crate::gpu::{GpuContext, GpuScene};
 use crate::render::gbuffer::{outside_luminance, ray_enter, room_exit, window_at};
-use crate::Result;
 use glam::DVec3;
-use wgpu::util::DeviceExt;
 
 /// Rays per invocation (keep in sync with MC_CHUNK in gbuffer.wgsl).
 pub const MC_CHUNK: u32 = 32;
@@ -67,130 +62,7 @@ pub fn montecarlo(ds: &DirectScene, p: DVec3, n: DVec3, point: u32, rays: u32, s
     std::f64::consts::PI * sum / count as f64
 }
 
-/// The compiled `montecarlo` entry of gbuffer.wgsl (compile once, estimate many times).
-pub struct MonteCarloKernel {
-    pipeline: wgpu::ComputePipeline,
-}
-
-impl MonteCarloKernel {
-    /// Compiles the kernel.
-    pub fn new(ctx: &GpuContext) -> Self {
-        let module = ctx
-            .device
-            .create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("gbuffer.wgsl (montecarlo)"),
-                source: wgpu::ShaderSource::Wgsl(crate::gpu::shaders::gbuffer_source().into()),
-            });
-        let pipeline = ctx
-            .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("montecarlo"),
-                layout: None,
-                module: &module,
-                entry_point: Some("montecarlo"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-        MonteCarloKernel { pipeline }
-    }
-
-    /// The GPU estimator: E at every point from `rays` rays each.
-    pub fn run(
-        &self,
-        ctx: &GpuContext,
-        scene: &GpuScene,
-        points: &[(DVec3, DVec3)],
-        rays: u32,
-        seed: u32,
-    ) -> Result<Vec<f64>> {
-        montecarlo_gpu_with(ctx, &self.pipeline, scene, points, rays, seed)
-    }
-}
-
-fn montecarlo_gpu_with(
-    ctx: &GpuContext,
-    pipeline: &wgpu::ComputePipeline,
-    scene: &GpuScene,
-    points: &[(DVec3, DVec3)],
-    rays: u32,
-    seed: u32,
-) -> Result<Vec<f64>> {
-    let device = &ctx.device;
-    let bufs = SceneBuffers::upload(ctx, scene);
-    let samples: Vec<GpuSample> = points
-        .iter()
-        .map(|(p, n)| scene.sample(*p, *n, NO_LIST))
-        .collect();
-    let samples_buf = storage(
-        device,
-        "samples",
-        bytemuck::cast_slice(&samples),
-        wgpu::BufferUsages::empty(),
-    );
-    let chunks = rays.div_ceil(MC_CHUNK).max(1);
-    let total = points.len() as u64 * chunks as u64;
-    let out = output_buffer(
-        device,
-        "mc sums",
-        total * std::mem::size_of::<GpuPixel>() as u64,
-    );
-    let layout = pipeline.get_bind_group_layout(0);
-    let base = GpuCamera {
-        room_plane_count: scene.room_planes.len() as u32,
-        window_count: scene.params.window_count,
-        interior_count: scene.params.interior_count,
-        solid_count: scene.params.solid_count,
-        sky_luminance: scene.params.sky_luminance,
-        ground_luminance: scene.params.ground_luminance,
-        sky_model: scene.params.sky_model,
-        mc_points: points.len() as u32,
-        mc_chunks: chunks,
-        mc_seed: seed,
-        ..Default::default()
-    };
-    // Dispatches of at most 65535 workgroups of 64.
-    let per_dispatch = 65_535u64 * 64;
-    let mut first = 0u64;
-    while first < total {
-        let n = (total - first).min(per_dispatch);
-        let cam = GpuCamera {
-            mc_first: first as u32,
-            ..base
-        };
-        let cam_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("mc camera"),
-            contents: bytemuck::bytes_of(&cam),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let buffers = [
-            &cam_buf,
-            &bufs.room_planes,
-            &bufs.windows,
-            &bufs.window_uv,
-            &bufs.solids,
-            &bufs.planes,
-            &bufs.edges,
-            &samples_buf,
-            &out,
-        ];
-        let bind_group = bind_buffers(device, &layout, "montecarlo", &buffers);
-        let mut encoder = device.create_command_encoder(&Default::default());
-        {
-            let mut pass = encoder.begin_compute_pass(&Default::default());
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &bind_group, &[]);
-            pass.dispatch_workgroups((n as u32).div_ceil(64), 1, 1);
-        }
-        ctx.queue.submit([encoder.finish()]);
-        first += n;
-    }
-    let sums: Vec<GpuPixel> = read_buffer(ctx, &out, total as usize)?;
-    let count = (chunks * MC_CHUNK) as f64;
-    Ok(sums
-        .chunks(chunks as usize)
-        .map(|c| std::f64::consts::PI * c.iter().map(|s| s.luminance as f64).sum::<f64>() / count)
-        .collect())
-}
+pub use crate::gpu::montecarlo::MonteCarloKernel;
 
 #[cfg(test)]
 mod tests {

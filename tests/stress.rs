@@ -183,7 +183,7 @@ fn as_f32_inputs(ds: &DirectScene, o: DVec3) -> DirectScene {
         e.a = pos32(e.a, o);
         e.b = pos32(e.b, o);
     }
-    r.sky_luminance = r32(r.sky_luminance);
+    r.sky.luminance = r32(r.sky.luminance);
     r.ground_luminance = r32(r.ground_luminance);
     r
 }
@@ -248,7 +248,7 @@ fn parts(ds: &DirectScene, p: DVec3, n: DVec3) -> Vec<Part> {
                         out.push(Part {
                             w,
                             poly: to_uv(piece.poly.clone()),
-                            lum: tau * ds.sky_luminance,
+                            lum: tau * ds.sky.luminance,
                         });
                         continue;
                     }
@@ -257,7 +257,7 @@ fn parts(ds: &DirectScene, p: DVec3, n: DVec3) -> Vec<Part> {
                         out.push(Part {
                             w,
                             poly: to_uv(sky),
-                            lum: tau * ds.sky_luminance,
+                            lum: tau * ds.sky.luminance,
                         });
                     }
                     let ground = clip_halfplane(&piece.poly, h, false);

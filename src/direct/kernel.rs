@@ -1,6 +1,7 @@
 //! The evaluation steps, one function each, mirrored by `shaders/direct.wgsl`.
 
 use super::pack::DirectScene;
+use crate::sky::SkyModel;
 use glam::{DVec2, DVec3};
 use std::f64::consts::PI;
 
@@ -463,6 +464,27 @@ pub fn misses_cone(poly: &[DVec2], hps: &[HalfPlane]) -> bool {
     hps.iter().any(|h| poly.iter().all(|q| h.eval(*q) <= 0.0))
 }
 
+/// Cuts the cone `hps` out of `piece`: the parts outside it (one per half-plane, those of
+/// doubled area above `min_area2`) go to `out` with the piece's owner; returns the part
+/// inside every half-plane (possibly empty).
+pub fn carve(piece: Piece, hps: &[HalfPlane], min_area2: f64, out: &mut Vec<Piece>) -> Vec<DVec2> {
+    let mut rest = piece.poly;
+    for h in hps {
+        let (inside, outside) = split_halfplane(&rest, *h);
+        if area2(&outside) > min_area2 {
+            out.push(Piece {
+                poly: outside,
+                owner: piece.owner,
+            });
+        }
+        rest = inside;
+        if rest.is_empty() {
+            break;
+        }
+    }
+    rest
+}
+
 /// Cuts the cone `hps` (an interior object, luminance 0) out of every piece.
 pub fn subtract_convex(pieces: Vec<Piece>, hps: &[HalfPlane], min_area2: f64) -> Vec<Piece> {
     let mut out = Vec::with_capacity(pieces.len());
@@ -471,21 +493,8 @@ pub fn subtract_convex(pieces: Vec<Piece>, hps: &[HalfPlane], min_area2: f64) ->
             out.push(piece);
             continue;
         }
-        let mut rest = piece.poly;
-        for h in hps {
-            let (inside, outside) = split_halfplane(&rest, *h);
-            if area2(&outside) > min_area2 {
-                out.push(Piece {
-                    poly: outside,
-                    owner: piece.owner,
-                });
-            }
-            rest = inside;
-            if rest.is_empty() {
-                break;
-            }
-        }
-        // What is left of `rest` is hidden by the object.
+        // What is left inside the cone is hidden by the object.
+        carve(piece, hps, min_area2, &mut out);
     }
     out
 }
@@ -567,20 +576,7 @@ pub fn overlay_exterior(
             out.push(piece);
             continue;
         }
-        let mut rest = piece.poly;
-        for h in hps {
-            let (inside, outside) = split_halfplane(&rest, *h);
-            if area2(&outside) > min_area2 {
-                out.push(Piece {
-                    poly: outside,
-                    owner: piece.owner,
-                });
-            }
-            rest = inside;
-            if rest.is_empty() {
-                break;
-            }
-        }
+        let rest = carve(piece, hps, min_area2, &mut out);
         if area2(&rest) > min_area2 {
             out.push(Piece {
                 poly: rest,
@@ -688,12 +684,12 @@ pub fn zenith_moment(poly: &[DVec2], frame: &ViewFrame, n: DVec3) -> f64 {
 /// The sky's part of a piece above the horizon, per unit sky luminance and divided by π:
 /// C for the uniform sky; (C + 2/π ∫(n·u)(z·u)dω)/3 for the CIE overcast sky,
 /// L(θ) = Lz (1 + 2 sin θ)/3 with sin θ = z·u.
-pub fn sky_factor(poly: &[DVec2], frame: &ViewFrame, n: DVec3, cie: bool) -> f64 {
+pub fn sky_factor(poly: &[DVec2], frame: &ViewFrame, n: DVec3, model: SkyModel) -> f64 {
     let c = configuration_factor(poly, frame, n);
-    if !cie {
-        return c;
+    match model {
+        SkyModel::Uniform => c,
+        SkyModel::CieOvercast => (c + 2.0 / PI * zenith_moment(poly, frame, n)) / 3.0,
     }
-    (c + 2.0 / PI * zenith_moment(poly, frame, n)) / 3.0
 }
 
 /// Splits a piece that shows no exterior object into its sky part (above the horizon) and
@@ -704,18 +700,18 @@ pub fn horizon_split(
     frame: &ViewFrame,
     n: DVec3,
     with_ground: bool,
-    cie: bool,
+    model: SkyModel,
 ) -> (f64, f64) {
     let h = horizon_halfplane(frame);
     let above = poly.iter().all(|q| h.eval(*q) >= 0.0);
     if above {
-        return (sky_factor(poly, frame, n, cie), 0.0);
+        return (sky_factor(poly, frame, n, model), 0.0);
     }
     let sky = clip_halfplane(poly, h, true);
     let s_sky = if sky.is_empty() {
         0.0
     } else {
-        sky_factor(&sky, frame, n, cie)
+        sky_factor(&sky, frame, n, model)
     };
     let c_ground = if with_ground {
         let ground = clip_halfplane(poly, h, false);
@@ -763,27 +759,21 @@ pub fn evaluate_window(
     let Some((mut pieces, pyramid)) = visible_window(scene, w, &frame, n) else {
         return Breakdown::default();
     };
+    // The visual cone of solid k, or None when it cannot meet the visible window.
+    let cone = |k: u32| {
+        let hps = (!outside_pyramid(scene, k, p, &pyramid))
+            .then(|| silhouette_halfplanes(scene, k, &frame, p))?;
+        (!hps.is_empty()).then_some(hps)
+    };
     for &k in occluders {
-        if outside_pyramid(scene, k, p, &pyramid) {
-            continue;
-        }
-        let hps = silhouette_halfplanes(scene, k, &frame, p);
-        if hps.is_empty() {
-            continue;
-        }
+        let Some(hps) = cone(k) else { continue };
         pieces = subtract_convex(pieces, &hps, MIN_PIECE_AREA2);
         if pieces.is_empty() {
             return Breakdown::default();
         }
     }
     for &j in exteriors {
-        if outside_pyramid(scene, j, p, &pyramid) {
-            continue;
-        }
-        let hps = silhouette_halfplanes(scene, j, &frame, p);
-        if hps.is_empty() {
-            continue;
-        }
+        let Some(hps) = cone(j) else { continue };
         pieces = overlay_exterior(scene, pieces, &hps, j, &frame, p, MIN_PIECE_AREA2);
     }
     let with_ground = scene.ground_luminance > 0.0;
@@ -796,8 +786,8 @@ pub fn evaluate_window(
             }
             None => {
                 let (c_sky, c_ground) =
-                    horizon_split(&piece.poly, &frame, n, with_ground, scene.cie_overcast);
-                out.sky += scene.sky_luminance * c_sky;
+                    horizon_split(&piece.poly, &frame, n, with_ground, scene.sky.model);
+                out.sky += scene.sky.luminance * c_sky;
                 out.ground += scene.ground_luminance * c_ground;
             }
         }

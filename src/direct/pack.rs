@@ -100,14 +100,68 @@ pub struct DirectScene {
     pub room_planes: Vec<PackedPlane>,
     /// Number of interior objects (solids `0..interior_count`).
     pub interior_count: u32,
-    /// Sky luminance L0 (uniform) or Lz (CIE overcast).
-    pub sky_luminance: f64,
-    /// True for the CIE standard overcast sky, false for the uniform sky.
-    pub cie_overcast: bool,
+    /// The sky (its model and reference luminance L0 or Lz).
+    pub sky: crate::sky::Sky,
     /// Ground luminance (0 without ground).
     pub ground_luminance: f64,
     /// Length scale (room diameter) for tolerances.
     pub scale: f64,
+}
+
+impl PackedPlane {
+    /// A plane as the kernel reads it.
+    pub fn of(plane: &crate::geometry::Plane) -> Self {
+        PackedPlane {
+            normal: plane.normal,
+            offset: plane.offset,
+        }
+    }
+}
+
+/// The face planes of a solid, in face order.
+pub fn face_planes(s: &crate::geometry::ConvexSolid) -> Vec<PackedPlane> {
+    s.faces.iter().map(|f| PackedPlane::of(&f.plane)).collect()
+}
+
+/// A solid in the packed form the kernel reads: planes, edges (plane indices relative to
+/// the solid), an inner point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolidParts {
+    /// Outward face planes.
+    pub planes: Vec<PackedPlane>,
+    /// Edges with their two faces (indices into `planes`).
+    pub edges: Vec<PackedEdge>,
+    /// A point strictly inside (a flat polygon: its centroid).
+    pub inner_point: DVec3,
+    /// A two-sided polygon.
+    pub flat: bool,
+    /// Vertices (for bounds).
+    pub vertices: Vec<DVec3>,
+    /// Receiving-face id of the first face of the object it came from (u32::MAX: none).
+    pub face_base: u32,
+}
+
+impl SolidParts {
+    /// The packed form of a solid as it is.
+    pub fn of(s: &crate::geometry::ConvexSolid, face_base: u32) -> Self {
+        SolidParts {
+            planes: face_planes(s),
+            edges: s
+                .edges
+                .iter()
+                .map(|e| PackedEdge {
+                    a: s.vertices[e.a as usize],
+                    b: s.vertices[e.b as usize],
+                    face_left: e.face_left,
+                    face_right: e.face_right,
+                })
+                .collect(),
+            inner_point: s.inner_point,
+            flat: s.flat,
+            vertices: s.vertices.clone(),
+            face_base,
+        }
+    }
 }
 
 impl DirectScene {
@@ -141,19 +195,9 @@ impl DirectScene {
             solids: Vec::new(),
             planes: Vec::new(),
             edges: Vec::new(),
-            room_planes: scene
-                .room
-                .solid
-                .faces
-                .iter()
-                .map(|f| PackedPlane {
-                    normal: f.plane.normal,
-                    offset: f.plane.offset,
-                })
-                .collect(),
+            room_planes: face_planes(&scene.room.solid),
             interior_count: scene.objects.len() as u32,
-            sky_luminance: scene.sky.luminance,
-            cie_overcast: scene.sky.model == crate::scene::SkyModel::CieOvercast,
+            sky: scene.sky,
             ground_luminance: scene.ground_luminance(),
             scale: scene.scale().max(f64::MIN_POSITIVE),
         };
@@ -169,33 +213,30 @@ impl DirectScene {
     }
 
     fn push_solid(&mut self, s: &crate::geometry::ConvexSolid, luminance: f64, face_base: u32) {
+        self.push_parts(&SolidParts::of(s, face_base), luminance);
+    }
+
+    /// Appends a packed solid of the given luminance (0 for an interior object).
+    pub fn push_parts(&mut self, s: &SolidParts, luminance: f64) {
         let first_plane = self.planes.len() as u32;
         let first_edge = self.edges.len() as u32;
-        for f in &s.faces {
-            self.planes.push(PackedPlane {
-                normal: f.plane.normal,
-                offset: f.plane.offset,
-            });
-        }
-        for e in &s.edges {
-            self.edges.push(PackedEdge {
-                a: s.vertices[e.a as usize],
-                b: s.vertices[e.b as usize],
-                face_left: e.face_left,
-                face_right: e.face_right,
-            });
-        }
+        self.planes.extend_from_slice(&s.planes);
+        self.edges.extend_from_slice(&s.edges);
+        let (lo, hi) = s.vertices.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+        );
         self.solids.push(PackedSolid {
             first_plane,
-            plane_count: s.faces.len() as u32,
+            plane_count: s.planes.len() as u32,
             first_edge,
             edge_count: s.edges.len() as u32,
             inner_point: s.inner_point,
             luminance,
             flat: s.flat,
-            bbox_min: s.bounds().0,
-            bbox_max: s.bounds().1,
-            face_base,
+            bbox_min: lo,
+            bbox_max: hi,
+            face_base: s.face_base,
         });
     }
 
@@ -212,17 +253,7 @@ impl DirectScene {
     /// The sky's unobstructed horizontal illuminance E_h (see
     /// [`crate::scene::Sky::horizontal_illuminance`]).
     pub fn horizontal_illuminance(&self) -> f64 {
-        use crate::scene::{Sky, SkyModel};
-        let model = if self.cie_overcast {
-            SkyModel::CieOvercast
-        } else {
-            SkyModel::Uniform
-        };
-        Sky {
-            model,
-            luminance: self.sky_luminance,
-        }
-        .horizontal_illuminance()
+        self.sky.horizontal_illuminance()
     }
 
     /// The largest luminance of the exterior objects (0 without any; interior solids

@@ -18,6 +18,32 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
+    /// Compiles `entry` of a WGSL `source` into a compute pipeline with the layout the
+    /// shader implies (every kernel here binds group 0 only). The one place the crate
+    /// creates shader modules for compute; validation errors reach [`GpuContext::check`].
+    pub fn compute_pipeline(
+        &self,
+        label: &str,
+        source: &str,
+        entry: &str,
+    ) -> wgpu::ComputePipeline {
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        self.device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: None,
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+    }
+
     /// Finds an adapter (a real GPU, or Mesa's lavapipe on the CPU) and opens a device.
     pub fn new() -> Result<Self> {
         pollster::block_on(Self::new_async())
@@ -25,33 +51,47 @@ impl GpuContext {
 
     async fn new_async() -> Result<Self> {
         let instance = wgpu::Instance::new(instance_descriptor());
+        let (ctx, _) = Self::open(
+            &instance,
+            None,
+            "skylight",
+            "no GPU adapter found ({e}); install Mesa's lavapipe (apt-get install mesa-vulkan-drivers) or use --backend cpu",
+        )
+        .await?;
+        Ok(ctx)
+    }
+
+    /// Finds an adapter of `instance` (one that can present to `surface` when given) and
+    /// opens a device on it with everything the adapter offers: the kernels bind ten
+    /// storage buffers and large scenes want large bindings. `no_adapter` is the message
+    /// when none is found, with `{e}` standing for wgpu's reason.
+    pub(crate) async fn open(
+        instance: &wgpu::Instance,
+        surface: Option<&wgpu::Surface<'_>>,
+        label: &str,
+        no_adapter: &str,
+    ) -> Result<(Self, wgpu::Adapter)> {
         let adapter = instance
             .request_adapter(&wgpu::RequestAdapterOptions {
                 power_preference: wgpu::PowerPreference::HighPerformance,
                 force_fallback_adapter: false,
-                compatible_surface: None,
+                compatible_surface: surface,
                 ..Default::default()
             })
             .await
-            .map_err(|e| {
-                Error::Gpu(format!(
-                    "no GPU adapter found ({e}); install Mesa's lavapipe (apt-get install mesa-vulkan-drivers) or use --backend cpu"
-                ))
-            })?;
+            .map_err(|e| Error::Gpu(no_adapter.replace("{e}", &e.to_string())))?;
         let info = adapter.get_info();
-        // Ask for everything the adapter offers: the kernels bind ten storage buffers and
-        // large scenes want large bindings.
         let limits = adapter.limits();
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
-                label: Some("skylight"),
+                label: Some(label),
                 required_features: wgpu::Features::empty(),
                 required_limits: limits.clone(),
                 ..Default::default()
             })
             .await
             .map_err(|e| Error::Gpu(format!("could not open a device on {}: {e}", info.name)))?;
-        Ok(Self::from_device(device, queue, info, limits))
+        Ok((Self::from_device(device, queue, info, limits), adapter))
     }
 
     /// Wraps an opened device, recording its uncaptured errors and its loss (instead of

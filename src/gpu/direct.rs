@@ -1,107 +1,18 @@
 //! Dispatch of `shaders/direct.wgsl`: upload the scene once ([`SceneBuffers`]), evaluate
 //! any number of samples (tiled into dispatches that stay short), read the results back.
 
+use super::buffers::{output_buffer, read_buffer, storage};
+use super::buffers::{submit_pass, uniform};
 use super::context::GpuContext;
-use super::pack::{GpuList, GpuParams, GpuSample, GpuScene};
-use crate::{Error, Result};
-use bytemuck::Pod;
+use super::pack::{GpuList, GpuParams, GpuResult, GpuSample, GpuScene};
+use crate::Result;
 use std::time::{Duration, Instant};
-use wgpu::util::DeviceExt;
 
 /// Samples per workgroup (keep in sync with `@workgroup_size` in direct.wgsl).
 const WORKGROUP: u32 = 64;
 /// Samples per dispatch: bounded so that one dispatch stays short (drivers may reset a
 /// GPU that runs one command for seconds) and within the workgroup-count limit.
 const TILE: u32 = 65_536;
-
-/// A storage buffer with the given contents (one zeroed element when empty: wgpu rejects
-/// zero-sized bindings).
-pub fn storage(
-    device: &wgpu::Device,
-    label: &str,
-    bytes: &[u8],
-    extra: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    let padded;
-    let contents = if bytes.is_empty() {
-        padded = vec![0u8; 256];
-        &padded[..]
-    } else {
-        bytes
-    };
-    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(label),
-        contents,
-        usage: wgpu::BufferUsages::STORAGE | extra,
-    })
-}
-
-/// A bind group of whole buffers at bindings 0, 1, 2, … in the order given (every kernel
-/// here binds only buffers, numbered in declaration order).
-pub fn bind_buffers(
-    device: &wgpu::Device,
-    layout: &wgpu::BindGroupLayout,
-    label: &str,
-    buffers: &[&wgpu::Buffer],
-) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry> = buffers
-        .iter()
-        .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry {
-            binding: i as u32,
-            resource: b.as_entire_binding(),
-        })
-        .collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
-        layout,
-        entries: &entries,
-    })
-}
-
-/// An empty storage buffer of `size` bytes that can be copied out.
-pub fn output_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size: size.max(256),
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    })
-}
-
-/// Copies `len` elements of a GPU buffer back to the CPU (waits for the GPU).
-pub fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer, len: usize) -> Result<Vec<T>> {
-    let bytes = (len.max(1) * std::mem::size_of::<T>()) as u64;
-    let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: bytes,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    encoder.copy_buffer_to_buffer(buffer, 0, &readback, 0, bytes);
-    ctx.queue.submit([encoder.finish()]);
-    let slice = readback.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| Error::Gpu(format!("device lost or timed out: {e}")))?;
-    ctx.check()?;
-    rx.recv()
-        .map_err(|_| Error::Gpu("readback callback never ran".into()))?
-        .map_err(|e| Error::Gpu(format!("readback failed: {e}")))?;
-    let view = slice
-        .get_mapped_range()
-        .map_err(|e| Error::Gpu(format!("readback failed: {e}")))?;
-    let mut out: Vec<T> = bytemuck::cast_slice(&view).to_vec();
-    drop(view);
-    readback.unmap();
-    out.truncate(len);
-    Ok(out)
-}
 
 /// The scene's static buffers on the device.
 pub struct SceneBuffers {
@@ -140,6 +51,29 @@ impl SceneBuffers {
     }
 }
 
+impl SceneBuffers {
+    /// The bindings of gbuffer.wgsl's entries (`main` and `montecarlo`): the camera
+    /// uniform, the scene, the samples and the per-pixel (or per-chunk) output.
+    pub fn gbuffer_bindings<'a>(
+        &'a self,
+        camera: &'a wgpu::Buffer,
+        samples: &'a wgpu::Buffer,
+        out: &'a wgpu::Buffer,
+    ) -> [&'a wgpu::Buffer; 9] {
+        [
+            camera,
+            &self.room_planes,
+            &self.windows,
+            &self.window_uv,
+            &self.solids,
+            &self.planes,
+            &self.edges,
+            samples,
+            out,
+        ]
+    }
+}
+
 /// Occluder lists on the device.
 pub struct ListBuffers {
     /// Lists, one per (receiving face, window).
@@ -166,8 +100,8 @@ pub struct DirectKernel {
 
 /// Per-sample output of the kernel and how long it took.
 pub struct GpuRun {
-    /// (sky, ground, exterior, status) per sample; status 1 = capacity overflow.
-    pub results: Vec<[f32; 4]>,
+    /// One result per sample.
+    pub results: Vec<GpuResult>,
     /// Wall time from the first submit until the results were read back.
     pub kernel_time: Duration,
 }
@@ -175,28 +109,13 @@ pub struct GpuRun {
 impl DirectKernel {
     /// Compiles the kernel.
     pub fn new(ctx: &GpuContext) -> Self {
-        let source = super::shaders::direct_source();
-        let module = ctx
-            .device
-            .create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("direct.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(source.into()),
-            });
-        let pipeline = ctx
-            .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("direct"),
-                layout: None,
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-        DirectKernel { pipeline }
+        DirectKernel {
+            pipeline: ctx.compute_pipeline("direct.wgsl", &super::shaders::direct_source(), "main"),
+        }
     }
 
     /// Submits the kernel over `count` samples already on the device, writing `results`
-    /// (16 bytes per sample). Does not wait.
+    /// (one [`GpuResult`] per sample). Does not wait.
     #[allow(clippy::too_many_arguments)]
     pub fn dispatch(
         &self,
@@ -209,7 +128,6 @@ impl DirectKernel {
         results: &wgpu::Buffer,
     ) {
         let device = &ctx.device;
-        let layout = self.pipeline.get_bind_group_layout(0);
         let mut offset = 0u32;
         while offset < count {
             let n = (count - offset).min(TILE);
@@ -222,11 +140,7 @@ impl DirectKernel {
                     .min(super::pack::work_budget(&ctx.info)),
                 ..scene.params
             };
-            let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("params"),
-                contents: bytemuck::bytes_of(&params),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+            let params_buf = uniform(device, "params", &params);
             let buffers = [
                 &params_buf,
                 &bufs.windows,
@@ -239,15 +153,13 @@ impl DirectKernel {
                 &lists.items,
                 results,
             ];
-            let bind_group = bind_buffers(device, &layout, "direct", &buffers);
-            let mut encoder = device.create_command_encoder(&Default::default());
-            {
-                let mut pass = encoder.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &bind_group, &[]);
-                pass.dispatch_workgroups(n.div_ceil(WORKGROUP), 1, 1);
-            }
-            ctx.queue.submit([encoder.finish()]);
+            submit_pass(
+                ctx,
+                &self.pipeline,
+                "direct",
+                &buffers,
+                [n.div_ceil(WORKGROUP), 1, 1],
+            );
             offset += n;
         }
     }
@@ -270,7 +182,11 @@ impl DirectKernel {
             bytemuck::cast_slice(samples),
             wgpu::BufferUsages::empty(),
         );
-        let results = output_buffer(&ctx.device, "results", (samples.len() * 16) as u64);
+        let results = output_buffer(
+            &ctx.device,
+            "results",
+            (samples.len() * std::mem::size_of::<GpuResult>()) as u64,
+        );
         self.dispatch(
             ctx,
             scene,
@@ -280,7 +196,7 @@ impl DirectKernel {
             samples.len() as u32,
             &results,
         );
-        let results = read_buffer::<[f32; 4]>(ctx, &results, samples.len())?;
+        let results = read_buffer::<GpuResult>(ctx, &results, samples.len())?;
         Ok(GpuRun {
             results,
             kernel_time: start.elapsed(),

@@ -1,7 +1,7 @@
 //! Direct illuminance at arbitrary samples on the GPU, with the CPU f64 reference taking
 //! over the samples that overflow the kernel's fixed capacities.
 
-use super::pack::{scene_origin, GpuList, GpuSample};
+use super::pack::{scene_origin, Decoded, GpuList, GpuResult, GpuSample};
 use super::{DirectKernel, GpuContext, GpuScene};
 use crate::direct::{evaluate_sample, Breakdown, DirectScene};
 use crate::scene::Scene;
@@ -92,7 +92,7 @@ impl<'a> GpuEvaluator<'a> {
             .min(limits.max_buffer_size);
         let fits = (limit / std::mem::size_of::<GpuSample>() as u64).max(1) as usize;
         let batch = self.max_batch.unwrap_or(usize::MAX).min(fits).max(1);
-        let mut results: Vec<[f32; 4]> = Vec::with_capacity(samples.len());
+        let mut results: Vec<GpuResult> = Vec::with_capacity(samples.len());
         let mut kernel_time = std::time::Duration::ZERO;
         for chunk in samples.chunks(batch) {
             let run = self
@@ -101,35 +101,14 @@ impl<'a> GpuEvaluator<'a> {
             kernel_time += run.kernel_time;
             results.extend(run.results);
         }
-        let mut overflowed = Vec::new();
-        let mut flags = super::pack::FlagCounts::default();
-        let mut out: Vec<Breakdown> = results
-            .iter()
-            .enumerate()
-            .map(|(i, r)| {
-                flags.add(r[3]);
-                if r[3] != 0.0 {
-                    overflowed.push(i);
-                }
-                Breakdown {
-                    sky: r[0] as f64,
-                    ground: r[1] as f64,
-                    exterior: r[2] as f64,
-                }
-            })
-            .collect();
-        use rayon::prelude::*;
-        let redone: Vec<(usize, Breakdown)> =
-            overflowed.par_iter().map(|&i| (i, fallback(i))).collect();
-        for (i, b) in redone {
-            out[i] = b;
-        }
+        let mut decoded = Decoded::new(&results);
+        decoded.replace_flagged(fallback);
         Ok((
-            out,
+            decoded.values,
             GpuStats {
-                overflowed: overflowed.len(),
-                flagged: overflowed,
-                flags,
+                overflowed: decoded.flagged.len(),
+                flagged: decoded.flagged,
+                flags: decoded.flags,
                 kernel_time,
             },
         ))

@@ -209,6 +209,76 @@ pub struct GpuPixel {
     pub depth: f32,
 }
 
+/// One sample's result as the direct kernel writes it (`results` in direct.wgsl: a
+/// `vec4<f32>` of sky, ground, exterior illuminance and the status).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuResult {
+    /// Illuminance from the sky (lux).
+    pub sky: f32,
+    /// From the ground.
+    pub ground: f32,
+    /// From the exterior objects.
+    pub exterior: f32,
+    /// 0, or why the sample was flagged: an index of [`FLAG_REASONS`].
+    pub status: f32,
+}
+
+impl GpuResult {
+    /// The value as the f64 breakdown the CPU reference returns.
+    pub fn breakdown(&self) -> crate::direct::Breakdown {
+        crate::direct::Breakdown {
+            sky: self.sky as f64,
+            ground: self.ground as f64,
+            exterior: self.exterior as f64,
+        }
+    }
+
+    /// Whether the kernel flagged the sample (its value is then not to be used).
+    pub fn is_flagged(&self) -> bool {
+        self.status != 0.0
+    }
+}
+
+/// A batch of kernel results, decoded once for every caller.
+#[derive(Clone, Debug, Default)]
+pub struct Decoded {
+    /// The kernel's value per sample (flagged ones included: replace them).
+    pub values: Vec<crate::direct::Breakdown>,
+    /// Indices of the flagged samples, ascending.
+    pub flagged: Vec<usize>,
+    /// The flagged samples by reason.
+    pub flags: FlagCounts,
+}
+
+impl Decoded {
+    /// Decodes results.
+    pub fn new(results: &[GpuResult]) -> Self {
+        let mut out = Decoded {
+            values: Vec::with_capacity(results.len()),
+            ..Default::default()
+        };
+        for (i, r) in results.iter().enumerate() {
+            out.flags.add(r.status);
+            if r.is_flagged() {
+                out.flagged.push(i);
+            }
+            out.values.push(r.breakdown());
+        }
+        out
+    }
+
+    /// Replaces every flagged value by `fallback(i)` (the f64 reference), in parallel.
+    pub fn replace_flagged(&mut self, fallback: impl Fn(usize) -> crate::direct::Breakdown + Sync) {
+        use rayon::prelude::*;
+        let redone: Vec<(usize, crate::direct::Breakdown)> =
+            self.flagged.par_iter().map(|&i| (i, fallback(i))).collect();
+        for (i, b) in redone {
+            self.values[i] = b;
+        }
+    }
+}
+
 /// Why the direct kernel flagged a sample for the f64 fallback, by the status it writes
 /// (index 0: not flagged). Keep in sync with the `FLAG_*` constants of shaders/direct.wgsl.
 pub const FLAG_REASONS: [&str; 7] = [
@@ -254,6 +324,15 @@ impl std::fmt::Display for FlagCounts {
 
 /// `list_base` meaning "no list: all objects".
 pub const NO_LIST: u32 = u32::MAX;
+
+/// [`GpuPixel::kind`]: a room face (`KIND_ROOM` in `common.wgsl`).
+pub const KIND_ROOM: u32 = 0;
+/// [`GpuPixel::kind`]: an interior object's face (`KIND_OBJECT`).
+pub const KIND_OBJECT: u32 = 1;
+/// [`GpuPixel::kind`]: sky, ground or an exterior object through a window (`KIND_WINDOW`).
+pub const KIND_WINDOW: u32 = 2;
+/// [`GpuPixel::kind`]: nothing (`KIND_NONE`).
+pub const KIND_NONE: u32 = 3;
 
 /// The scene's static buffers in f32, relative to `origin` and in units of `unit`.
 #[derive(Clone, Debug)]
@@ -353,11 +432,11 @@ impl GpuScene {
             window_count: ds.windows.len() as u32,
             interior_count: ds.interior_count,
             solid_count: ds.solids.len() as u32,
-            sky_luminance: ds.sky_luminance as f32,
+            sky_luminance: ds.sky.luminance as f32,
             ground_luminance: ds.ground_luminance as f32,
             scale: (ds.scale * inv) as f32,
             sample_offset: 0,
-            sky_model: ds.cie_overcast as u32,
+            sky_model: ds.sky.model.gpu_code(),
             work_budget: u32::MAX,
             horizontal_illuminance: ds.horizontal_illuminance() as f32,
             max_exterior_luminance: ds.max_exterior_luminance() as f32,
@@ -377,7 +456,7 @@ impl GpuScene {
 
     /// The camera uniform for a scene camera.
     pub fn camera(&self, cam: &crate::scene::Camera, ground: bool) -> GpuCamera {
-        let frame = crate::render::CameraFrame::new(cam);
+        let frame = crate::scene::CameraFrame::new(cam);
         GpuCamera {
             eye: v4((cam.eye - self.origin) / self.unit, 0.0),
             forward: v4(frame.forward, frame.tan_half_fov as f32),
@@ -569,6 +648,62 @@ mod tests {
                 (horizontal_illuminance, "horizontal_illuminance"),
                 (max_exterior_luminance, "max_exterior_luminance")
             ]
+        );
+    }
+
+    /// The value of a `const NAME: u32 = …u;` of a WGSL module.
+    fn wgsl_u32(module: &naga::Module, name: &str) -> u32 {
+        let (_, c) = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no constant {name} in the shader"));
+        match module.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(v)) => v,
+            ref e => panic!("{name} is not a u32 literal: {e:?}"),
+        }
+    }
+
+    /// The codes shared by Rust and WGSL: sky models, pixel kinds, the no-list marker and
+    /// the flag reasons (whose index in [`FLAG_REASONS`] is the status the kernel writes).
+    #[test]
+    fn shared_constants_match_the_shaders() {
+        let src = crate::gpu::shaders::direct_source();
+        let (direct, _) = crate::gpu::shaders::validate(&src).unwrap();
+        for (name, v) in [
+            ("SKY_UNIFORM", crate::sky::SKY_UNIFORM),
+            ("SKY_CIE_OVERCAST", crate::sky::SKY_CIE_OVERCAST),
+            ("NO_LIST", NO_LIST),
+            ("KIND_ROOM", KIND_ROOM),
+            ("KIND_OBJECT", KIND_OBJECT),
+            ("KIND_WINDOW", KIND_WINDOW),
+            ("KIND_NONE", KIND_NONE),
+        ] {
+            assert_eq!(wgsl_u32(&direct, name), v, "{name}");
+        }
+        let codes: Vec<u32> = crate::sky::SkyModel::ALL
+            .iter()
+            .map(|m| m.gpu_code())
+            .collect();
+        assert_eq!(
+            codes,
+            [crate::sky::SKY_UNIFORM, crate::sky::SKY_CIE_OVERCAST]
+        );
+        for (name, index) in [
+            ("FLAG_CAPACITY", 1),
+            ("FLAG_BUDGET", 2),
+            ("FLAG_PLANE", 3),
+            ("FLAG_SURFACE", 4),
+            ("FLAG_DEPTH", 5),
+            ("FLAG_ESTIMATE", 6),
+        ] {
+            assert_eq!(wgsl_u32(&direct, name), index as u32, "{name}");
+            assert!(index < FLAG_REASONS.len(), "{name} has no reason text");
+        }
+        assert_eq!(
+            FLAG_REASONS.len(),
+            7,
+            "a new flag needs its WGSL constant here"
         );
     }
 }

@@ -6,7 +6,7 @@
 //! the window without leaving the GPU's queue.
 
 use super::GpuContext;
-use crate::{Error, Result};
+use crate::Result;
 
 /// An instance for presenting on `display` (for winit: its `OwnedDisplayHandle`), with the
 /// same environment overrides as [`GpuContext::new`] (`WGPU_BACKEND`, …).
@@ -24,37 +24,11 @@ impl GpuContext {
         instance: &wgpu::Instance,
         surface: &wgpu::Surface<'_>,
     ) -> Result<(Self, wgpu::Adapter)> {
-        pollster::block_on(async {
-            let adapter = instance
-                .request_adapter(&wgpu::RequestAdapterOptions {
-                    power_preference: wgpu::PowerPreference::HighPerformance,
-                    force_fallback_adapter: false,
-                    compatible_surface: Some(surface),
-                    ..Default::default()
-                })
-                .await
-                .map_err(|e| {
-                    Error::Gpu(format!(
-                        "no GPU adapter can draw to this window ({e}); install Mesa's lavapipe (apt-get install mesa-vulkan-drivers)"
-                    ))
-                })?;
-            let info = adapter.get_info();
-            let limits = adapter.limits();
-            let (device, queue) = adapter
-                .request_device(&wgpu::DeviceDescriptor {
-                    label: Some("skylight preview"),
-                    required_features: wgpu::Features::empty(),
-                    required_limits: limits.clone(),
-                    ..Default::default()
-                })
-                .await
-                .map_err(|e| {
-                    Error::Gpu(format!("could not open a device on {}: {e}", info.name))
-                })?;
-            Ok((
-                GpuContext::from_device(device, queue, info, limits),
-                adapter,
-            ))
-        })
+        pollster::block_on(Self::open(
+            instance,
+            Some(surface),
+            "skylight preview",
+            "no GPU adapter can draw to this window ({e}); install Mesa's lavapipe (apt-get install mesa-vulkan-drivers)",
+        ))
     }
 }

@@ -2,6 +2,7 @@
 //! `skylight check`.
 
 pub mod atomic;
+pub mod number;
 pub mod plot;
 pub mod summary;
 pub mod text;

@@ -160,15 +160,7 @@ pub fn draw_text(
                     }
                     let px = left + gx as i64 * s;
                     let py = top + gy as i64 * s;
-                    if let Some((xs, ys)) = clip(px, py, s, s, width, rows) {
-                        for yy in ys {
-                            let row = yy * width as usize * 3;
-                            for xx in xs.clone() {
-                                let i = row + xx * 3;
-                                rgb[i..i + 3].copy_from_slice(&color);
-                            }
-                        }
-                    }
+                    paint(rgb, width, rows, (px, py, s, s), color);
                 }
             }
         }
@@ -188,7 +180,19 @@ pub fn fill_rect(
     color: [u8; 3],
 ) {
     let rows = rows_held(rgb, width, height);
-    if let Some((xs, ys)) = clip(x as i64, y as i64, w as i64, h as i64, width, rows) {
+    paint(
+        rgb,
+        width,
+        rows,
+        (x as i64, y as i64, w as i64, h as i64),
+        color,
+    );
+}
+
+/// Fills the rectangle (x, y, w, h), clipped to `width` × `rows`, with `color`.
+fn paint(rgb: &mut [u8], width: u32, rows: u32, rect: (i64, i64, i64, i64), color: [u8; 3]) {
+    let (x, y, w, h) = rect;
+    if let Some((xs, ys)) = clip(x, y, w, h, width, rows) {
         for yy in ys {
             let row = yy * width as usize * 3;
             for xx in xs.clone() {

@@ -190,17 +190,7 @@ pub fn fly(cam: &mut Camera, scene: &Scene, forward_m: f64, right_m: f64, rise_m
 
 /// A number for a TOML file: at most 4 decimals, no trailing zeros, no `-0`.
 fn num(x: f64) -> String {
-    let s = format!("{:.4}", x);
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
-    if s == "-0" {
-        "0".into()
-    } else {
-        s
-    }
+    crate::output::number::trimmed(x, 4)
 }
 
 fn vec3(v: DVec3) -> String {

@@ -22,7 +22,7 @@ pub mod input;
 pub mod overlay;
 pub mod path;
 pub mod pick;
-pub mod present;
+pub use crate::gpu::present;
 pub mod session;
 pub mod watch;
 
@@ -92,15 +92,7 @@ const BENCH_WARMUP: usize = 10;
 
 /// Runs the preview until the window closes or the automation is done.
 pub fn run(args: PreviewArgs) -> Result<()> {
-    let exposure = match args.exposure {
-        None => Exposure::Auto,
-        Some(w) if w.is_finite() && w > 0.0 => Exposure::White(w),
-        Some(w) => {
-            return Err(Error::Usage(format!(
-                "--exposure must be a positive luminance, found {w}"
-            )))
-        }
-    };
+    let exposure = Exposure::from_arg(args.exposure)?;
     for (name, v) in [("--width", args.width), ("--height", args.height)] {
         if let Some(v) = v {
             if !(1..=16384).contains(&v) {

@@ -4,10 +4,10 @@
 //! validated again. A good edit replaces the scene; a bad one is reported and the last good
 //! scene stays.
 
-use crate::classify::{classify, Classification};
+use crate::classify::Classification;
 use crate::direct::DirectScene;
 use crate::scene::{self, Scene};
-use crate::{Error, Result};
+use crate::Result;
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
@@ -35,8 +35,8 @@ impl Loaded {
     /// Packs and classifies `scene` and solves its interreflection (cached per content).
     pub fn new(scene: Scene, generation: u64) -> Self {
         let direct = DirectScene::new(&scene);
-        let classification = classify(&scene);
-        let solution = match crate::radiosity::Solution::cached(&scene, |_, _, _| {}) {
+        let classification = crate::pipeline::classify(&scene).classification;
+        let solution = match crate::pipeline::solve(&scene, &|_, _, _| {}) {
             Ok(s) => s,
             Err(e) => {
                 eprintln!(
@@ -93,15 +93,11 @@ fn hash(bytes: &[u8]) -> u64 {
     h.finish()
 }
 
-/// Loads a scene for the preview; a missing file is a bad argument (exit status 2), as for
-/// the other commands.
+/// Loads a scene for the preview: the pipeline's load stage, as for the other commands
+/// (a missing file is a bad argument, exit status 2; coordinates f64 cannot resolve are
+/// refused).
 pub fn load_scene(path: &Path) -> Result<Scene> {
-    scene::load(path).map_err(|e| match e {
-        Error::Io { ref source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
-            Error::Usage(format!("{}: scene file not found", path.display()))
-        }
-        e => e,
-    })
+    crate::pipeline::load(path)
 }
 
 /// Watches one scene file.
@@ -176,7 +172,8 @@ impl SceneWatcher {
         let parsed = match String::from_utf8(bytes) {
             Ok(text) => scene::parse_str(&text, &self.path),
             Err(_) => scene::load(&self.path),
-        };
+        }
+        .and_then(|s| s.check_precision().map(|()| s));
         match parsed {
             Ok(scene) => {
                 self.generation += 1;

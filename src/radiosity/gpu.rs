@@ -26,7 +26,7 @@ use super::formfactor::{face_visibility, polygon_factor, row_candidates, window_
 use super::pack::{window_scene, PatchScene};
 use super::patches::Patches;
 use super::Solution;
-use crate::gpu::pack::{scene_origin, GpuList, GpuSample};
+use crate::gpu::pack::{scene_origin, Decoded, GpuList, GpuSample};
 use crate::gpu::{DirectKernel, GpuContext, GpuScene};
 use crate::scene::Scene;
 use crate::Result;
@@ -57,6 +57,56 @@ fn occluder_items(ps: &PatchScene) -> (Vec<u32>, Vec<u32>) {
         items.extend_from_slice(occ);
     }
     (items, first)
+}
+
+/// The list groups of one block of patches b0 .. b0 + bw: group k leaves every window
+/// but k `unlit`, and gives window k the occluders of its patch's face.
+fn block_lists(
+    patches: &Patches,
+    ps: &PatchScene,
+    face_first: &[u32],
+    b0: usize,
+    bw: usize,
+) -> Vec<GpuList> {
+    let mut lists = vec![
+        GpuList {
+            unlit: 1,
+            ..Default::default()
+        };
+        bw * bw
+    ];
+    for k in 0..bw {
+        let face = patches.patches[b0 + k].face as usize;
+        lists[k * bw + k] = GpuList {
+            occ_first: face_first[face],
+            occ_count: ps.face_occluders[face].len() as u32,
+            ..Default::default()
+        };
+    }
+    lists
+}
+
+/// The f64 factors of the flagged samples `redo` of a block's `pairs`, as (index into
+/// the N × N matrix, value).
+fn redo_in_f64(
+    patches: &Patches,
+    ps: &PatchScene,
+    pairs: &[(u32, u32)],
+    redo: &[usize],
+) -> Vec<(usize, f64)> {
+    let n = patches.len();
+    redo.par_iter()
+        .map(|&s| {
+            let (i, j) = pairs[s];
+            let p = &patches.patches[i as usize];
+            let occ = &ps.face_occluders[patches.patches[j as usize].face as usize];
+            let idx = i as usize * n + j as usize;
+            (
+                idx,
+                polygon_factor(&ps.ds, j as usize, p.centroid, p.normal, occ),
+            )
+        })
+        .collect()
 }
 
 /// The centroid factors on the GPU (F_i→win on the CPU: one evaluation per patch).
@@ -99,21 +149,7 @@ pub fn raw_factors_gpu(
         let mut bs = full.clone();
         bs.windows = full.windows[b0..b1].to_vec();
         bs.params.window_count = bw as u32;
-        let mut lists = vec![
-            GpuList {
-                unlit: 1,
-                ..Default::default()
-            };
-            bw * bw
-        ];
-        for k in 0..bw {
-            let face = patches.patches[b0 + k].face as usize;
-            lists[k * bw + k] = GpuList {
-                occ_first: face_first[face],
-                occ_count: ps.face_occluders[face].len() as u32,
-                ..Default::default()
-            };
-        }
+        let lists = block_lists(patches, ps, &face_first, b0, bw);
         let samples: Vec<GpuSample> = pairs
             .iter()
             .map(|&(i, j)| {
@@ -124,28 +160,13 @@ pub fn raw_factors_gpu(
         let run = kernel.run(ctx, &bs, &samples, &lists, &items)?;
         stats.kernel_time += run.kernel_time;
         stats.samples += samples.len();
-        let redo: Vec<usize> = (0..pairs.len())
-            .filter(|&s| run.results[s][3] != 0.0)
-            .collect();
+        let decoded = Decoded::new(&run.results);
+        let redo = decoded.flagged;
         stats.overflowed += redo.len();
-        for (s, &(i, j)) in pairs.iter().enumerate() {
-            let r = run.results[s];
-            f[i as usize * n + j as usize] = (r[0] + r[1] + r[2]) as f64;
+        for (value, &(i, j)) in decoded.values.iter().zip(pairs) {
+            f[i as usize * n + j as usize] = value.total();
         }
-        let fixed: Vec<(usize, f64)> = redo
-            .par_iter()
-            .map(|&s| {
-                let (i, j) = pairs[s];
-                let p = &patches.patches[i as usize];
-                let occ = &ps.face_occluders[patches.patches[j as usize].face as usize];
-                let idx = i as usize * n + j as usize;
-                (
-                    idx,
-                    polygon_factor(&ps.ds, j as usize, p.centroid, p.normal, occ),
-                )
-            })
-            .collect();
-        for (idx, v) in fixed {
+        for (idx, v) in redo_in_f64(patches, ps, pairs, &redo) {
             f[idx] = v;
         }
         progress("form factors (GPU)", (b + 1) as u64, blocks as u64);
@@ -218,9 +239,12 @@ pub fn gather_gpu(
         let run = kernel.run(ctx, &bs, &samples, &lists, &items)?;
         stats.kernel_time += run.kernel_time;
         stats.samples += samples.len();
-        for (k, r) in run.results.iter().enumerate() {
-            out[k] += (r[0] + r[1] + r[2]) as f64;
-            flagged[k] |= r[3] != 0.0;
+        let decoded = Decoded::new(&run.results);
+        for (k, value) in decoded.values.iter().enumerate() {
+            out[k] += value.total();
+        }
+        for k in decoded.flagged {
+            flagged[k] = true;
         }
     }
     ctx.check()?;

@@ -327,11 +327,7 @@ impl Solution {
     /// Solves with explicit options (trivial when [`is_off`] for the scene's windows and
     /// reflectances, or `opts.bounces` is 0).
     pub fn solve_with(scene: &Scene, opts: &Options, progress: Progress) -> Result<Solution> {
-        let mut probe = scene.clone();
-        probe.interreflection.bounces = opts.bounces;
-        if is_off(&probe) {
-            let mut s = Solution::trivial();
-            s.key = cache_key(scene);
+        if let Some(s) = Self::nothing_to_solve(scene, opts) {
             return Ok(s);
         }
         let enc = Arc::new(Enclosure::build(scene, opts.patch_size, progress)?);
@@ -347,11 +343,7 @@ impl Solution {
         opts: &Options,
         progress: Progress,
     ) -> Result<Solution> {
-        let mut probe = scene.clone();
-        probe.interreflection.bounces = opts.bounces;
-        if is_off(&probe) {
-            let mut s = Solution::trivial();
-            s.key = cache_key(scene);
+        if let Some(s) = Self::nothing_to_solve(scene, opts) {
             return Ok(s);
         }
         let (enc, _) = Enclosure::build_gpu(ctx, scene, opts.patch_size, progress)?;
@@ -361,6 +353,18 @@ impl Solution {
             opts,
             progress,
         ))
+    }
+
+    /// The trivial solution (keyed to the scene) when there is nothing to solve with
+    /// `opts`: [`is_off`] for the scene with `opts.bounces`.
+    fn nothing_to_solve(scene: &Scene, opts: &Options) -> Option<Solution> {
+        let mut probe = scene.clone();
+        probe.interreflection.bounces = opts.bounces;
+        is_off(&probe).then(|| {
+            let mut s = Solution::trivial();
+            s.key = cache_key(scene);
+            s
+        })
     }
 
     fn from_scene_enclosure(

@@ -23,7 +23,8 @@
 //! depth to which objects may touch or penetrate each other and the room.
 
 use super::patches::Patches;
-use crate::direct::{DirectScene, PackedEdge, PackedPlane, PackedSolid, PackedWindow};
+pub use crate::direct::SolidParts;
+use crate::direct::{face_planes, DirectScene, PackedEdge, PackedPlane, PackedWindow};
 use crate::geometry::ConvexSolid;
 use crate::scene::Scene;
 use glam::{DVec2, DVec3};
@@ -46,54 +47,6 @@ pub struct SourcePolygon {
     /// exitance for a GPU gather through the direct kernel, see
     /// [`super::Solution::gather_scene`]).
     pub transmittance: f64,
-}
-
-/// A solid in the packed form the kernel reads: planes, edges (plane indices relative to
-/// the solid), an inner point.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SolidParts {
-    /// Outward face planes.
-    pub planes: Vec<PackedPlane>,
-    /// Edges with their two faces (indices into `planes`).
-    pub edges: Vec<PackedEdge>,
-    /// A point strictly inside (a flat polygon: its centroid).
-    pub inner_point: DVec3,
-    /// A two-sided polygon.
-    pub flat: bool,
-    /// Vertices (for bounds).
-    pub vertices: Vec<DVec3>,
-    /// Receiving-face id of the first face of the object it came from (u32::MAX: none).
-    pub face_base: u32,
-}
-
-impl SolidParts {
-    /// The packed form of a solid as it is.
-    pub fn of(s: &ConvexSolid, face_base: u32) -> Self {
-        SolidParts {
-            planes: s
-                .faces
-                .iter()
-                .map(|f| PackedPlane {
-                    normal: f.plane.normal,
-                    offset: f.plane.offset,
-                })
-                .collect(),
-            edges: s
-                .edges
-                .iter()
-                .map(|e| PackedEdge {
-                    a: s.vertices[e.a as usize],
-                    b: s.vertices[e.b as usize],
-                    face_left: e.face_left,
-                    face_right: e.face_right,
-                })
-                .collect(),
-            inner_point: s.inner_point,
-            flat: s.flat,
-            vertices: s.vertices.clone(),
-            face_base,
-        }
-    }
 }
 
 /// Where a solid lies relative to a plane.
@@ -146,35 +99,41 @@ pub fn clip_solid(s: &ConvexSolid, n: DVec3, o: DVec3, tol: f64, face_base: u32)
         return Clipped::Whole;
     }
     if s.flat {
-        let poly = clip_poly_3d(&s.face_points(0), h);
-        if poly.is_empty() {
-            return Clipped::Behind;
-        }
-        let m = poly.len();
-        let edges = (0..m)
-            .map(|k| PackedEdge {
-                a: poly[k],
-                b: poly[(k + 1) % m],
-                face_left: 0,
-                face_right: 1,
-            })
-            .collect();
-        return Clipped::Front(SolidParts {
-            planes: s
-                .faces
-                .iter()
-                .map(|f| PackedPlane {
-                    normal: f.plane.normal,
-                    offset: f.plane.offset,
-                })
-                .collect(),
-            edges,
-            inner_point: crate::geometry::centroid(&poly),
-            flat: true,
-            vertices: poly,
-            face_base,
-        });
+        return clip_flat(s, h, face_base);
     }
+    clip_polyhedron(s, n, o, tol, face_base)
+}
+
+/// [`clip_solid`] of a flat polygon that the plane cuts.
+fn clip_flat(s: &ConvexSolid, h: impl Fn(DVec3) -> f64, face_base: u32) -> Clipped {
+    let poly = clip_poly_3d(&s.face_points(0), h);
+    if poly.is_empty() {
+        return Clipped::Behind;
+    }
+    let m = poly.len();
+    let edges = (0..m)
+        .map(|k| PackedEdge {
+            a: poly[k],
+            b: poly[(k + 1) % m],
+            face_left: 0,
+            face_right: 1,
+        })
+        .collect();
+    Clipped::Front(SolidParts {
+        planes: face_planes(s),
+        edges,
+        inner_point: crate::geometry::centroid(&poly),
+        flat: true,
+        vertices: poly,
+        face_base,
+    })
+}
+
+/// [`clip_solid`] of a polyhedron that the plane cuts: its faces clipped (those left with
+/// area), the cap in the plane, and the edges clipped and re-indexed (an edge whose face
+/// was cut away borders the cap).
+fn clip_polyhedron(s: &ConvexSolid, n: DVec3, o: DVec3, tol: f64, face_base: u32) -> Clipped {
+    let h = |x: DVec3| n.dot(x - o);
     let mut planes = Vec::new();
     let mut new_index = vec![u32::MAX; s.faces.len()];
     let mut vertices = Vec::new();
@@ -186,10 +145,7 @@ pub fn clip_solid(s: &ConvexSolid, n: DVec3, o: DVec3, tol: f64, face_base: u32)
         }
         let idx = planes.len() as u32;
         new_index[fi] = idx;
-        planes.push(PackedPlane {
-            normal: f.plane.normal,
-            offset: f.plane.offset,
-        });
+        planes.push(PackedPlane::of(&f.plane));
         let m = q.len();
         for k in 0..m {
             let (a, b) = (q[k], q[(k + 1) % m]);
@@ -267,8 +223,10 @@ pub fn from_polygons(
         edges: Vec::new(),
         room_planes,
         interior_count: solids.len() as u32,
-        sky_luminance: 1.0 / PI,
-        cie_overcast: false,
+        sky: crate::sky::Sky {
+            model: crate::sky::SkyModel::Uniform,
+            luminance: 1.0 / PI,
+        },
         ground_luminance: 1.0 / PI,
         scale: scale.max(f64::MIN_POSITIVE),
     };
@@ -286,33 +244,9 @@ pub fn from_polygons(
         });
     }
     for s in solids {
-        push_solid(&mut ds, s);
+        ds.push_parts(s, 0.0);
     }
     ds
-}
-
-/// Appends a solid to a packed scene.
-pub fn push_solid(ds: &mut DirectScene, s: &SolidParts) {
-    let first_plane = ds.planes.len() as u32;
-    let first_edge = ds.edges.len() as u32;
-    ds.planes.extend_from_slice(&s.planes);
-    ds.edges.extend_from_slice(&s.edges);
-    let (lo, hi) = s.vertices.iter().fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), v| (lo.min(*v), hi.max(*v)),
-    );
-    ds.solids.push(PackedSolid {
-        first_plane,
-        plane_count: s.planes.len() as u32,
-        first_edge,
-        edge_count: s.edges.len() as u32,
-        inner_point: s.inner_point,
-        luminance: 0.0,
-        flat: s.flat,
-        bbox_min: lo,
-        bbox_max: hi,
-        face_base: s.face_base,
-    });
 }
 
 /// The patches packed as windows, with the occluder list of each receiving face.
@@ -389,16 +323,7 @@ pub fn patch_scene(scene: &Scene, patches: &Patches) -> PatchScene {
             }
         })
         .collect();
-    let room_planes = scene
-        .room
-        .solid
-        .faces
-        .iter()
-        .map(|f| PackedPlane {
-            normal: f.plane.normal,
-            offset: f.plane.offset,
-        })
-        .collect();
+    let room_planes = face_planes(&scene.room.solid);
     PatchScene {
         ds: from_polygons(&polygons, &solids, room_planes, scene.scale()),
         face_occluders,
@@ -416,8 +341,10 @@ pub fn window_scene(scene: &Scene) -> DirectScene {
     for w in &mut ds.windows {
         w.transmittance = 1.0;
     }
-    ds.sky_luminance = 1.0 / PI;
+    ds.sky = crate::sky::Sky {
+        model: crate::sky::SkyModel::Uniform,
+        luminance: 1.0 / PI,
+    };
     ds.ground_luminance = 1.0 / PI;
-    ds.cie_overcast = false;
     ds
 }

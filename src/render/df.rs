@@ -12,6 +12,31 @@ use super::{Frame, PixelKind};
 /// Default band thresholds in percent.
 pub const DEFAULT_BANDS: &[f64] = &[0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0];
 
+/// Checks a band list, for every command that takes `--bands`: non-empty, finite,
+/// non-negative percentages, strictly increasing (a usage error otherwise).
+pub fn check_bands(bands: &[f64]) -> crate::Result<()> {
+    use crate::Error;
+    if bands.is_empty() {
+        return Err(Error::Usage("--bands needs at least one threshold".into()));
+    }
+    if let Some(b) = bands.iter().find(|b| !b.is_finite() || **b < 0.0) {
+        return Err(Error::Usage(format!(
+            "--bands: {b} is not a finite, non-negative percentage"
+        )));
+    }
+    if bands.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(Error::Usage(format!(
+            "--bands must be strictly increasing, found {}",
+            bands
+                .iter()
+                .map(|b| b.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        )));
+    }
+    Ok(())
+}
+
 /// Colour of band k (DF in [bands[k], bands[k+1])), from cool to warm.
 pub fn band_color(k: usize, band_count: usize) -> [u8; 3] {
     // A fixed ramp blue → cyan → green → yellow → orange → red → magenta, sampled evenly

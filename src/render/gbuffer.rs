@@ -125,10 +125,8 @@ pub fn outside_luminance(ds: &DirectScene, wi: usize, x: DVec3, d: DVec3) -> f64
     if best.is_infinite() {
         lum = if d.z < 0.0 {
             ds.ground_luminance
-        } else if ds.cie_overcast {
-            ds.sky_luminance * (1.0 + 2.0 * d.z) / 3.0
         } else {
-            ds.sky_luminance
+            ds.sky.luminance_toward(d)
         };
     }
     lum * ds.windows[wi].transmittance

@@ -1,60 +1,11 @@
-//! One image from a scene, as `render` and `figure5` make it: direct light on the chosen
-//! engine, the interreflection solution (cached per scene content) added, tone mapping,
-//! optional daylight-factor bands with the colour scale.
+//! What `render` and `figure5` make of a computed frame ([`crate::pipeline::render_scene`]):
+//! the tone-mapped image with optional daylight-factor bands and the colour scale, and the
+//! figures they print.
 
 use super::df;
 use super::tonemap::{self, Exposure};
-use super::{apply_indirect, render_cpu, Frame, GpuRenderer, IndirectMode, PixelKind};
-use crate::classify::classify;
-use crate::gpu::GpuContext;
-use crate::radiosity::Solution;
+use super::{Frame, PixelKind};
 use crate::scene::Scene;
-use crate::Result;
-use std::time::Instant;
-
-/// Where the direct light is computed.
-pub enum Engine<'a> {
-    /// The f64 reference, in parallel on the CPU.
-    Cpu,
-    /// The WGSL kernels.
-    Gpu(&'a GpuContext),
-}
-
-/// The computed frame, with the interreflection solution it used.
-pub struct Rendered {
-    /// The frame (direct + indirect per pixel).
-    pub frame: Frame,
-    /// The interreflection solution (trivial when the scene has none).
-    pub solution: std::sync::Arc<Solution>,
-}
-
-/// Renders the scene's camera with direct and indirect light. `progress(stage, done,
-/// total)` reports the long steps (rows of a CPU render, the interreflection solve).
-pub fn render_scene(
-    scene: &Scene,
-    engine: &Engine,
-    indirect: IndirectMode,
-    progress: &(dyn Fn(&str, u64, u64) + Sync),
-) -> Result<Rendered> {
-    let t = Instant::now();
-    let classification = classify(scene);
-    let classify_time = t.elapsed();
-    let mut frame = match engine {
-        Engine::Cpu => {
-            let rows = scene.camera.map(|c| c.height as u64).unwrap_or(0);
-            let done = std::sync::atomic::AtomicU64::new(0);
-            render_cpu(scene, &classification, || {
-                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                progress("direct light (cpu)", d, rows);
-            })?
-        }
-        Engine::Gpu(ctx) => GpuRenderer::new(ctx).render(scene, &classification, None)?,
-    };
-    frame.stats.classify_time = classify_time;
-    let solution = Solution::cached(scene, progress)?;
-    apply_indirect(scene, &mut frame, &solution, indirect);
-    Ok(Rendered { frame, solution })
-}
 
 /// The tone-mapped image (RGB8) and its height: with `bands`, the daylight-factor bands
 /// are laid over it and the colour scale appended below.

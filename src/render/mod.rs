@@ -11,44 +11,15 @@ pub mod tonemap;
 
 use crate::classify::Classification;
 use crate::direct::{Breakdown, DirectScene};
-use crate::gpu::direct::{output_buffer, read_buffer, ListBuffers, SceneBuffers};
-use crate::gpu::pack::{scene_origin, GpuPixel, GpuSample};
-use crate::gpu::{DirectKernel, GpuContext, GpuScene};
+use crate::gpu::frame::FrameKernels;
+use crate::gpu::pack::{scene_origin, Decoded, GpuSample};
+use crate::gpu::{GpuContext, GpuScene};
 use crate::scene::{Camera, Scene};
 use crate::{Error, Result};
 use glam::DVec3;
 use std::time::{Duration, Instant};
 
-/// An orthonormal camera frame from a scene camera.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CameraFrame {
-    /// Unit view direction.
-    pub forward: DVec3,
-    /// Unit right.
-    pub right: DVec3,
-    /// Unit up (orthogonal to forward).
-    pub up: DVec3,
-    /// tan(vertical fov / 2).
-    pub tan_half_fov: f64,
-    /// Width / height.
-    pub aspect: f64,
-}
-
-impl CameraFrame {
-    /// The frame of `cam`.
-    pub fn new(cam: &Camera) -> Self {
-        let forward = (cam.look_at - cam.eye).normalize();
-        let right = forward.cross(cam.up).normalize();
-        let up = right.cross(forward);
-        CameraFrame {
-            forward,
-            right,
-            up,
-            tan_half_fov: (cam.fov_deg.to_radians() * 0.5).tan(),
-            aspect: cam.width as f64 / cam.height as f64,
-        }
-    }
-}
+pub use crate::scene::CameraFrame;
 
 /// What one pixel shows, with its illuminance.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -85,10 +56,11 @@ pub enum PixelKind {
 
 impl PixelKind {
     fn from_code(code: u32) -> Self {
+        use crate::gpu::pack::{KIND_OBJECT, KIND_ROOM, KIND_WINDOW};
         match code {
-            0 => PixelKind::Room,
-            1 => PixelKind::Object,
-            2 => PixelKind::Window,
+            KIND_ROOM => PixelKind::Room,
+            KIND_OBJECT => PixelKind::Object,
+            KIND_WINDOW => PixelKind::Window,
             _ => PixelKind::Nothing,
         }
     }
@@ -168,6 +140,24 @@ pub fn apply_indirect(
     finish_pixels(scene, &mut frame.pixels);
 }
 
+/// A frame of `cam`'s size from its pixels (direct light only so far): their luminance
+/// is set from the direct illuminance and the faces' reflectances.
+fn finished_frame(
+    scene: &Scene,
+    cam: &Camera,
+    mut pixels: Vec<Pixel>,
+    stats: RenderStats,
+) -> Frame {
+    finish_pixels(scene, &mut pixels);
+    Frame {
+        width: cam.width,
+        height: cam.height,
+        pixels,
+        stats,
+    }
+}
+
+/// Sets each surface pixel's luminance ρ (E_direct + E_indirect) / π.
 fn finish_pixels(scene: &Scene, pixels: &mut [Pixel]) {
     let refl = face_reflectances(scene);
     for px in pixels.iter_mut() {
@@ -194,8 +184,7 @@ pub struct GpuRenderer<'a> {
     /// At most this many image rows per dispatch band (None: as many as the device's
     /// buffer limits allow). Tests set it to check that banding changes nothing.
     pub max_band_rows: Option<u32>,
-    gbuffer: crate::gpu::gbuffer::GbufferKernel,
-    direct: DirectKernel,
+    kernels: FrameKernels,
 }
 
 impl<'a> GpuRenderer<'a> {
@@ -204,8 +193,7 @@ impl<'a> GpuRenderer<'a> {
         GpuRenderer {
             max_band_rows: None,
             ctx,
-            gbuffer: crate::gpu::gbuffer::GbufferKernel::new(ctx),
-            direct: DirectKernel::new(ctx),
+            kernels: FrameKernels::new(ctx),
         }
     }
 
@@ -243,123 +231,49 @@ fn render_with(
     classification: &Classification,
     cam: Camera,
 ) -> Result<Frame> {
-    let ctx = r.ctx;
     let start = Instant::now();
     let ds = DirectScene::new(scene);
     let packed = GpuScene::new(&ds, scene_origin(scene));
     let lists = lists::gpu_lists(classification);
-    let kernel_start = Instant::now();
-    let bufs = SceneBuffers::upload(ctx, &packed);
-    let list_bufs = ListBuffers::upload(ctx, &lists.lists, &lists.items);
-    // Bands of rows small enough for the device's buffer limits (and for one dispatch).
-    let row_bytes = cam.width as u64 * std::mem::size_of::<GpuSample>() as u64;
-    let limit = ctx
-        .limits
-        .max_storage_buffer_binding_size
-        .min(ctx.limits.max_buffer_size);
-    let mut band_rows = ((limit / row_bytes.max(1)) as u32).clamp(1, 65_535 * 8);
-    if let Some(cap) = r.max_band_rows {
-        band_rows = band_rows.min(cap.max(1));
-    }
-    let mut gpix: Vec<GpuPixel> = Vec::with_capacity((cam.width * cam.height) as usize);
-    let mut results: Vec<[f32; 4]> = Vec::with_capacity(gpix.capacity());
-    let mut samples_cpu: Vec<GpuSample> = Vec::new();
-    let mut row = 0;
-    while row < cam.height {
-        let rows = band_rows.min(cam.height - row);
-        let count = (cam.width * rows) as usize;
-        let samples = output_buffer(
-            &ctx.device,
-            "samples",
-            (count * std::mem::size_of::<GpuSample>()) as u64,
-        );
-        let pixels_buf = output_buffer(
-            &ctx.device,
-            "pixels",
-            (count * std::mem::size_of::<GpuPixel>()) as u64,
-        );
-        let mut gcam = packed.camera(&cam, scene.ground_reflectance.is_some());
-        gcam.row_offset = row;
-        gcam.band_rows = rows;
-        r.gbuffer.dispatch(ctx, &bufs, &gcam, &samples, &pixels_buf);
-        let out = output_buffer(&ctx.device, "results", (count * 16) as u64);
-        r.direct.dispatch(
-            ctx,
-            &packed,
-            &bufs,
-            &list_bufs,
-            &samples,
-            count as u32,
-            &out,
-        );
-        let band_results: Vec<[f32; 4]> = read_buffer(ctx, &out, count)?;
-        samples_cpu.extend(read_buffer::<GpuSample>(ctx, &samples, count)?);
-        results.extend(band_results);
-        gpix.extend(read_buffer::<GpuPixel>(ctx, &pixels_buf, count)?);
-        row += rows;
-    }
-    let kernel_time = kernel_start.elapsed();
-    let mut pixels: Vec<Pixel> = gpix
+    let raw = r.kernels.run(
+        r.ctx,
+        &packed,
+        &lists,
+        &cam,
+        scene.ground_reflectance.is_some(),
+        r.max_band_rows,
+    )?;
+    let mut decoded = Decoded::new(&raw.results);
+    let normal = |s: &GpuSample| DVec3::new(s.n[0] as f64, s.n[1] as f64, s.n[2] as f64);
+    decoded.replace_flagged(|i| {
+        let s = &raw.samples[i];
+        let p = packed.world_position(s);
+        evaluate_face_sample(&ds, classification, raw.pixels[i].face, p, normal(s))
+    });
+    let pixels: Vec<Pixel> = raw
+        .pixels
         .iter()
-        .zip(&results)
-        .zip(&samples_cpu)
-        .map(|((g, r), smp)| Pixel {
+        .zip(&decoded.values)
+        .zip(&raw.samples)
+        .map(|((g, direct), smp)| Pixel {
             kind: PixelKind::from_code(g.kind),
             face: g.face,
-            direct: Breakdown {
-                sky: r[0] as f64,
-                ground: r[1] as f64,
-                exterior: r[2] as f64,
-            },
+            direct: *direct,
             indirect: 0.0,
             luminance: g.luminance as f64,
             position: packed.world_position(smp),
-            normal: DVec3::new(smp.n[0] as f64, smp.n[1] as f64, smp.n[2] as f64),
+            normal: normal(smp),
         })
         .collect();
-    let mut flags = crate::gpu::pack::FlagCounts::default();
-    for r in &results {
-        flags.add(r[3]);
-    }
-    let overflowed: Vec<usize> = results
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| r[3] != 0.0)
-        .map(|(i, _)| i)
-        .collect();
-    if !overflowed.is_empty() {
-        let gs = samples_cpu;
-        use rayon::prelude::*;
-        let redone: Vec<(usize, Breakdown)> = overflowed
-            .par_iter()
-            .map(|&i| {
-                let s = gs[i];
-                let p = packed.world_position(&s);
-                let n = DVec3::new(s.n[0] as f64, s.n[1] as f64, s.n[2] as f64);
-                (
-                    i,
-                    evaluate_face_sample(&ds, classification, gpix[i].face, p, n),
-                )
-            })
-            .collect();
-        for (i, b) in redone {
-            pixels[i].direct = b;
-        }
-    }
-    finish_pixels(scene, &mut pixels);
-    Ok(Frame {
-        width: cam.width,
-        height: cam.height,
-        pixels,
-        stats: RenderStats {
-            classify_time: Duration::ZERO,
-            kernel_time,
-            total_time: start.elapsed(),
-            overflowed: overflowed.len(),
-            flags,
-            backend: format!("gpu: {}", ctx.describe()),
-        },
-    })
+    let stats = RenderStats {
+        classify_time: Duration::ZERO,
+        kernel_time: raw.kernel_time,
+        total_time: start.elapsed(),
+        overflowed: decoded.flagged.len(),
+        flags: decoded.flags,
+        backend: format!("gpu: {}", r.ctx.describe()),
+    };
+    Ok(finished_frame(scene, &cam, pixels, stats))
 }
 
 /// Direct illuminance at a point of receiving face `face`, using the face's lists.
@@ -426,20 +340,19 @@ pub fn render_cpu(
             row
         })
         .collect();
-    let mut pixels: Vec<Pixel> = rows.into_iter().flatten().collect();
-    finish_pixels(scene, &mut pixels);
     let elapsed = start.elapsed();
-    Ok(Frame {
-        width: cam.width,
-        height: cam.height,
-        pixels,
-        stats: RenderStats {
-            classify_time: Duration::ZERO,
-            kernel_time: elapsed,
-            total_time: elapsed,
-            overflowed: 0,
-            flags: Default::default(),
-            backend: "cpu: f64 reference".into(),
-        },
-    })
+    let stats = RenderStats {
+        classify_time: Duration::ZERO,
+        kernel_time: elapsed,
+        total_time: elapsed,
+        overflowed: 0,
+        flags: Default::default(),
+        backend: "cpu: f64 reference".into(),
+    };
+    Ok(finished_frame(
+        scene,
+        &cam,
+        rows.into_iter().flatten().collect(),
+        stats,
+    ))
 }

@@ -20,6 +20,20 @@ pub enum Exposure {
     White(f64),
 }
 
+impl Exposure {
+    /// The exposure an `--exposure` argument asks for: automatic when absent, else that
+    /// white luminance, which must be positive and finite (a usage error otherwise).
+    pub fn from_arg(white: Option<f64>) -> Result<Exposure> {
+        match white {
+            None => Ok(Exposure::Auto),
+            Some(w) if w.is_finite() && w > 0.0 => Ok(Exposure::White(w)),
+            Some(w) => Err(Error::Usage(format!(
+                "--exposure must be a positive luminance, found {w}"
+            ))),
+        }
+    }
+}
+
 /// The luminance that maps to white for this frame.
 pub fn white_luminance(frame: &Frame, exposure: Exposure) -> f64 {
     match exposure {

@@ -6,34 +6,7 @@ use crate::geometry::{ConvexSolid, Plane};
 use glam::DVec3;
 use std::path::PathBuf;
 
-/// Sky luminance distribution.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum SkyModel {
-    /// Uniform luminance L0 everywhere above the horizon.
-    Uniform,
-    /// CIE standard overcast sky, L(θ) = Lz (1 + 2 sin θ) / 3.
-    CieOvercast,
-}
-
-/// The sky.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sky {
-    /// Luminance distribution.
-    pub model: SkyModel,
-    /// Uniform: L0; CIE overcast: zenith luminance Lz (cd/m²).
-    pub luminance: f64,
-}
-
-impl Sky {
-    /// Illuminance on an unobstructed horizontal plane under this sky, no ground (lux):
-    /// the denominator of the daylight factor.
-    pub fn horizontal_illuminance(&self) -> f64 {
-        match self.model {
-            SkyModel::Uniform => std::f64::consts::PI * self.luminance,
-            SkyModel::CieOvercast => 7.0 / 9.0 * std::f64::consts::PI * self.luminance,
-        }
-    }
-}
+pub use crate::sky::{Sky, SkyModel};
 
 /// Which kind of room face (for the reflectance table).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -108,6 +81,37 @@ pub struct Camera {
     pub width: u32,
     /// Image height in pixels.
     pub height: u32,
+}
+
+/// An orthonormal camera frame from a scene camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraFrame {
+    /// Unit view direction.
+    pub forward: DVec3,
+    /// Unit right.
+    pub right: DVec3,
+    /// Unit up (orthogonal to forward).
+    pub up: DVec3,
+    /// tan(vertical fov / 2).
+    pub tan_half_fov: f64,
+    /// Width / height.
+    pub aspect: f64,
+}
+
+impl CameraFrame {
+    /// The frame of `cam`.
+    pub fn new(cam: &Camera) -> Self {
+        let forward = (cam.look_at - cam.eye).normalize();
+        let right = forward.cross(cam.up).normalize();
+        let up = right.cross(forward);
+        CameraFrame {
+            forward,
+            right,
+            up,
+            tan_half_fov: (cam.fov_deg.to_radians() * 0.5).tan(),
+            aspect: cam.width as f64 / cam.height as f64,
+        }
+    }
 }
 
 /// Number of interreflection bounces.

@@ -6,7 +6,7 @@
 //! live in [`super::validate`]. Every failure is an [`Error::Scene`] naming the file, the
 //! entry (`room`, `window[0]`, `object "desk"`, `exterior[1]`, ...) and the problem.
 //!
-//! Defaults and additions to the format (also listed in `SCENE_FORMAT_ADDITIONS.md`):
+//! Defaults and additions to the format (also listed at the end of `docs/SCENE_FORMAT.md`):
 //! - no `[sky]` section: a uniform sky of 1000 cd/m²; with `[sky]`, `luminance` is
 //!   required and `model` defaults to `"uniform"`;
 //! - no `[ground]`: no ground (nothing is seen below the horizon);
@@ -89,19 +89,7 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
     let room = convert_room(raw_room).map_err(|m| err("room", m))?;
     let tol = validate::tolerance(&room.solid);
 
-    let mut windows = Vec::with_capacity(raw.window.len());
-    for (i, w) in raw.window.into_iter().enumerate() {
-        windows.push(convert_window(w, &room, tol).map_err(|m| err(&format!("window[{i}]"), m))?);
-    }
-    if let Some((i, j, area)) = validate::find_window_overlap(&windows, tol) {
-        return Err(err(
-            &format!("window[{j}]"),
-            format!(
-                "overlaps window[{i}] (shared area {} m²); windows must not overlap",
-                fmt_num(area)
-            ),
-        ));
-    }
+    let windows = convert_windows(raw.window, &room, tol, &err)?;
 
     let mut objects = Vec::with_capacity(raw.object.len());
     let mut object_entries = Vec::with_capacity(raw.object.len());
@@ -121,28 +109,22 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
         exterior_entries.push(entry);
     }
 
-    // Added rule: exterior objects are pairwise disjoint.
-    for j in 0..exteriors.len() {
-        for i in 0..j {
-            validate::exteriors_disjoint(
-                &exteriors[i].solid,
-                &exterior_entries[i],
-                &exteriors[j].solid,
-                tol,
-            )
-            .map_err(|m| err(&exterior_entries[j], m))?;
-        }
-    }
-
-    // Added rule: with a ground, nothing may reach below z = 0.
+    exteriors_disjoint(&exteriors, &exterior_entries, tol, &err)?;
     if ground_reflectance.is_some() {
-        validate::above_ground(&room.solid, tol).map_err(|m| err("room", m))?;
-        for (o, entry) in objects.iter().zip(&object_entries) {
-            validate::above_ground(&o.solid, tol).map_err(|m| err(entry, m))?;
-        }
-        for (x, entry) in exteriors.iter().zip(&exterior_entries) {
-            validate::above_ground(&x.solid, tol).map_err(|m| err(entry, m))?;
-        }
+        let solids = std::iter::once((&room.solid, "room"))
+            .chain(
+                objects
+                    .iter()
+                    .map(|o| &o.solid)
+                    .zip(object_entries.iter().map(|e| e.as_str())),
+            )
+            .chain(
+                exteriors
+                    .iter()
+                    .map(|x| &x.solid)
+                    .zip(exterior_entries.iter().map(|e| e.as_str())),
+            );
+        above_ground(solids, tol, &err)?;
     }
 
     let camera = match raw.camera {
@@ -170,6 +152,64 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
         camera,
         interreflection,
     })
+}
+
+/// The windows, each converted and placed in its room face; then the added rule that
+/// windows do not overlap.
+fn convert_windows(
+    raw: Vec<RawWindow>,
+    room: &Room,
+    tol: f64,
+    err: &impl Fn(&str, String) -> Error,
+) -> Result<Vec<Window>> {
+    let mut windows = Vec::with_capacity(raw.len());
+    for (i, w) in raw.into_iter().enumerate() {
+        windows.push(convert_window(w, room, tol).map_err(|m| err(&format!("window[{i}]"), m))?);
+    }
+    if let Some((i, j, area)) = validate::find_window_overlap(&windows, tol) {
+        return Err(err(
+            &format!("window[{j}]"),
+            format!(
+                "overlaps window[{i}] (shared area {} m²); windows must not overlap",
+                fmt_num(area)
+            ),
+        ));
+    }
+    Ok(windows)
+}
+
+/// Added rule: exterior objects are pairwise disjoint (the later one of a pair is named).
+fn exteriors_disjoint(
+    exteriors: &[Exterior],
+    entries: &[String],
+    tol: f64,
+    err: &impl Fn(&str, String) -> Error,
+) -> Result<()> {
+    for j in 0..exteriors.len() {
+        for i in 0..j {
+            validate::exteriors_disjoint(
+                &exteriors[i].solid,
+                &entries[i],
+                &exteriors[j].solid,
+                tol,
+            )
+            .map_err(|m| err(&entries[j], m))?;
+        }
+    }
+    Ok(())
+}
+
+/// Added rule: with a ground, nothing may reach below z = 0 (the room, then the objects,
+/// then the exterior objects, each with its entry name).
+fn above_ground<'a>(
+    solids: impl Iterator<Item = (&'a ConvexSolid, &'a str)>,
+    tol: f64,
+    err: &impl Fn(&str, String) -> Error,
+) -> Result<()> {
+    for (solid, entry) in solids {
+        validate::above_ground(solid, tol).map_err(|m| err(entry, m))?;
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------
@@ -403,6 +443,30 @@ fn read_key(b: &[u8], mut i: usize) -> (String, usize) {
     (parts.join("."), i)
 }
 
+/// Reads a table header `[name]` or `[[name]]` at `i`: the table path (an array of
+/// tables gets its index, counted in `counts`) and the index after the closing brackets.
+fn read_header(b: &[u8], i: usize, counts: &mut HashMap<String, usize>) -> (Vec<String>, usize) {
+    let array = b.get(i + 1) == Some(&b'[');
+    let start = i + if array { 2 } else { 1 };
+    let (name, mut end) = read_key(b, start.min(b.len()));
+    let mut table = if name.is_empty() {
+        Vec::new()
+    } else {
+        vec![name]
+    };
+    if array {
+        let n = counts.entry(table.join(".")).or_insert(0);
+        if let Some(last) = table.last_mut() {
+            *last = format!("{last}[{n}]");
+        }
+        *n += 1;
+    }
+    while end < b.len() && b[end] == b']' {
+        end += 1;
+    }
+    (table, end)
+}
+
 /// The dotted key path (with `[i]` for arrays of tables) at byte offset `pos` of a
 /// syntactically valid TOML text, or `toml` at the top level.
 fn key_path_at(text: &str, pos: usize) -> String {
@@ -420,26 +484,8 @@ fn key_path_at(text: &str, pos: usize) -> String {
             break;
         }
         if at_header {
-            let array = b.get(i + 1) == Some(&b'[');
-            let start = i + if array { 2 } else { 1 };
-            let (name, end) = read_key(b, start.min(b.len()));
-            table = if name.is_empty() {
-                Vec::new()
-            } else {
-                vec![name]
-            };
-            if array {
-                let n = counts.entry(table.join(".")).or_insert(0);
-                if let Some(last) = table.last_mut() {
-                    *last = format!("{last}[{n}]");
-                }
-                *n += 1;
-            }
+            (table, i) = read_header(b, i, &mut counts);
             keys.clear();
-            i = end;
-            while i < b.len() && b[i] == b']' {
-                i += 1;
-            }
             expect_key = false;
             if i > pos {
                 break;
@@ -619,13 +665,14 @@ fn entry_and_name(kind: &str, i: usize, name: Option<&str>) -> (String, String) 
 
 fn convert_sky(s: RawSky) -> Msg<Sky> {
     let model = match s.model.as_deref() {
-        None | Some("uniform") => SkyModel::Uniform,
-        Some("cie-overcast") => SkyModel::CieOvercast,
-        Some(other) => {
-            return Err(format!(
-                "`model` must be \"uniform\" or \"cie-overcast\", found {other:?}"
-            ))
-        }
+        None => SkyModel::Uniform,
+        Some(name) => SkyModel::from_name(name).ok_or_else(|| {
+            let names: Vec<String> = SkyModel::ALL
+                .iter()
+                .map(|m| format!("{:?}", m.name()))
+                .collect();
+            format!("`model` must be {}, found {name:?}", names.join(" or "))
+        })?,
     };
     let luminance = s
         .luminance

@@ -1,0 +1,251 @@
+//! The command line's arguments (clap) and their validation: each command's arguments are
+//! checked once, before any work, into one struct the command then reads — output paths
+//! (never over a non-regular file), numbers in range, band thresholds. A bad argument is
+//! [`Error::Usage`] (exit status 2).
+
+use crate::backend::Backend;
+use crate::output::check_output_path;
+use crate::render::{df, tonemap::Exposure, IndirectMode};
+use crate::{Error, Result};
+use clap::{Args, Parser, Subcommand};
+use std::path::{Path, PathBuf};
+
+/// Exact sky-light illuminance in rooms (Nishita & Nakamae 1986).
+#[derive(Parser, Debug)]
+#[command(name = "skylight", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Illuminance and daylight factor at given points.
+    Points(PointsArgs),
+    /// Offscreen image of the scene's camera.
+    Render(RenderArgs),
+    /// The seed paper's figure 5: the computer room (a) without and (b) with the outdoor
+    /// building, eave and ground, and (c), (d) their daylight-factor bands.
+    Figure5(Figure5Args),
+    /// Run time against error: GPU kernels vs the f64 CPU reference, per scene.
+    Bench(BenchArgs),
+    /// Validate a scene and print what it contains and what the computation needs and skips.
+    Check {
+        /// The scene file (TOML).
+        scene: PathBuf,
+    },
+    /// Daylight factor on a horizontal work plane: CSV, summary statistics, JSON, plan PNG.
+    Grid(crate::grid::GridArgs),
+    /// Realtime preview window: walk through the room, DF bands, picked values.
+    Preview(crate::preview::PreviewArgs),
+}
+
+/// `skylight points`.
+#[derive(Args, Debug)]
+pub struct PointsArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Input CSV with header x,y,z,nx,ny,nz (point and surface normal).
+    #[arg(long = "points", value_name = "IN.csv")]
+    pub points: PathBuf,
+    /// Output CSV; standard output when absent.
+    #[arg(short = 'o', long = "output", value_name = "OUT.csv")]
+    pub output: Option<PathBuf>,
+    /// Where to compute.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+}
+
+impl PointsArgs {
+    /// Checks the output path.
+    pub fn validated(self) -> Result<Self> {
+        if let Some(o) = &self.output {
+            check_output_path(o)?;
+        }
+        Ok(self)
+    }
+}
+
+/// `skylight render`.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Output PNG.
+    #[arg(short = 'o', long = "output", value_name = "OUT.png")]
+    pub output: PathBuf,
+    /// Also write the illuminance (lux) as a Radiance RGBE picture.
+    #[arg(long, value_name = "OUT.hdr")]
+    pub hdr: Option<PathBuf>,
+    /// Where to compute.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// Luminance (cd/m²) shown as white; default: automatic (99th percentile of the
+    /// surfaces in view).
+    #[arg(long, value_name = "CD_PER_M2")]
+    pub exposure: Option<f64>,
+    /// Print timings and counts on standard error.
+    #[arg(long)]
+    pub stats: bool,
+    /// Overlay daylight-factor colour bands and a colour scale along the bottom.
+    #[arg(long)]
+    pub df: bool,
+    /// Band thresholds in percent for --df (ascending).
+    #[arg(long, value_delimiter = ',', value_name = "PERCENT,...")]
+    pub bands: Option<Vec<f64>>,
+    /// Also write the daylight factor (percent) as a Radiance RGBE picture.
+    #[arg(long, value_name = "OUT.hdr")]
+    pub hdr_df: Option<PathBuf>,
+    /// How the interreflected light of a pixel is found: from its patch's corners
+    /// (the seed paper's interpolation), or by the exact gather at every pixel (slow).
+    #[arg(long, value_enum, default_value_t = IndirectMode::Interpolated)]
+    pub indirect: IndirectMode,
+}
+
+/// `skylight render`'s arguments, checked.
+#[derive(Debug)]
+pub struct RenderJob {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// Output PNG.
+    pub png: PathBuf,
+    /// Illuminance picture.
+    pub hdr: Option<PathBuf>,
+    /// Daylight-factor picture.
+    pub hdr_df: Option<PathBuf>,
+    /// Where to compute.
+    pub backend: Backend,
+    /// Tone-mapping white.
+    pub exposure: Exposure,
+    /// Timings on standard error.
+    pub stats: bool,
+    /// The daylight-factor bands to overlay (None without `--df`).
+    pub bands: Option<Vec<f64>>,
+    /// How the interreflected light of a pixel is found.
+    pub indirect: IndirectMode,
+}
+
+impl RenderArgs {
+    /// Checks every output path, the exposure and the bands.
+    pub fn validated(self) -> Result<RenderJob> {
+        for p in [Some(&self.output), self.hdr.as_ref(), self.hdr_df.as_ref()]
+            .into_iter()
+            .flatten()
+        {
+            check_output_path(p)?;
+        }
+        let exposure = Exposure::from_arg(self.exposure)?;
+        let bands = self.bands.unwrap_or_else(|| df::DEFAULT_BANDS.to_vec());
+        df::check_bands(&bands)?;
+        Ok(RenderJob {
+            scene: self.scene,
+            png: self.output,
+            hdr: self.hdr,
+            hdr_df: self.hdr_df,
+            backend: self.backend,
+            exposure,
+            stats: self.stats,
+            bands: self.df.then_some(bands),
+            indirect: self.indirect,
+        })
+    }
+}
+
+/// `skylight figure5`.
+#[derive(Args, Debug)]
+pub struct Figure5Args {
+    /// Scene of case (a).
+    #[arg(long, default_value = "scenes/computer-room-a.toml")]
+    pub a: PathBuf,
+    /// Scene of case (b).
+    #[arg(long, default_value = "scenes/computer-room.toml")]
+    pub b: PathBuf,
+    /// Directory for fig5a.png … fig5d.png (must exist).
+    #[arg(long, default_value = ".")]
+    pub out: PathBuf,
+    /// Where to compute.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+}
+
+impl Figure5Args {
+    /// The four output files, in the order (a), (b), (c), (d).
+    pub const NAMES: [&'static str; 4] = ["fig5a.png", "fig5b.png", "fig5c.png", "fig5d.png"];
+
+    /// Checks the four output paths.
+    pub fn validated(self) -> Result<Self> {
+        for n in Self::NAMES {
+            check_output_path(&self.out.join(n))?;
+        }
+        Ok(self)
+    }
+}
+
+/// `skylight bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Scene files (default: every scene in scenes/).
+    pub scenes: Vec<PathBuf>,
+    /// Image size (square).
+    #[arg(long, default_value_t = 512)]
+    pub size: u32,
+    /// Timed repeats of the GPU render (after one warm-up).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+    /// Also write the table as CSV.
+    #[arg(long, value_name = "OUT.csv")]
+    pub csv: Option<PathBuf>,
+    /// Leave out the interreflection table (patches, times, interpolated and exact
+    /// indirect against a converged half-patch-size solution).
+    #[arg(long)]
+    pub no_interreflection: bool,
+    /// Also compare exact evaluation with Monte Carlo (16 … 65536 rays per point) on
+    /// each scene's work-plane grid, writing the table as CSV and a log-log plot here
+    /// (OUT_DIR/bench-montecarlo.csv, OUT_DIR/bench-montecarlo.png).
+    #[arg(long, value_name = "OUT_DIR")]
+    pub montecarlo: Option<PathBuf>,
+}
+
+impl BenchArgs {
+    /// The Monte Carlo table's file in `dir`.
+    pub const MONTECARLO_CSV: &'static str = "bench-montecarlo.csv";
+    /// The Monte Carlo plot's file in `dir`.
+    pub const MONTECARLO_PNG: &'static str = "bench-montecarlo.png";
+
+    /// Checks the output paths and the image size; fills in the default scene list.
+    pub fn validated(mut self) -> Result<Self> {
+        if let Some(c) = &self.csv {
+            check_output_path(c)?;
+        }
+        if let Some(d) = &self.montecarlo {
+            check_output_path(&d.join(Self::MONTECARLO_CSV))?;
+            check_output_path(&d.join(Self::MONTECARLO_PNG))?;
+        }
+        if !(1..=16384).contains(&self.size) {
+            return Err(Error::Usage(format!(
+                "--size must be 1 to 16384, found {}",
+                self.size
+            )));
+        }
+        if self.scenes.is_empty() {
+            self.scenes = scenes_in(Path::new("scenes"))?;
+        }
+        Ok(self)
+    }
+}
+
+/// The `.toml` files of a directory, sorted.
+fn scenes_in(dir: &Path) -> Result<Vec<PathBuf>> {
+    let entries = std::fs::read_dir(dir).map_err(|source| Error::Io {
+        path: dir.into(),
+        source,
+    })?;
+    let mut scenes: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().map(|x| x == "toml").unwrap_or(false))
+        .collect();
+    scenes.sort();
+    Ok(scenes)
+}

@@ -1,0 +1,284 @@
+//! One function per command: validated arguments in, the pipeline's stages
+//! ([`crate::pipeline`]) called in order, outputs written atomically.
+
+use super::args::{BenchArgs, Figure5Args, PointsArgs, RenderJob};
+use super::progress::Bar;
+use crate::backend::{self, Backend, Selection};
+use crate::pipeline::{self, Engine};
+use crate::render::{df, job, tonemap, IndirectMode};
+use crate::{output, points, Error, Result};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Resolves `--backend`, saying on standard error what `auto` chose (or why it fell back).
+fn select_backend(requested: Backend) -> Result<Selection> {
+    let selection = backend::select(requested)?;
+    if let Some(note) = &selection.note {
+        eprintln!("skylight: {note}");
+    }
+    Ok(selection)
+}
+
+/// The solve stage with a progress bar.
+fn solve(scene: &crate::scene::Scene) -> Result<std::sync::Arc<crate::radiosity::Solution>> {
+    let bar = Bar::new(0, "interreflection");
+    let s = pipeline::solve(scene, &|stage, done, total| bar.report(stage, done, total));
+    bar.finish();
+    s
+}
+
+/// Writes `bytes` to `path` atomically, or to standard output when `path` is None.
+fn write_output(path: Option<&Path>, bytes: &[u8]) -> Result<()> {
+    match path {
+        Some(p) => output::write_atomic(p, bytes),
+        None => {
+            let mut out = std::io::stdout().lock();
+            out.write_all(bytes)
+                .and_then(|()| out.flush())
+                .map_err(|source| Error::Io {
+                    path: PathBuf::from("<stdout>"),
+                    source,
+                })
+        }
+    }
+}
+
+/// `skylight points`.
+pub fn points(args: PointsArgs) -> Result<()> {
+    let args = args.validated()?;
+    let scene = pipeline::load(&args.scene)?;
+    let pts = points::read_points(&args.points)?;
+    points::check_inside_room(&scene, &pts)?;
+    let selection = select_backend(args.backend)?;
+    let solution = solve(&scene)?;
+    let pairs: Vec<_> = pts.points.iter().map(|p| (p.p, p.n)).collect();
+    let e_h = scene.sky.horizontal_illuminance();
+    let bar = Bar::new(pairs.len() as u64, "points");
+    let mut values =
+        pipeline::evaluate_points(&scene, &Engine::of(&selection), &pairs, || bar.inc())?;
+    bar.finish();
+    if values.flagged > 0 {
+        eprintln!(
+            "skylight: {} of {} points were flagged by the GPU kernel and computed on the CPU in f64 ({})",
+            values.flagged,
+            pairs.len(),
+            values.flags
+        );
+    }
+    points::add_indirect(&solution, e_h, &pairs, &mut values.results);
+    write_output(
+        args.output.as_deref(),
+        points::format_results(&pts.points, &values.results, values.single).as_bytes(),
+    )
+}
+
+/// `skylight grid`.
+pub fn grid(args: &crate::grid::GridArgs) -> Result<()> {
+    use crate::grid;
+    let opts = grid::Options::from_args(args)?;
+    let scene = pipeline::load(&args.scene)?;
+    let g = grid::Grid::new(&scene, &opts.plane)?;
+    let selection = select_backend(args.backend)?;
+    let solution = solve(&scene)?;
+    if let Some(note) = grid::interreflection_note(&solution) {
+        eprintln!("skylight: {note}");
+    }
+    let bar = Bar::new(g.used() as u64, "grid");
+    let values = grid::evaluate(&scene, &g, &selection.resolved, &solution, || bar.inc())?;
+    bar.finish();
+    if values.overflowed > 0 {
+        eprintln!(
+            "skylight: {} of {} grid points were flagged by the GPU kernel and computed on the CPU in f64",
+            values.overflowed,
+            g.used()
+        );
+    }
+    grid::write_outputs(&scene, &g, &values, &opts)
+}
+
+/// `skylight check`.
+pub fn check(scene_path: &Path) -> Result<()> {
+    let scene = pipeline::load(scene_path)?;
+    let mut text = output::scene_summary(&scene);
+    let solution = solve(&scene)?;
+    if solution.is_active() {
+        text.push_str(&format!(
+            "interreflection solution:\n  {}\n  {}\n  mean indirect illuminance over the patches: {:.3} lux\n",
+            solution.stats(),
+            solution.flux(),
+            solution.mean_indirect()
+        ));
+    }
+    write_output(None, text.as_bytes())
+}
+
+/// A command that renders a scene's camera refuses a scene without one.
+fn require_camera(scene: &crate::scene::Scene, path: &Path, command: &str) -> Result<()> {
+    if scene.camera.is_none() {
+        return Err(Error::scene(
+            path.display(),
+            "camera",
+            format!("{command} needs a [camera] section"),
+        ));
+    }
+    Ok(())
+}
+
+/// `skylight render`.
+pub fn render(job: RenderJob) -> Result<()> {
+    let scene = pipeline::load(&job.scene)?;
+    require_camera(&scene, &job.scene, "render")?;
+    let selection = select_backend(job.backend)?;
+    let bar = Bar::new(0, "render");
+    let rendered = pipeline::render_scene(
+        &scene,
+        &Engine::of(&selection),
+        job.indirect,
+        &|stage, done, total| bar.report(stage, done, total),
+    )?;
+    bar.finish();
+    let frame = rendered.frame;
+    let e_h = scene.sky.horizontal_illuminance();
+    let (rgb, height) = job::image(&frame, e_h, job.exposure, job.bands.as_deref());
+    tonemap::write_png(&job.png, frame.width, height, &rgb)?;
+    if let Some(h) = &job.hdr {
+        tonemap::write_hdr(h, frame.width, frame.height, &tonemap::illuminance(&frame))?;
+    }
+    if let Some(h) = &job.hdr_df {
+        let dfs: Vec<f64> = df::pixel_df(&frame, e_h)
+            .into_iter()
+            .map(|d| d.unwrap_or(0.0))
+            .collect();
+        tonemap::write_hdr(h, frame.width, frame.height, &dfs)?;
+    }
+    if job.stats {
+        let s = &frame.stats;
+        eprintln!(
+            "skylight: {}x{} on {}: classification {:.3} s, kernels {:.3} s, total {:.3} s, {} samples flagged and recomputed on the CPU in f64 ({})",
+            frame.width,
+            frame.height,
+            s.backend,
+            s.classify_time.as_secs_f64(),
+            s.kernel_time.as_secs_f64(),
+            s.total_time.as_secs_f64() + s.classify_time.as_secs_f64(),
+            s.overflowed,
+            s.flags
+        );
+    }
+    Ok(())
+}
+
+/// `skylight bench`.
+pub fn bench(args: BenchArgs) -> Result<()> {
+    use crate::bench;
+    let args = args.validated()?;
+    let loaded: Vec<(String, crate::scene::Scene)> = args
+        .scenes
+        .iter()
+        .map(|p| {
+            Ok((
+                p.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                pipeline::load(p)?,
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let ctx = crate::gpu::GpuContext::new()?;
+    let adapter = ctx.describe();
+    let bar = Bar::new(loaded.len() as u64, "bench");
+    let mut rows = Vec::new();
+    for (name, s) in &loaded {
+        rows.push(bench::bench_render(&ctx, name, s, args.size, args.repeat)?);
+        bar.inc();
+    }
+    bar.finish();
+    print!("{}", bench::format_table(&adapter, &rows));
+    if let Some(c) = &args.csv {
+        output::write_atomic(c, bench::format_csv(&adapter, &rows).as_bytes())?;
+    }
+    if !args.no_interreflection {
+        let mut ir = Vec::new();
+        for (name, s) in &loaded {
+            if let Some(r) = bench::bench_interreflection(name, s)? {
+                ir.push(r);
+            }
+        }
+        println!();
+        print!("{}", bench::format_interreflection_table(&ir));
+    }
+    if let Some(dir) = &args.montecarlo {
+        let mut rows = Vec::new();
+        for (name, s) in &loaded {
+            rows.extend(bench::bench_montecarlo(
+                &ctx,
+                name,
+                s,
+                &[16, 64, 256, 1024, 4096, 16384, 65536],
+                &[16, 64, 256, 1024, 4096],
+            )?);
+        }
+        println!();
+        print!("{}", bench::format_montecarlo(&rows));
+        output::write_atomic(
+            &dir.join(BenchArgs::MONTECARLO_CSV),
+            bench::format_montecarlo_csv(&rows).as_bytes(),
+        )?;
+        let plot = bench::montecarlo_plot(&rows);
+        let h = (plot.len() / (800 * 3)) as u32;
+        tonemap::write_png(&dir.join(BenchArgs::MONTECARLO_PNG), 800, h, &plot)?;
+    }
+    Ok(())
+}
+
+/// `skylight figure5`.
+pub fn figure5(args: Figure5Args) -> Result<()> {
+    let args = args.validated()?;
+    let names = Figure5Args::NAMES;
+    let out = &args.out;
+    let scenes = [pipeline::load(&args.a)?, pipeline::load(&args.b)?];
+    for (s, p) in scenes.iter().zip([&args.a, &args.b]) {
+        require_camera(s, p, "figure5")?;
+    }
+    let selection = select_backend(args.backend)?;
+    let engine = Engine::of(&selection);
+    let bar = Bar::new(0, "figure 5");
+    let report = |stage: &str, done: u64, total: u64| bar.report(stage, done, total);
+    let mut ceiling = Vec::new();
+    for (k, scene) in scenes.iter().enumerate() {
+        let r = pipeline::render_scene(scene, &engine, IndirectMode::Interpolated, &report)?;
+        let e_h = scene.sky.horizontal_illuminance();
+        let exposure = tonemap::Exposure::Auto;
+        let (shaded, h) = job::image(&r.frame, e_h, exposure, None);
+        tonemap::write_png(&out.join(names[k]), r.frame.width, h, &shaded)?;
+        let (banded, h) = job::image(&r.frame, e_h, exposure, Some(df::DEFAULT_BANDS));
+        tonemap::write_png(&out.join(names[k + 2]), r.frame.width, h, &banded)?;
+        let mean = job::mean_df(&r.frame, e_h);
+        let label = ["a", "b"][k];
+        let stats = r.solution.stats();
+        println!(
+            "({label}) {}: mean DF {mean:.3} % over the surfaces in view; interreflection: {} patches, {} bounces",
+            scene.name.as_deref().unwrap_or("scene"),
+            stats.patches,
+            stats.orders
+        );
+        println!(
+            "({}) daylight-factor bands of ({label}): mean DF {mean:.3} %",
+            ["c", "d"][k]
+        );
+        ceiling.push(job::mean_ceiling_luminance(scene, &r.frame));
+    }
+    bar.finish();
+    if let [Some(ca), Some(cb)] = ceiling[..] {
+        println!(
+            "mean ceiling luminance: (a) {ca:.2} cd/m², (b) {cb:.2} cd/m² — (b) is {} on the ceiling than (a){}",
+            if cb < ca { "darker" } else { "brighter" },
+            if cb < ca { ", as the paper reports" } else { ", unlike the paper's figure" }
+        );
+    }
+    println!(
+        "wrote {}",
+        names.map(|n| out.join(n).display().to_string()).join(", ")
+    );
+    Ok(())
+}
