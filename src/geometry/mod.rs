@@ -1,6 +1,7 @@
 //! Convex geometry in f64: planes, convex solids (polyhedra and two-sided polygons)
 //! and the small polygon utilities that the scene validation and the evaluation share.
 
+pub mod polygon;
 pub mod solid;
 
 pub use solid::{ConvexSolid, SolidEdge, SolidError, SolidFace};

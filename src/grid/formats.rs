@@ -1,0 +1,200 @@
+//! The grid's text outputs: the points CSV, the text summary printed by `skylight grid`
+//! and the JSON summary. They only format what the lattice, `evaluate` and the
+//! statistics computed; writing them to files or standard output is `write_outputs`'s
+//! job (in `mod.rs`).
+
+use super::lattice::Grid;
+use super::stats::Stats;
+use super::GridValues;
+use crate::render::df::format_threshold;
+use crate::scene::Scene;
+use std::fmt::Write as _;
+
+/// The CSV header of the grid output.
+pub const CSV_HEADER: &str = "x,y,z,direct_lux,indirect_lux,total_lux,df_percent,status";
+
+/// A CSV field, quoted when it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// A computed value as printed: with f32's shortest digits when it was computed in f32
+/// (more digits would only show the f32 → f64 conversion), else f64's.
+fn num(v: f64, single: bool) -> String {
+    if single {
+        format!("{}", v as f32)
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The points CSV: [`CSV_HEADER`], then one line per grid point in grid order; excluded
+/// points have empty value fields.
+pub fn format_csv(grid: &Grid, values: &GridValues) -> String {
+    let mut s = String::with_capacity(64 + 96 * grid.points.len());
+    s.push_str(CSV_HEADER);
+    s.push('\n');
+    for (k, (pt, r)) in grid.points.iter().zip(&values.results).enumerate() {
+        let _ = write!(s, "{},{},{},", pt.p.x, pt.p.y, pt.p.z);
+        match r {
+            Some(r) => {
+                let _ = write!(
+                    s,
+                    "{},{},{},{},",
+                    num(r.direct_lux, values.single),
+                    num(r.indirect_lux, values.single),
+                    num(r.total_lux, values.single),
+                    num(r.df_percent, values.single)
+                );
+            }
+            None => s.push_str(",,,,"),
+        }
+        s.push_str(&csv_field(&grid.status_text(k)));
+        s.push('\n');
+    }
+    s
+}
+
+/// The scene's name, else its file's stem, else `scene`: the title of the summary and of
+/// the plan image.
+pub(super) fn scene_title(scene: &Scene) -> String {
+    scene.name.clone().unwrap_or_else(|| {
+        scene
+            .source
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".into())
+    })
+}
+
+/// The text summary printed by `skylight grid`.
+pub fn format_summary(
+    scene: &Scene,
+    grid: &Grid,
+    values: &GridValues,
+    stats: Option<&Stats>,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "grid: {}", scene_title(scene));
+    let _ = writeln!(
+        s,
+        "work plane:  z = {} m ({} m above the floor's lowest point, z = {} m), normal +z",
+        grid.z, grid.spec.height, grid.floor_z
+    );
+    let _ = writeln!(
+        s,
+        "lattice:     spacing {} m from ({}, {}), margin {} m, {} × {} lattice",
+        grid.spec.spacing, grid.origin.x, grid.origin.y, grid.spec.margin, grid.nx, grid.ny
+    );
+    let _ = writeln!(
+        s,
+        "points:      {} ({} used, {} excluded inside objects)",
+        grid.points.len(),
+        grid.used(),
+        grid.excluded()
+    );
+    let _ = writeln!(
+        s,
+        "backend:     {}{}",
+        values.backend,
+        if values.overflowed > 0 {
+            format!(" ({} points recomputed on the CPU)", values.overflowed)
+        } else {
+            String::new()
+        }
+    );
+    let _ = writeln!(
+        s,
+        "sky:         E_h = {} lux (DF = 100 · E / E_h; indirect light {})",
+        scene.sky.horizontal_illuminance(),
+        if values.indirect_included {
+            "included"
+        } else {
+            "none: the scene has no interreflection"
+        }
+    );
+    match stats {
+        None => {
+            let _ = writeln!(s, "no point is used: no statistics");
+        }
+        Some(st) => {
+            let _ = writeln!(s, "mean DF:     {:.3} %", st.mean);
+            let _ = writeln!(s, "median DF:   {:.3} %", st.median);
+            let _ = writeln!(s, "min DF:      {:.3} %", st.min);
+            let _ = writeln!(s, "max DF:      {:.3} %", st.max);
+            match st.uniformity {
+                Some(u) => {
+                    let _ = writeln!(s, "uniformity:  {u:.3} (min / mean)");
+                }
+                None => {
+                    let _ = writeln!(s, "uniformity:  undefined (mean DF is 0)");
+                }
+            }
+            for (t, f) in &st.fractions {
+                let _ = writeln!(
+                    s,
+                    "DF >= {} %: {:.1} % of the plane ({} of {} points)",
+                    format_threshold(*t),
+                    100.0 * f,
+                    (f * st.count as f64).round() as usize,
+                    st.count
+                );
+            }
+        }
+    }
+    s
+}
+
+/// The JSON summary (the same numbers as [`format_summary`], full precision).
+pub fn format_json(
+    scene: &Scene,
+    grid: &Grid,
+    values: &GridValues,
+    stats: Option<&Stats>,
+) -> String {
+    use serde_json::{json, Value};
+    let st = |f: fn(&Stats) -> f64| stats.map_or(Value::Null, |s| json!(f(s)));
+    let fractions: Vec<Value> = stats
+        .map(|s| {
+            s.fractions
+                .iter()
+                .map(|(t, f)| json!({ "threshold_percent": t, "fraction": f }))
+                .collect()
+        })
+        .unwrap_or_default();
+    let v = json!({
+        "scene": scene.source.display().to_string(),
+        "name": scene.name,
+        "backend": values.backend,
+        "plane": {
+            "z": grid.z,
+            "height": grid.spec.height,
+            "floor_z": grid.floor_z,
+            "spacing": grid.spec.spacing,
+            "margin": grid.spec.margin,
+            "origin": [grid.origin.x, grid.origin.y],
+        },
+        "points": {
+            "total": grid.points.len(),
+            "used": grid.used(),
+            "excluded": grid.excluded(),
+        },
+        "e_h_lux": scene.sky.horizontal_illuminance(),
+        "indirect_included": values.indirect_included,
+        "df_percent": {
+            "mean": st(|s| s.mean),
+            "median": st(|s| s.median),
+            "min": st(|s| s.min),
+            "max": st(|s| s.max),
+        },
+        "uniformity": stats.and_then(|s| s.uniformity),
+        "fraction_at_or_above": fractions,
+    });
+    let mut out = serde_json::to_string_pretty(&v).unwrap_or_default();
+    out.push('\n');
+    out
+}

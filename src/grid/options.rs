@@ -1,0 +1,169 @@
+//! The `grid` command's arguments ([`GridArgs`], parsed by clap) and their validation into
+//! [`Options`]: every bad value and every unwritable output path is reported as an
+//! [`Error::Usage`] before any computation starts.
+
+use super::lattice::{PlaneSpec, DEFAULT_HEIGHT, DEFAULT_MARGIN, DEFAULT_SPACING};
+use crate::backend::Backend;
+use crate::output::check_output_path;
+use crate::render::df::DEFAULT_BANDS;
+use crate::{Error, Result};
+use std::path::PathBuf;
+
+/// Default DF thresholds (percent) for the "fraction of the plane at or above" figures.
+pub const DEFAULT_THRESHOLDS: &[f64] = &[1.0, 2.0, 5.0];
+
+/// The `grid` command's arguments.
+#[derive(clap::Args, Debug, Clone)]
+pub struct GridArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Work-plane height above the floor's lowest point, metres.
+    #[arg(long, default_value_t = DEFAULT_HEIGHT, allow_negative_numbers = true)]
+    pub height: f64,
+    /// Distance between neighbouring grid points, metres.
+    #[arg(long, default_value_t = DEFAULT_SPACING, allow_negative_numbers = true)]
+    pub spacing: f64,
+    /// Distance kept from the walls (the room's cross-section is shrunk by it), metres.
+    #[arg(long, default_value_t = DEFAULT_MARGIN, allow_negative_numbers = true)]
+    pub margin: f64,
+    /// Output CSV of the points (x,y,z,direct_lux,indirect_lux,total_lux,df_percent,status);
+    /// `-` for standard output. Not written when absent.
+    #[arg(short = 'o', long = "output", value_name = "OUT.csv")]
+    pub output: Option<PathBuf>,
+    /// Plan-view false-colour PNG of the grid.
+    #[arg(long, value_name = "PLAN.png")]
+    pub png: Option<PathBuf>,
+    /// The summary as JSON; `-` for standard output (the text summary then goes to
+    /// standard error).
+    #[arg(long, value_name = "OUT.json")]
+    pub json: Option<PathBuf>,
+    /// DF thresholds (percent) for the fraction of the plane at or above each.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "PERCENT,...",
+        default_value = "1,2,5",
+        allow_negative_numbers = true
+    )]
+    pub thresholds: Vec<f64>,
+    /// DF band thresholds (percent, increasing) for the PNG's colours
+    /// [default: 0.5,1,2,3,5,7,10, as `render --df`].
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "PERCENT,...",
+        allow_negative_numbers = true
+    )]
+    pub bands: Option<Vec<f64>>,
+    /// Where to compute.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+}
+
+/// Where an output goes.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Sink {
+    /// Not written.
+    None,
+    /// Standard output (`-`).
+    Stdout,
+    /// A file, written atomically.
+    File(PathBuf),
+}
+
+impl Sink {
+    /// The sink an optional path argument names (`-` is standard output).
+    fn from_arg(p: &Option<PathBuf>) -> Sink {
+        match p {
+            None => Sink::None,
+            Some(p) if p.as_os_str() == "-" => Sink::Stdout,
+            Some(p) => Sink::File(p.clone()),
+        }
+    }
+}
+
+/// Validated options of the `grid` command.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// The plane.
+    pub plane: PlaneSpec,
+    /// Points CSV.
+    pub csv: Sink,
+    /// JSON summary.
+    pub json: Sink,
+    /// Plan PNG (a file or nothing).
+    pub png: Option<PathBuf>,
+    /// Thresholds for the fractions (percent).
+    pub thresholds: Vec<f64>,
+    /// Band thresholds for the PNG (percent, strictly increasing).
+    pub bands: Vec<f64>,
+}
+
+impl Options {
+    /// Validates the arguments and checks every output path, before any computation; all
+    /// failures are [`Error::Usage`] (exit status 2).
+    pub fn from_args(args: &GridArgs) -> Result<Options> {
+        let plane = PlaneSpec {
+            height: args.height,
+            spacing: args.spacing,
+            margin: args.margin,
+        };
+        plane.validate()?;
+        if let Some(t) = args.thresholds.iter().find(|t| !t.is_finite()) {
+            return Err(Error::Usage(format!(
+                "--thresholds: {t} is not a finite percentage"
+            )));
+        }
+        let bands = args.bands.clone().unwrap_or_else(|| DEFAULT_BANDS.to_vec());
+        check_bands(&bands)?;
+        let csv = Sink::from_arg(&args.output);
+        let json = Sink::from_arg(&args.json);
+        if csv == Sink::Stdout && json == Sink::Stdout {
+            return Err(Error::Usage(
+                "-o - and --json - cannot both use standard output".into(),
+            ));
+        }
+        for sink in [&csv, &json] {
+            if let Sink::File(p) = sink {
+                check_output_path(p)?;
+            }
+        }
+        if let Some(p) = &args.png {
+            if p.as_os_str() == "-" {
+                return Err(Error::Usage("--png needs a file name".into()));
+            }
+            check_output_path(p)?;
+        }
+        Ok(Options {
+            plane,
+            csv,
+            json,
+            png: args.png.clone(),
+            thresholds: args.thresholds.clone(),
+            bands,
+        })
+    }
+}
+
+/// Checks a band list: non-empty, finite, strictly increasing.
+pub fn check_bands(bands: &[f64]) -> Result<()> {
+    if bands.is_empty() {
+        return Err(Error::Usage("--bands needs at least one threshold".into()));
+    }
+    if let Some(b) = bands.iter().find(|b| !b.is_finite()) {
+        return Err(Error::Usage(format!(
+            "--bands: {b} is not a finite percentage"
+        )));
+    }
+    if bands.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(Error::Usage(format!(
+            "--bands must be strictly increasing, found {}",
+            bands
+                .iter()
+                .map(|b| b.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        )));
+    }
+    Ok(())
+}
