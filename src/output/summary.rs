@@ -106,7 +106,8 @@ pub fn estimate_patches(scene: &Scene, size: f64) -> usize {
     faces(&scene.room.solid) + scene.objects.iter().map(|o| faces(&o.solid)).sum::<usize>()
 }
 
-/// The summary text (several lines, ending with a newline).
+/// The summary text (several lines, ending with a newline): the scene's contents section
+/// by section, then what the computation will do with them.
 pub fn scene_summary(scene: &Scene) -> String {
     let mut s = String::new();
     let w = &mut s;
@@ -116,8 +117,19 @@ pub fn scene_summary(scene: &Scene) -> String {
         scene.name.as_deref().unwrap_or("(unnamed)"),
         scene.source.display()
     );
+    write_room(w, scene);
+    write_windows(w, scene);
+    write_solids(w, scene);
+    write_sky(w, scene);
+    let bounces = bounces_text(scene.interreflection.bounces);
+    write_interreflection(w, scene, bounces.as_deref());
+    write_camera(w, scene);
+    write_computation(w, scene, bounces.as_deref());
+    s
+}
 
-    // Room.
+/// The room's size and bounds, then one line per face.
+fn write_room(w: &mut String, scene: &Scene) {
     let room = &scene.room;
     let (lo, hi) = room.solid.bounds();
     let e = hi - lo;
@@ -141,8 +153,12 @@ pub fn scene_summary(scene: &Scene) -> String {
             num(room.face_reflectance[f])
         );
     }
+}
 
-    // Windows.
+/// The windows' count and total area, then one line per window with the room face it is
+/// in and its height range.
+fn write_windows(w: &mut String, scene: &Scene) {
+    let room = &scene.room;
     let total_area: f64 = scene
         .windows
         .iter()
@@ -162,6 +178,8 @@ pub fn scene_summary(scene: &Scene) -> String {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                 (a.min(v.z), b.max(v.z))
             });
+        // One height when the window is horizontal (as printed, so that round-off
+        // does not make a range).
         let z = if num(zl) == num(zh) {
             format!("z {} m", num(zl))
         } else {
@@ -177,8 +195,10 @@ pub fn scene_summary(scene: &Scene) -> String {
             num(win.transmittance)
         );
     }
+}
 
-    // Objects and exteriors.
+/// The interior objects and the exterior objects, one line each.
+fn write_solids(w: &mut String, scene: &Scene) {
     let _ = writeln!(w, "objects: {}", scene.objects.len());
     for o in &scene.objects {
         let _ = writeln!(
@@ -199,8 +219,10 @@ pub fn scene_summary(scene: &Scene) -> String {
             num(x.luminance)
         );
     }
+}
 
-    // Sky, ground, E_h.
+/// The sky model, the ground and E_h.
+fn write_sky(w: &mut String, scene: &Scene) {
     match scene.sky.model {
         SkyModel::Uniform => {
             let _ = writeln!(
@@ -239,17 +261,22 @@ pub fn scene_summary(scene: &Scene) -> String {
         "E_h (unobstructed horizontal sky illuminance, the daylight-factor denominator): {} lux",
         num(scene.sky.horizontal_illuminance())
     );
+}
 
-    // Interreflection.
-    let ir = scene.interreflection;
-    let bounces = match ir.bounces {
+/// The bounce setting as printed, or None when there is no interreflection (0 bounces).
+fn bounces_text(bounces: Bounces) -> Option<String> {
+    match bounces {
         Bounces::Fixed(0) => None,
         Bounces::Fixed(n) => Some(format!("{n} bounces")),
         Bounces::Converge => Some("bounces until converged".to_string()),
-    };
-    let any_reflectance = room.face_reflectance.iter().any(|&r| r > 0.0)
-        || scene.objects.iter().any(|o| o.reflectance > 0.0);
-    match &bounces {
+    }
+}
+
+/// The interreflection settings and the estimated patch count (`bounces` from
+/// [`bounces_text`]).
+fn write_interreflection(w: &mut String, scene: &Scene, bounces: Option<&str>) {
+    let ir = scene.interreflection;
+    match bounces {
         Some(b) => {
             let _ = writeln!(
                 w,
@@ -262,8 +289,10 @@ pub fn scene_summary(scene: &Scene) -> String {
             let _ = writeln!(w, "interreflection: none (direct light only)");
         }
     }
+}
 
-    // Camera.
+/// The camera, or that there is none.
+fn write_camera(w: &mut String, scene: &Scene) {
     match &scene.camera {
         Some(c) => {
             let _ = writeln!(
@@ -280,8 +309,12 @@ pub fn scene_summary(scene: &Scene) -> String {
             let _ = writeln!(w, "camera: none (render and preview need one)");
         }
     }
+}
 
-    // The plan.
+/// What the computation will need and skip: the ground split, exterior layers, the
+/// occluder classification and whether interreflection runs (`bounces` from
+/// [`bounces_text`]).
+fn write_computation(w: &mut String, scene: &Scene, bounces: Option<&str>) {
     let _ = writeln!(w, "the computation:");
     if scene.windows.is_empty() {
         let _ = writeln!(w, "  no windows: every direct illuminance is 0");
@@ -306,6 +339,31 @@ pub fn scene_summary(scene: &Scene) -> String {
             scene.exteriors.len()
         );
     }
+    write_classification(w, scene);
+    let any_reflectance = scene.room.face_reflectance.iter().any(|&r| r > 0.0)
+        || scene.objects.iter().any(|o| o.reflectance > 0.0);
+    match (bounces, any_reflectance) {
+        (None, _) => {
+            let _ = writeln!(
+                w,
+                "  interreflection: off (bounces = 0 or no [interreflection] table)"
+            );
+        }
+        (Some(_), false) => {
+            let _ = writeln!(w, "  interreflection: off (every reflectance is 0)");
+        }
+        (Some(_), true) => {
+            let _ = writeln!(
+                w,
+                "  interreflection: on: patches, occluded form factors, bounces (solution below)"
+            );
+        }
+    }
+}
+
+/// The shadow-volume classification of the receiving faces: its summary, then per face
+/// each window's class.
+fn write_classification(w: &mut String, scene: &Scene) {
     let classification = crate::classify::classify(scene);
     let _ = writeln!(
         w,
@@ -341,24 +399,6 @@ pub fn scene_summary(scene: &Scene) -> String {
         }
         let _ = writeln!(w, "    {who}: {}", parts.join("; "));
     }
-    match (&bounces, any_reflectance) {
-        (None, _) => {
-            let _ = writeln!(
-                w,
-                "  interreflection: off (bounces = 0 or no [interreflection] table)"
-            );
-        }
-        (Some(_), false) => {
-            let _ = writeln!(w, "  interreflection: off (every reflectance is 0)");
-        }
-        (Some(_), true) => {
-            let _ = writeln!(
-                w,
-                "  interreflection: on: patches, occluded form factors, bounces (solution below)"
-            );
-        }
-    }
-    s
 }
 
 #[cfg(test)]
