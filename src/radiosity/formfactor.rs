@@ -303,10 +303,67 @@ pub fn balance(
     let start = Instant::now();
     let n = area.len();
     let rf = &raw.f;
-    // Raw measurements.
+    let raw_err = raw_errors(rf, &raw.to_windows, area);
+    let mut g = exchange_areas(rf, area);
+    let target: Vec<f64> = (0..n)
+        .map(|i| area[i] * (1.0 - raw.to_windows[i]).max(0.0))
+        .collect();
+    let sk = sinkhorn(&g, &target, progress);
+    // F'_ij = d_i d_j G_ij / A_i, in place of G.
+    let d = &sk.d;
+    g.par_chunks_mut(n).enumerate().for_each(|(i, row)| {
+        for j in 0..n {
+            row[j] = if area[i] > 0.0 {
+                d[i] * d[j] * row[j] / area[i]
+            } else {
+                0.0
+            };
+        }
+    });
+    let f = g;
+    let mut st = FormFactorStats {
+        patches: n,
+        pairs: (n * n) as u64,
+        culled: raw.culled,
+        evaluated: raw.evaluated,
+        nonzero: raw.nonzero,
+        form_factor_time: raw.time,
+        balance_iterations: sk.iterations,
+        balance_residual: if n == 0 { 0.0 } else { sk.residual },
+        unbalanced_rows: sk.unbalanced,
+        raw_closure_error: raw_err.closure,
+        raw_reciprocity_max: raw_err.reciprocity_max,
+        raw_reciprocity_weighted: raw_err.reciprocity_weighted,
+        ..Default::default()
+    };
+    measure_change(&mut st, rf, &f, &raw.to_windows, &sk.d, area);
+    st.balance_time = start.elapsed();
+    FormFactors {
+        n,
+        f,
+        to_windows: raw.to_windows,
+        stats: st,
+    }
+}
+
+/// Closure and reciprocity errors of the raw centroid factors (see
+/// [`FormFactorStats::raw_closure_error`] and the reciprocity fields).
+struct RawErrors {
+    /// max_i |Σ_j F_ij + F_i→win − 1|.
+    closure: f64,
+    /// The largest relative reciprocity error of a pair.
+    reciprocity_max: f64,
+    /// The exchange-weighted mean relative reciprocity error.
+    reciprocity_weighted: f64,
+}
+
+/// Measures the raw factors `rf` (row-major, N × N with N = `area.len()`) before any
+/// change.
+fn raw_errors(rf: &[f64], to_windows: &[f64], area: &[f64]) -> RawErrors {
+    let n = area.len();
     let mut raw_closure: f64 = 0.0;
     for i in 0..n {
-        let s: f64 = rf[i * n..(i + 1) * n].iter().sum::<f64>() + raw.to_windows[i];
+        let s: f64 = rf[i * n..(i + 1) * n].iter().sum::<f64>() + to_windows[i];
         raw_closure = raw_closure.max((s - 1.0).abs());
     }
     let (mut rec_max, mut rec_num, mut rec_den): (f64, f64, f64) = (0.0, 0.0, 0.0);
@@ -322,23 +379,59 @@ pub fn balance(
             }
         }
     }
-    // G (symmetric) and targets.
+    RawErrors {
+        closure: raw_closure,
+        reciprocity_max: rec_max,
+        reciprocity_weighted: if rec_den > 0.0 {
+            rec_num / rec_den
+        } else {
+            0.0
+        },
+    }
+}
+
+/// G_ij = (A_i F_ij + A_j F_ji) / 2: the symmetric mean of the two estimates of the
+/// exchange area, row-major.
+fn exchange_areas(rf: &[f64], area: &[f64]) -> Vec<f64> {
+    let n = area.len();
     let mut g = vec![0.0; n * n];
     g.par_chunks_mut(n).enumerate().for_each(|(i, row)| {
         for j in 0..n {
             row[j] = 0.5 * (area[i] * rf[i * n + j] + area[j] * rf[j * n + i]);
         }
     });
-    let target: Vec<f64> = (0..n)
-        .map(|i| area[i] * (1.0 - raw.to_windows[i]).max(0.0))
-        .collect();
-    let row_sums = |d: &[f64]| -> Vec<f64> {
-        g.par_chunks(n)
-            .map(|row| row.iter().zip(d).map(|(a, b)| a * b).sum())
-            .collect()
-    };
+    g
+}
+
+/// The outcome of the symmetric Sinkhorn iteration.
+struct Sinkhorn {
+    /// The scale factors d_i (0 for rows left out).
+    d: Vec<f64>,
+    /// Iterations made.
+    iterations: u32,
+    /// The largest relative row-sum residual at the end.
+    residual: f64,
+    /// Rows with a target but no exchange at all (left at zero).
+    unbalanced: usize,
+}
+
+/// The row sums Σ_j G_ij d_j of the N × N matrix `g`, in parallel over rows (each row
+/// summed in order, so the result does not depend on the thread count).
+fn row_sums(g: &[f64], d: &[f64]) -> Vec<f64> {
+    let n = d.len();
+    g.par_chunks(n)
+        .map(|row| row.iter().zip(d).map(|(a, b)| a * b).sum())
+        .collect()
+}
+
+/// Scale factors d with Σ_j d_i d_j G_ij = `target[i]` by d_i ← √(d_i t_i / Σ_j G_ij d_j).
+/// Rows with no target or no exchange are left out (d_i = 0). It stops at a residual
+/// below 1e-14, or when rounding stops the progress (no 0.1 % gain in 50 iterations once
+/// below 1e-11, or in 1000), or after 20 000 iterations.
+fn sinkhorn(g: &[f64], target: &[f64], progress: &(dyn Fn(&str, u64, u64) + Sync)) -> Sinkhorn {
+    let n = target.len();
     let mut d = vec![1.0; n];
-    let s0 = row_sums(&d);
+    let s0 = row_sums(g, &d);
     let mut unbalanced = 0;
     for i in 0..n {
         if target[i] <= 0.0 || s0[i] <= 0.0 {
@@ -354,7 +447,7 @@ pub fn balance(
     let mut stall = 0;
     const MAX_ITER: u32 = 20_000;
     while iterations < MAX_ITER {
-        let s = row_sums(&d);
+        let s = row_sums(g, &d);
         residual = 0.0;
         for i in 0..n {
             if d[i] > 0.0 {
@@ -384,18 +477,26 @@ pub fn balance(
             progress("balancing", iterations as u64, MAX_ITER as u64);
         }
     }
-    // F'_ij = d_i d_j G_ij / A_i, in place of G.
-    g.par_chunks_mut(n).enumerate().for_each(|(i, row)| {
-        for j in 0..n {
-            row[j] = if area[i] > 0.0 {
-                d[i] * d[j] * row[j] / area[i]
-            } else {
-                0.0
-            };
-        }
-    });
-    let f = g;
-    // Changes and the balanced errors.
+    Sinkhorn {
+        d,
+        iterations,
+        residual,
+        unbalanced,
+    }
+}
+
+/// Fills the change the balancing made (raw `rf` → balanced `f`) and the balanced
+/// closure and reciprocity errors into `st`; rows left out of the balancing (d_i = 0)
+/// have no closure to meet.
+fn measure_change(
+    st: &mut FormFactorStats,
+    rf: &[f64],
+    f: &[f64],
+    to_windows: &[f64],
+    d: &[f64],
+    area: &[f64],
+) {
+    let n = area.len();
     let per_row: Vec<(f64, f64, f64, f64, f64)> = (0..n)
         .into_par_iter()
         .map(|i| {
@@ -413,7 +514,7 @@ pub fn balance(
                 }
             }
             let closure = if d[i] > 0.0 {
-                (sum + raw.to_windows[i] - 1.0).abs()
+                (sum + to_windows[i] - 1.0).abs()
             } else {
                 0.0
             };
@@ -421,25 +522,6 @@ pub fn balance(
         })
         .collect();
     let total_area: f64 = area.iter().sum();
-    let mut st = FormFactorStats {
-        patches: n,
-        pairs: (n * n) as u64,
-        culled: raw.culled,
-        evaluated: raw.evaluated,
-        nonzero: raw.nonzero,
-        form_factor_time: raw.time,
-        balance_iterations: iterations,
-        balance_residual: if n == 0 { 0.0 } else { residual },
-        unbalanced_rows: unbalanced,
-        raw_closure_error: raw_closure,
-        raw_reciprocity_max: rec_max,
-        raw_reciprocity_weighted: if rec_den > 0.0 {
-            rec_num / rec_den
-        } else {
-            0.0
-        },
-        ..Default::default()
-    };
     let mut weighted = 0.0;
     for (rel, row, clo, rec, w) in per_row {
         st.balance_max_rel_change = st.balance_max_rel_change.max(rel);
@@ -453,11 +535,4 @@ pub fn balance(
     } else {
         0.0
     };
-    st.balance_time = start.elapsed();
-    FormFactors {
-        n,
-        f,
-        to_windows: raw.to_windows,
-        stats: st,
-    }
 }
