@@ -29,7 +29,8 @@
 //! illuminance is continuous across cell boundaries.
 
 use crate::classify::{FaceOwner, ReceivingFace};
-use crate::direct::{area2, clip_halfplane, subtract_convex, HalfPlane, Piece};
+use crate::direct::{clip_halfplane, subtract_convex, HalfPlane, Piece};
+use crate::geometry::polygon::{anticlockwise, area2, bounds};
 use crate::scene::Scene;
 use glam::{DVec2, DVec3};
 
@@ -173,7 +174,7 @@ impl FaceGrid {
     }
 }
 
-/// Index k of the interval [xs[k], xs[k+1]] containing x, clamped to 0..xs.len()−1.
+/// Index k of the interval `[xs[k], xs[k+1]]` containing x, clamped to 0..xs.len()−1.
 pub fn locate(xs: &[f64], x: f64) -> usize {
     let n = xs.len() - 1;
     // partition_point: the number of nodes ≤ x.
@@ -302,31 +303,9 @@ pub fn clip_convex(poly: &[DVec2], by: &[DVec2]) -> Vec<DVec2> {
     out
 }
 
-/// Area centroid of a convex polygon (falls back to the vertex mean when degenerate).
-pub fn polygon_centroid(poly: &[DVec2]) -> DVec2 {
-    let o = poly[0];
-    let mut a2 = 0.0;
-    let mut c = DVec2::ZERO;
-    for k in 1..poly.len() - 1 {
-        let p = poly[k] - o;
-        let q = poly[k + 1] - o;
-        let t = p.perp_dot(q);
-        a2 += t;
-        c += (p + q) * t;
-    }
-    if a2 > 0.0 {
-        o + c / (3.0 * a2)
-    } else {
-        poly.iter().copied().sum::<DVec2>() / poly.len() as f64
-    }
-}
-
-fn ccw(mut poly: Vec<DVec2>) -> Vec<DVec2> {
-    if area2(&poly) < 0.0 {
-        poly.reverse();
-    }
-    poly
-}
+/// Area centroid of a convex polygon (falls back to the vertex mean when degenerate); the
+/// shared helper, under the name this module has always given it.
+pub use crate::geometry::polygon::area_centroid as polygon_centroid;
 
 /// Cuts every receiving face of `scene` into patches of edge at most `patch_size`.
 pub fn build_patches(scene: &Scene, faces: &[ReceivingFace], patch_size: f64) -> Patches {
@@ -335,130 +314,10 @@ pub fn build_patches(scene: &Scene, faces: &[ReceivingFace], patch_size: f64) ->
     let mut patches = Vec::new();
     for (fid, rf) in faces.iter().enumerate() {
         let frame = FaceFrame::new(&rf.polygon, rf.normal);
-        let polygon_uv = ccw(rf.polygon.iter().map(|p| frame.uv(*p)).collect());
-        let face_a2 = area2(&polygon_uv);
-        let mut holes = Vec::new();
-        if rf.owner == FaceOwner::Room {
-            for (wi, w) in scene.windows.iter().enumerate() {
-                if w.room_face != rf.face {
-                    continue;
-                }
-                let poly = ccw(w.polygon.iter().map(|p| frame.uv(*p)).collect());
-                let clipped = clip_convex(&poly, &polygon_uv);
-                if area2(&clipped) > 1e-12 * face_a2 {
-                    holes.push(Hole {
-                        kind: HoleKind::Window(wi),
-                        polygon: clipped,
-                    });
-                }
-            }
-        }
-        for (gid, g) in faces.iter().enumerate() {
-            if gid == fid || g.owner == rf.owner || g.normal.dot(rf.normal) > -(1.0 - 1e-9) {
-                continue;
-            }
-            if g.polygon.iter().any(|p| frame.height(*p).abs() > tol) {
-                continue;
-            }
-            let poly = ccw(g.polygon.iter().map(|p| frame.uv(*p)).collect());
-            let clipped = clip_convex(&poly, &polygon_uv);
-            if area2(&clipped) > 1e-12 * face_a2 {
-                holes.push(Hole {
-                    kind: HoleKind::Covered(gid as u32),
-                    polygon: clipped,
-                });
-            }
-        }
-        let (lo, hi) = polygon_uv.iter().fold(
-            (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-            |(lo, hi), q| (lo.min(*q), hi.max(*q)),
-        );
-        let xs: Vec<f64> = holes
-            .iter()
-            .flat_map(|h| h.polygon.iter().map(|q| q.x))
-            .collect();
-        let ys: Vec<f64> = holes
-            .iter()
-            .flat_map(|h| h.polygon.iter().map(|q| q.y))
-            .collect();
-        let us = axis_lines(lo.x, hi.x, &xs, patch_size, tol);
-        let vs = axis_lines(lo.y, hi.y, &ys, patch_size, tol);
-        let hole_hps: Vec<Vec<HalfPlane>> = holes
-            .iter()
-            .map(|h| polygon_halfplanes(&h.polygon))
-            .collect();
-        let (nu, nv) = (us.len() - 1, vs.len() - 1);
-        let mut cell_patches = vec![Vec::new(); nu * nv];
-        let first_patch = patches.len() as u32;
-        let mut area = 0.0;
-        for b in 0..nv {
-            for a in 0..nu {
-                let rect = [
-                    HalfPlane {
-                        a: 1.0,
-                        b: 0.0,
-                        c: -us[a],
-                    },
-                    HalfPlane {
-                        a: -1.0,
-                        b: 0.0,
-                        c: us[a + 1],
-                    },
-                    HalfPlane {
-                        a: 0.0,
-                        b: 1.0,
-                        c: -vs[b],
-                    },
-                    HalfPlane {
-                        a: 0.0,
-                        b: -1.0,
-                        c: vs[b + 1],
-                    },
-                ];
-                let mut poly = polygon_uv.clone();
-                for h in rect {
-                    poly = clip_halfplane(&poly, h, true);
-                    if poly.is_empty() {
-                        break;
-                    }
-                }
-                let rect_a2 = 2.0 * (us[a + 1] - us[a]) * (vs[b + 1] - vs[b]);
-                let min_a2 = 1e-9 * rect_a2;
-                if poly.is_empty() || area2(&poly) <= min_a2 {
-                    continue;
-                }
-                let mut pieces = vec![Piece { poly, owner: None }];
-                for hps in &hole_hps {
-                    pieces = subtract_convex(pieces, hps, min_a2);
-                    if pieces.is_empty() {
-                        break;
-                    }
-                }
-                for piece in pieces {
-                    let a2 = area2(&piece.poly);
-                    if a2 <= min_a2 {
-                        continue;
-                    }
-                    let c_uv = polygon_centroid(&piece.poly);
-                    let id = patches.len() as u32;
-                    cell_patches[a + b * nu].push(id);
-                    area += 0.5 * a2;
-                    patches.push(Patch {
-                        face: fid as u32,
-                        owner: rf.owner,
-                        cell: (a as u32, b as u32),
-                        polygon: piece.poly.iter().map(|q| frame.point(*q)).collect(),
-                        uv: piece.poly,
-                        area: 0.5 * a2,
-                        centroid: frame.point(c_uv),
-                        centroid_uv: c_uv,
-                        normal: rf.normal,
-                        reflectance: rf.reflectance,
-                    });
-                }
-            }
-        }
-        grids.push(FaceGrid {
+        let polygon_uv = anticlockwise(rf.polygon.iter().map(|p| frame.uv(*p)).collect());
+        let holes = face_holes(scene, faces, fid, &frame, &polygon_uv, tol);
+        let (us, vs) = grid_lines(&polygon_uv, &holes, patch_size, tol);
+        let mut grid = FaceGrid {
             face: fid as u32,
             owner: rf.owner,
             frame,
@@ -466,12 +325,14 @@ pub fn build_patches(scene: &Scene, faces: &[ReceivingFace], patch_size: f64) ->
             holes,
             us,
             vs,
-            cell_patches,
-            first_patch,
-            patch_count: patches.len() as u32 - first_patch,
+            cell_patches: Vec::new(),
+            first_patch: patches.len() as u32,
+            patch_count: 0,
             reflectance: rf.reflectance,
-            area,
-        });
+            area: 0.0,
+        };
+        cut_cells(&mut grid, rf, &mut patches);
+        grids.push(grid);
     }
     Patches {
         faces: grids,
@@ -479,6 +340,168 @@ pub fn build_patches(scene: &Scene, faces: &[ReceivingFace], patch_size: f64) ->
         patch_size,
         tolerance: tol,
     }
+}
+
+/// The holes of receiving face `fid` (polygon `polygon_uv` in `frame`): the scene's
+/// windows in it (room faces only) and the parts that coplanar, opposite-facing faces of
+/// other owners cover, each clipped to the face; slivers below 1e-12 of the face's area
+/// are dropped.
+fn face_holes(
+    scene: &Scene,
+    faces: &[ReceivingFace],
+    fid: usize,
+    frame: &FaceFrame,
+    polygon_uv: &[DVec2],
+    tol: f64,
+) -> Vec<Hole> {
+    let rf = &faces[fid];
+    let face_a2 = area2(polygon_uv);
+    let mut holes = Vec::new();
+    if rf.owner == FaceOwner::Room {
+        for (wi, w) in scene.windows.iter().enumerate() {
+            if w.room_face != rf.face {
+                continue;
+            }
+            let poly = anticlockwise(w.polygon.iter().map(|p| frame.uv(*p)).collect());
+            let clipped = clip_convex(&poly, polygon_uv);
+            if area2(&clipped) > 1e-12 * face_a2 {
+                holes.push(Hole {
+                    kind: HoleKind::Window(wi),
+                    polygon: clipped,
+                });
+            }
+        }
+    }
+    for (gid, g) in faces.iter().enumerate() {
+        if gid == fid || g.owner == rf.owner || g.normal.dot(rf.normal) > -(1.0 - 1e-9) {
+            continue;
+        }
+        if g.polygon.iter().any(|p| frame.height(*p).abs() > tol) {
+            continue;
+        }
+        let poly = anticlockwise(g.polygon.iter().map(|p| frame.uv(*p)).collect());
+        let clipped = clip_convex(&poly, polygon_uv);
+        if area2(&clipped) > 1e-12 * face_a2 {
+            holes.push(Hole {
+                kind: HoleKind::Covered(gid as u32),
+                polygon: clipped,
+            });
+        }
+    }
+    holes
+}
+
+/// The grid lines of a face along e1 and e2 ([`axis_lines`] over the face's extent, with
+/// the holes' vertex coordinates as breakpoints).
+fn grid_lines(polygon_uv: &[DVec2], holes: &[Hole], size: f64, tol: f64) -> (Vec<f64>, Vec<f64>) {
+    let (lo, hi) = bounds(polygon_uv);
+    let xs: Vec<f64> = holes
+        .iter()
+        .flat_map(|h| h.polygon.iter().map(|q| q.x))
+        .collect();
+    let ys: Vec<f64> = holes
+        .iter()
+        .flat_map(|h| h.polygon.iter().map(|q| q.y))
+        .collect();
+    (
+        axis_lines(lo.x, hi.x, &xs, size, tol),
+        axis_lines(lo.y, hi.y, &ys, size, tol),
+    )
+}
+
+/// Cuts `grid`'s cells (its lines already laid) into patches, appended to `patches`, and
+/// fills the grid's cell lists, patch count and area.
+fn cut_cells(grid: &mut FaceGrid, rf: &ReceivingFace, patches: &mut Vec<Patch>) {
+    let hole_hps: Vec<Vec<HalfPlane>> = grid
+        .holes
+        .iter()
+        .map(|h| polygon_halfplanes(&h.polygon))
+        .collect();
+    let (nu, nv) = (grid.nu(), grid.nv());
+    grid.cell_patches = vec![Vec::new(); nu * nv];
+    for b in 0..nv {
+        for a in 0..nu {
+            let (pieces, min_a2) = cell_pieces(grid, a, b, &hole_hps);
+            for piece in pieces {
+                let a2 = area2(&piece.poly);
+                if a2 <= min_a2 {
+                    continue;
+                }
+                let c_uv = polygon_centroid(&piece.poly);
+                let id = patches.len() as u32;
+                grid.cell_patches[a + b * nu].push(id);
+                grid.area += 0.5 * a2;
+                patches.push(Patch {
+                    face: grid.face,
+                    owner: rf.owner,
+                    cell: (a as u32, b as u32),
+                    polygon: piece.poly.iter().map(|q| grid.frame.point(*q)).collect(),
+                    uv: piece.poly,
+                    area: 0.5 * a2,
+                    centroid: grid.frame.point(c_uv),
+                    centroid_uv: c_uv,
+                    normal: rf.normal,
+                    reflectance: rf.reflectance,
+                });
+            }
+        }
+    }
+    grid.patch_count = patches.len() as u32 - grid.first_patch;
+}
+
+/// The convex pieces of cell (a, b) of `grid`: the face polygon clipped to the cell's
+/// rectangle, minus the holes (`hole_hps`, their half-planes), and the smallest twice-area
+/// a piece must exceed (1e-9 of the cell's rectangle, so that round-off slivers are not
+/// patches). No pieces when the clipped cell is already below it.
+fn cell_pieces(
+    grid: &FaceGrid,
+    a: usize,
+    b: usize,
+    hole_hps: &[Vec<HalfPlane>],
+) -> (Vec<Piece>, f64) {
+    let (us, vs) = (&grid.us, &grid.vs);
+    let rect = [
+        HalfPlane {
+            a: 1.0,
+            b: 0.0,
+            c: -us[a],
+        },
+        HalfPlane {
+            a: -1.0,
+            b: 0.0,
+            c: us[a + 1],
+        },
+        HalfPlane {
+            a: 0.0,
+            b: 1.0,
+            c: -vs[b],
+        },
+        HalfPlane {
+            a: 0.0,
+            b: -1.0,
+            c: vs[b + 1],
+        },
+    ];
+    let mut poly = grid.polygon_uv.clone();
+    for h in rect {
+        poly = clip_halfplane(&poly, h, true);
+        if poly.is_empty() {
+            break;
+        }
+    }
+    let rect_a2 = 2.0 * (us[a + 1] - us[a]) * (vs[b + 1] - vs[b]);
+    let min_a2 = 1e-9 * rect_a2;
+    if poly.is_empty() || area2(&poly) <= min_a2 {
+        return (Vec::new(), min_a2);
+    }
+    let mut pieces = vec![Piece { poly, owner: None }];
+    for hps in hole_hps {
+        pieces = subtract_convex(pieces, hps, min_a2);
+        if pieces.is_empty() {
+            break;
+        }
+    }
+    (pieces, min_a2)
 }
 
 /// The number of patches [`build_patches`] would make, without making them (cells of
