@@ -1,0 +1,206 @@
+//! The work-plane grid (`skylight grid`): daylight factor at a regular lattice of points on
+//! a horizontal plane inside the room, the statistics daylighting reports use, a points
+//! CSV, a JSON summary and a plan-view false-colour PNG. The method and every convention
+//! are documented in `docs/grid.md`; in short:
+//!
+//! - **The plane** is z = z_floor + `height`, where z_floor is the lowest point of the room
+//!   (the lowest point of its floor). It must lie strictly inside the room.
+//! - **The sampled area** is the room's cross-section at that height (a convex polygon; for
+//!   a box room the rectangle of the floor), shrunk by `margin` metres: every edge of the
+//!   cross-section moves inward by `margin`, measured horizontally in the plane.
+//! - **The lattice** starts at the corner (x0, y0) = the lowest x and lowest y of the
+//!   shrunk area, and has points at (x0 + i·spacing, y0 + j·spacing), i, j = 0, 1, 2, …,
+//!   kept where they lie inside the shrunk area or on its boundary (tolerance 1e-9 ·
+//!   max(1, room diameter)). For a box room: x from min.x + margin up to max.x − margin,
+//!   the last point where the step lands at or before it. Coordinates are rounded to
+//!   1e-9 m so that they print as typed (0.5 + 3 · 0.1 prints 0.8). Points are listed
+//!   row by row: y ascending, and x ascending within a row.
+//! - **Objects:** a point inside an interior object's solid, or on its surface, is
+//!   excluded (status `inside-object:NAME`): no illuminance is computed there, and it
+//!   does not count in the statistics. A point lying on an object's horizontal top face
+//!   (a desk top exactly at the work-plane height) is on that surface, not inside, and is
+//!   kept. A two-sided polygon object excludes the points lying on it unless it is
+//!   horizontal.
+//! - **Normal** +z at every point. DF = 100 · E / E_h with E = direct + indirect (indirect
+//!   is 0 until interreflection exists).
+//! - **Statistics** over the used points, each of which stands for an equal area (a
+//!   spacing × spacing cell): mean, median, min, max, uniformity = min / mean, and for each
+//!   threshold t the fraction of used points with DF ≥ t, i.e. the fraction of the sampled
+//!   plane at or above t.
+//!
+//! The code is split by job: `options.rs` validates the command's arguments,
+//! `lattice.rs` lays the points out, [`evaluate`] (here) computes them, `stats.rs`
+//! summarises them, `formats.rs` prints the CSV, text and JSON outputs, and `plan.rs`
+//! draws the PNG on a `canvas.rs`. The submodules are private and everything public is
+//! re-exported here, so that `skylight::grid::X` stays the one path of every item.
+
+mod canvas;
+mod formats;
+mod lattice;
+mod options;
+mod plan;
+mod stats;
+
+pub use formats::{format_csv, format_json, format_summary, CSV_HEADER};
+pub use lattice::{
+    cross_section, Grid, GridPoint, PlaneSpec, PointStatus, DEFAULT_HEIGHT, DEFAULT_MARGIN,
+    DEFAULT_SPACING, MAX_POINTS,
+};
+pub use options::{check_bands, GridArgs, Options, Sink, DEFAULT_THRESHOLDS};
+pub use plan::{
+    cell_color, plan_image, write_png, LegendBox, LegendEntry, Plan, PlanLayout, BACKGROUND,
+    BELOW_COLOR, EXCLUDED_HATCH, FOOTPRINT_COLOR, MAX_EXTENT, MIN_WIDTH, OUTLINE_COLOR,
+    PIXELS_PER_METRE, ROOM_FILL, TEXT_COLOR,
+};
+pub use stats::{statistics, Stats};
+
+use crate::backend::Resolved;
+use crate::output::write_atomic;
+use crate::points::{compute_points_with, PointResult, SamplePoint};
+use crate::scene::Scene;
+use crate::{Error, Result};
+use glam::DVec3;
+use std::path::PathBuf;
+
+/// The values at the grid's points.
+#[derive(Clone, Debug)]
+pub struct GridValues {
+    /// One per grid point; None for excluded points.
+    pub results: Vec<Option<PointResult>>,
+    /// True when computed in f32 on the GPU (printed with f32 digits).
+    pub single: bool,
+    /// `gpu` or `cpu`.
+    pub backend: &'static str,
+    /// Points the GPU kernel handed back to the CPU (capacity overflow).
+    pub overflowed: usize,
+    /// True when the scene's interreflection was added (indirect_lux non-zero).
+    pub indirect_included: bool,
+}
+
+impl GridValues {
+    /// The DF of the used points, in grid order.
+    pub fn used_df(&self) -> Vec<f64> {
+        self.results
+            .iter()
+            .flatten()
+            .map(|r| r.df_percent)
+            .collect()
+    }
+}
+
+/// A line for standard error saying how the indirect light was included.
+pub fn interreflection_note(solution: &crate::radiosity::Solution) -> Option<String> {
+    solution.is_active().then(|| {
+        let st = solution.stats();
+        format!(
+            "indirect light: interreflection over {} patches, {} bounce orders, exact gather at every grid point",
+            st.patches, st.orders
+        )
+    })
+}
+
+/// Computes the used points: on the GPU kernel (with the CPU reference for samples that
+/// overflow its capacities) or on the CPU in f64. `tick` is called once per CPU point.
+pub fn evaluate(
+    scene: &Scene,
+    grid: &Grid,
+    resolved: &Resolved,
+    solution: &crate::radiosity::Solution,
+    tick: impl Fn() + Sync,
+) -> Result<GridValues> {
+    let used: Vec<usize> = (0..grid.points.len())
+        .filter(|&k| grid.points[k].status == PointStatus::Ok)
+        .collect();
+    let e_h = scene.sky.horizontal_illuminance();
+    let (computed, single, backend, overflowed) = match resolved {
+        Resolved::Cpu => {
+            let samples: Vec<SamplePoint> = used
+                .iter()
+                .map(|&k| SamplePoint {
+                    p: grid.points[k].p,
+                    n: DVec3::Z,
+                })
+                .collect();
+            (compute_points_with(scene, &samples, tick), false, "cpu", 0)
+        }
+        Resolved::Gpu(ctx) => {
+            let eval = crate::gpu::GpuEvaluator::new(ctx, scene);
+            let pairs: Vec<(DVec3, DVec3)> =
+                used.iter().map(|&k| (grid.points[k].p, DVec3::Z)).collect();
+            let (direct, stats) = eval.evaluate_points(&pairs)?;
+            let r = direct
+                .into_iter()
+                .map(|d| PointResult::new(d, 0.0, e_h))
+                .collect();
+            (r, true, "gpu", stats.overflowed)
+        }
+    };
+    let mut computed = computed;
+    let pts: Vec<(DVec3, DVec3)> = used.iter().map(|&k| (grid.points[k].p, DVec3::Z)).collect();
+    crate::points::add_indirect(solution, e_h, &pts, &mut computed);
+    let mut results = vec![None; grid.points.len()];
+    for (k, r) in used.into_iter().zip(computed) {
+        results[k] = Some(r);
+    }
+    Ok(GridValues {
+        results,
+        single,
+        backend,
+        overflowed,
+        indirect_included: solution.is_active(),
+    })
+}
+
+/// Writes every requested output (CSV, JSON, PNG) and the text summary: on standard
+/// output, or on standard error when standard output carries the CSV or the JSON.
+pub fn write_outputs(
+    scene: &Scene,
+    grid: &Grid,
+    values: &GridValues,
+    opts: &Options,
+) -> Result<()> {
+    let stats = statistics(&values.used_df(), &opts.thresholds);
+    let summary = format_summary(scene, grid, values, stats.as_ref());
+    let mut stdout_taken = false;
+    let emit = |sink: &Sink, text: String, taken: &mut bool| -> Result<()> {
+        match sink {
+            Sink::None => Ok(()),
+            Sink::File(p) => write_atomic(p, text.as_bytes()),
+            Sink::Stdout => {
+                *taken = true;
+                print_stdout(&text)
+            }
+        }
+    };
+    emit(&opts.csv, format_csv(grid, values), &mut stdout_taken)?;
+    if opts.json != Sink::None {
+        emit(
+            &opts.json,
+            format_json(scene, grid, values, stats.as_ref()),
+            &mut stdout_taken,
+        )?;
+    }
+    if let Some(p) = &opts.png {
+        let plan = plan_image(scene, grid, values, &opts.bands);
+        write_png(p, &plan)?;
+    }
+    if stdout_taken {
+        eprint!("{summary}");
+        Ok(())
+    } else {
+        print_stdout(&summary)
+    }
+}
+
+/// Writes `text` to standard output and flushes it; a failure (a closed pipe) is an
+/// [`Error::Io`] on `<stdout>` rather than the panic `print!` would give.
+fn print_stdout(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|source| Error::Io {
+            path: PathBuf::from("<stdout>"),
+            source,
+        })
+}
