@@ -37,7 +37,12 @@ pub enum Engine<'a> {
 impl<'a> Engine<'a> {
     /// The engine a backend selection resolved to.
     pub fn of(selection: &'a Selection) -> Self {
-        match &selection.resolved {
+        Self::resolved(&selection.resolved)
+    }
+
+    /// The engine of a resolved backend.
+    pub fn resolved(resolved: &'a Resolved) -> Self {
+        match resolved {
             Resolved::Cpu => Engine::Cpu,
             Resolved::Gpu(ctx) => Engine::Gpu(ctx),
         }

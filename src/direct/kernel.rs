@@ -161,17 +161,9 @@ impl Breakdown {
     }
 }
 
-/// Twice the signed area of a polygon (positive anticlockwise).
-pub fn area2(poly: &[DVec2]) -> f64 {
-    let n = poly.len();
-    let mut s = 0.0;
-    for i in 0..n {
-        let a = poly[i];
-        let b = poly[(i + 1) % n];
-        s += a.perp_dot(b);
-    }
-    s
-}
+/// Twice the signed area of a polygon (positive anticlockwise): the shared
+/// [`crate::geometry::polygon::area2`], the twin of `area2` in direct.wgsl.
+pub use crate::geometry::polygon::area2;
 
 /// Sutherland–Hodgman clip of a convex polygon to `h ≥ 0` (`keep_inside`) or `h ≤ 0`.
 /// Vertices on the line belong to both sides, so no duplicate vertices are made.

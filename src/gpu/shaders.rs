@@ -51,6 +51,7 @@ const KERNEL_RS: &str = "src/direct/kernel.rs";
 const GBUFFER_RS: &str = "src/render/gbuffer.rs";
 const MONTECARLO_RS: &str = "src/montecarlo.rs";
 const SKY_RS: &str = "src/sky.rs";
+const POLYGON_RS: &str = "src/geometry/polygon.rs";
 
 /// The kernel functions and their f64 CPU twins: (shader file, WGSL function, Rust file,
 /// Rust function). Same names where the mathematics is the same; a different Rust name
@@ -66,7 +67,7 @@ pub const MIRRORS: &[(&str, &str, &str, &str)] = &[
     (DIRECT_WGSL, "through_p", KERNEL_RS, "through_p"),
     (DIRECT_WGSL, "lift", KERNEL_RS, "lift"),
     (DIRECT_WGSL, "lift_edge", KERNEL_RS, "lift_edge"),
-    (DIRECT_WGSL, "area2", KERNEL_RS, "area2"),
+    (DIRECT_WGSL, "area2", POLYGON_RS, "area2"),
     (DIRECT_WGSL, "clip_halfplane", KERNEL_RS, "clip_halfplane"),
     (DIRECT_WGSL, "split_halfplane", KERNEL_RS, "split_halfplane"),
     (DIRECT_WGSL, "foot_in_window", KERNEL_RS, "foot_in_window"),

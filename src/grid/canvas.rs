@@ -2,7 +2,7 @@
 //! (by distance of each pixel centre to the segment, so lines have the same width in any
 //! direction), filled rectangles and text through [`crate::output::text`].
 
-use crate::output::text::{draw_text, fill_rect};
+use crate::output::text::{draw_text, fill_rect, Rect};
 use glam::DVec2;
 
 /// RGB8 pixels, row-major, top row first.
@@ -79,15 +79,7 @@ impl Canvas {
 
     /// A filled `w × h` rectangle with its top-left corner at (x, y).
     pub(super) fn rect(&mut self, x: u32, y: u32, w: u32, h: u32, c: [u8; 3]) {
-        fill_rect(
-            &mut self.rgb,
-            self.width,
-            self.height,
-            x as i32,
-            y as i32,
-            w,
-            h,
-            c,
-        );
+        let rect = Rect::new(x as i32, y as i32, w, h);
+        fill_rect(&mut self.rgb, self.width, self.height, rect, c);
     }
 }

@@ -41,12 +41,13 @@ mod options;
 mod plan;
 mod stats;
 
+pub use crate::render::df::check_bands;
 pub use formats::{format_csv, format_json, format_summary, CSV_HEADER};
 pub use lattice::{
     cross_section, Grid, GridPoint, PlaneSpec, PointStatus, DEFAULT_HEIGHT, DEFAULT_MARGIN,
     DEFAULT_SPACING, MAX_POINTS,
 };
-pub use options::{check_bands, GridArgs, Options, Sink, DEFAULT_THRESHOLDS};
+pub use options::{GridArgs, Options, Sink, DEFAULT_THRESHOLDS};
 pub use plan::{
     cell_color, plan_image, write_png, LegendBox, LegendEntry, Plan, PlanLayout, BACKGROUND,
     BELOW_COLOR, EXCLUDED_HATCH, FOOTPRINT_COLOR, MAX_EXTENT, MIN_WIDTH, OUTLINE_COLOR,
@@ -56,7 +57,7 @@ pub use stats::{statistics, Stats};
 
 use crate::backend::Resolved;
 use crate::output::write_atomic;
-use crate::points::{compute_points_with, PointResult, SamplePoint};
+use crate::points::PointResult;
 use crate::scene::Scene;
 use crate::{Error, Result};
 use glam::DVec3;
@@ -112,32 +113,15 @@ pub fn evaluate(
         .filter(|&k| grid.points[k].status == PointStatus::Ok)
         .collect();
     let e_h = scene.sky.horizontal_illuminance();
-    let (computed, single, backend, overflowed) = match resolved {
-        Resolved::Cpu => {
-            let samples: Vec<SamplePoint> = used
-                .iter()
-                .map(|&k| SamplePoint {
-                    p: grid.points[k].p,
-                    n: DVec3::Z,
-                })
-                .collect();
-            (compute_points_with(scene, &samples, tick), false, "cpu", 0)
-        }
-        Resolved::Gpu(ctx) => {
-            let eval = crate::gpu::GpuEvaluator::new(ctx, scene);
-            let pairs: Vec<(DVec3, DVec3)> =
-                used.iter().map(|&k| (grid.points[k].p, DVec3::Z)).collect();
-            let (direct, stats) = eval.evaluate_points(&pairs)?;
-            let r = direct
-                .into_iter()
-                .map(|d| PointResult::new(d, 0.0, e_h))
-                .collect();
-            (r, true, "gpu", stats.overflowed)
-        }
-    };
-    let mut computed = computed;
     let pts: Vec<(DVec3, DVec3)> = used.iter().map(|&k| (grid.points[k].p, DVec3::Z)).collect();
-    crate::points::add_indirect(solution, e_h, &pts, &mut computed);
+    let engine = crate::pipeline::Engine::resolved(resolved);
+    let mut values = crate::pipeline::evaluate_points(scene, &engine, &pts, tick)?;
+    crate::points::add_indirect(solution, e_h, &pts, &mut values.results);
+    let backend = match engine {
+        crate::pipeline::Engine::Cpu => "cpu",
+        crate::pipeline::Engine::Gpu(_) => "gpu",
+    };
+    let (single, overflowed, computed) = (values.single, values.flagged, values.results);
     let mut results = vec![None; grid.points.len()];
     for (k, r) in used.into_iter().zip(computed) {
         results[k] = Some(r);

@@ -115,7 +115,7 @@ impl Options {
             )));
         }
         let bands = args.bands.clone().unwrap_or_else(|| DEFAULT_BANDS.to_vec());
-        check_bands(&bands)?;
+        crate::render::df::check_bands(&bands)?;
         let csv = Sink::from_arg(&args.output);
         let json = Sink::from_arg(&args.json);
         if csv == Sink::Stdout && json == Sink::Stdout {
@@ -143,27 +143,4 @@ impl Options {
             bands,
         })
     }
-}
-
-/// Checks a band list: non-empty, finite, strictly increasing.
-pub fn check_bands(bands: &[f64]) -> Result<()> {
-    if bands.is_empty() {
-        return Err(Error::Usage("--bands needs at least one threshold".into()));
-    }
-    if let Some(b) = bands.iter().find(|b| !b.is_finite()) {
-        return Err(Error::Usage(format!(
-            "--bands: {b} is not a finite percentage"
-        )));
-    }
-    if bands.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(Error::Usage(format!(
-            "--bands must be strictly increasing, found {}",
-            bands
-                .iter()
-                .map(|b| b.to_string())
-                .collect::<Vec<_>>()
-                .join(",")
-        )));
-    }
-    Ok(())
 }

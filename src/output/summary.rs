@@ -8,17 +8,7 @@ use std::fmt::Write;
 
 /// A number for people: at most 3 decimals, trailing zeros dropped.
 fn num(x: f64) -> String {
-    let s = format!("{x:.3}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
-    if s == "-0" {
-        "0".into()
-    } else {
-        s
-    }
+    super::number::trimmed(x, 3)
 }
 
 fn vec3(v: DVec3) -> String {
@@ -199,25 +189,28 @@ fn write_windows(w: &mut String, scene: &Scene) {
 
 /// The interior objects and the exterior objects, one line each.
 fn write_solids(w: &mut String, scene: &Scene) {
-    let _ = writeln!(w, "objects: {}", scene.objects.len());
-    for o in &scene.objects {
-        let _ = writeln!(
-            w,
-            "  \"{}\": {}, reflectance {}",
-            o.name,
-            solid_shape(&o.solid),
-            num(o.reflectance)
-        );
-    }
-    let _ = writeln!(w, "exteriors: {}", scene.exteriors.len());
-    for x in &scene.exteriors {
-        let _ = writeln!(
-            w,
-            "  \"{}\": {}, luminance {} cd/m²",
-            x.name,
-            solid_shape(&x.solid),
-            num(x.luminance)
-        );
+    let objects = scene.objects.iter().map(|o| {
+        let what = format!("reflectance {}", num(o.reflectance));
+        (&o.name, &o.solid, what)
+    });
+    write_solid_list(w, "objects", scene.objects.len(), objects);
+    let exteriors = scene.exteriors.iter().map(|x| {
+        let what = format!("luminance {} cd/m²", num(x.luminance));
+        (&x.name, &x.solid, what)
+    });
+    write_solid_list(w, "exteriors", scene.exteriors.len(), exteriors);
+}
+
+/// `title: count`, then one line per solid: its name, shape and `what`.
+fn write_solid_list<'a>(
+    w: &mut String,
+    title: &str,
+    count: usize,
+    solids: impl Iterator<Item = (&'a String, &'a crate::geometry::ConvexSolid, String)>,
+) {
+    let _ = writeln!(w, "{title}: {count}");
+    for (name, solid, what) in solids {
+        let _ = writeln!(w, "  \"{name}\": {}, {what}", solid_shape(solid));
     }
 }
 
@@ -236,7 +229,7 @@ fn write_sky(w: &mut String, scene: &Scene) {
                 w,
                 "sky: CIE standard overcast, zenith luminance Lz = {} cd/m² (horizon {} cd/m²)",
                 num(scene.sky.luminance),
-                num(scene.sky.luminance / 3.0)
+                num(scene.sky.luminance_toward(DVec3::X))
             );
         }
     }

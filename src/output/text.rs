@@ -167,26 +167,34 @@ pub fn draw_text(
     }
 }
 
-/// Fills the rectangle `w` × `h` at `(x, y)` with `color` (clipped like [`draw_text`]).
-#[allow(clippy::too_many_arguments)]
-pub fn fill_rect(
-    rgb: &mut [u8],
-    width: u32,
-    height: u32,
-    x: i32,
-    y: i32,
-    w: u32,
-    h: u32,
-    color: [u8; 3],
-) {
+/// A rectangle of pixels: its top-left corner (which may lie outside the image) and size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rect {
+    /// Left column.
+    pub x: i32,
+    /// Top row.
+    pub y: i32,
+    /// Width in pixels.
+    pub w: u32,
+    /// Height in pixels.
+    pub h: u32,
+}
+
+impl Rect {
+    /// The rectangle at (x, y) of size w × h.
+    pub fn new(x: i32, y: i32, w: u32, h: u32) -> Self {
+        Rect { x, y, w, h }
+    }
+
+    fn wide(self) -> (i64, i64, i64, i64) {
+        (self.x as i64, self.y as i64, self.w as i64, self.h as i64)
+    }
+}
+
+/// Fills `rect` with `color` (clipped like [`draw_text`]).
+pub fn fill_rect(rgb: &mut [u8], width: u32, height: u32, rect: Rect, color: [u8; 3]) {
     let rows = rows_held(rgb, width, height);
-    paint(
-        rgb,
-        width,
-        rows,
-        (x as i64, y as i64, w as i64, h as i64),
-        color,
-    );
+    paint(rgb, width, rows, rect.wide(), color);
 }
 
 /// Fills the rectangle (x, y, w, h), clipped to `width` × `rows`, with `color`.
@@ -203,22 +211,13 @@ fn paint(rgb: &mut [u8], width: u32, rows: u32, rect: (i64, i64, i64, i64), colo
     }
 }
 
-/// Multiplies the pixels of the rectangle `w` × `h` at `(x, y)` by `factor` (clamped to
-/// [0, 1]): a translucent dark backdrop that keeps the picture visible behind text.
-#[allow(clippy::too_many_arguments)]
-pub fn shade_rect(
-    rgb: &mut [u8],
-    width: u32,
-    height: u32,
-    x: i32,
-    y: i32,
-    w: u32,
-    h: u32,
-    factor: f32,
-) {
+/// Multiplies the pixels of `rect` by `factor` (clamped to [0, 1]): a translucent dark
+/// backdrop that keeps the picture visible behind text.
+pub fn shade_rect(rgb: &mut [u8], width: u32, height: u32, rect: Rect, factor: f32) {
     let f = factor.clamp(0.0, 1.0);
     let rows = rows_held(rgb, width, height);
-    if let Some((xs, ys)) = clip(x as i64, y as i64, w as i64, h as i64, width, rows) {
+    let (x, y, w, h) = rect.wide();
+    if let Some((xs, ys)) = clip(x, y, w, h, width, rows) {
         for yy in ys {
             let row = yy * width as usize * 3;
             for v in &mut rgb[row + xs.start * 3..row + xs.end * 3] {
@@ -297,8 +296,14 @@ mod tests {
             (i32::MIN, i32::MAX),
         ] {
             draw_text(&mut rgb, w, h, x, y, "WWW\nWWW", [1, 2, 3], 3);
-            fill_rect(&mut rgb, w, h, x, y, u32::MAX, u32::MAX, [4, 5, 6]);
-            shade_rect(&mut rgb, w, h, x, y, 50, 50, 0.5);
+            fill_rect(
+                &mut rgb,
+                w,
+                h,
+                Rect::new(x, y, u32::MAX, u32::MAX),
+                [4, 5, 6],
+            );
+            shade_rect(&mut rgb, w, h, Rect::new(x, y, 50, 50), 0.5);
         }
         // Buffers shorter than width × height, and zero sizes.
         let mut short = vec![0u8; 10 * 3 * 2 + 5];
@@ -342,7 +347,7 @@ mod tests {
     #[test]
     fn shade_darkens() {
         let mut rgb = vec![200u8; 4 * 4 * 3];
-        shade_rect(&mut rgb, 4, 4, 1, 1, 2, 2, 0.5);
+        shade_rect(&mut rgb, 4, 4, Rect::new(1, 1, 2, 2), 0.5);
         assert_eq!(rgb[0], 200);
         assert_eq!(rgb[(4 + 1) * 3], 100);
     }

@@ -2,7 +2,7 @@
 //! when it was rendered at reduced resolution), then the on-screen text and the marker of
 //! the picked point, drawn at window resolution so they stay sharp while moving.
 
-use crate::output::text::{draw_text, line_height, shade_rect, text_width, CELL_WIDTH};
+use crate::output::text::{draw_text, line_height, shade_rect, text_width, Rect, CELL_WIDTH};
 
 /// Colour of ordinary on-screen text.
 pub const TEXT: [u8; 3] = [235, 235, 235];
@@ -113,16 +113,8 @@ pub fn draw_lines(
     for (line, color) in lines {
         let line = truncate(line, max);
         let w = text_width(&line, scale);
-        shade_rect(
-            rgb,
-            width,
-            height,
-            0,
-            y - pad / 2,
-            w + 2 * pad as u32,
-            lh as u32,
-            0.35,
-        );
+        let backdrop = Rect::new(0, y - pad / 2, w + 2 * pad as u32, lh as u32);
+        shade_rect(rgb, width, height, backdrop, 0.35);
         draw_text(rgb, width, height, pad, y, &line, *color, scale);
         y += lh;
     }
@@ -135,31 +127,19 @@ pub fn draw_marker(rgb: &mut [u8], width: u32, height: u32, x: f64, y: f64, colo
     let (cx, cy) = (clamp(x), clamp(y));
     let s = text_scale(width) as i32;
     let (arm, gap) = (7 * s, 3 * s);
-    for (dx, dy, w, h) in [
+    let arms = [
         (-arm, 0, (arm - gap) as u32, s as u32),
         (gap + 1, 0, (arm - gap) as u32, s as u32),
         (0, -arm, s as u32, (arm - gap) as u32),
         (0, gap + 1, s as u32, (arm - gap) as u32),
-    ] {
+    ];
+    for (dx, dy, w, h) in arms {
         // A dark outline first, so the marker shows on white walls too.
-        fill_rect(
-            rgb,
-            width,
-            height,
-            cx + dx - 1,
-            cy + dy - 1,
-            w + 2,
-            h + 2,
-            [0, 0, 0],
-        );
+        let outline = Rect::new(cx + dx - 1, cy + dy - 1, w + 2, h + 2);
+        fill_rect(rgb, width, height, outline, [0, 0, 0]);
     }
-    for (dx, dy, w, h) in [
-        (-arm, 0, (arm - gap) as u32, s as u32),
-        (gap + 1, 0, (arm - gap) as u32, s as u32),
-        (0, -arm, s as u32, (arm - gap) as u32),
-        (0, gap + 1, s as u32, (arm - gap) as u32),
-    ] {
-        fill_rect(rgb, width, height, cx + dx, cy + dy, w, h, color);
+    for (dx, dy, w, h) in arms {
+        fill_rect(rgb, width, height, Rect::new(cx + dx, cy + dy, w, h), color);
     }
 }
 

@@ -95,6 +95,27 @@ pub struct RawFactors {
     pub time: Duration,
 }
 
+impl RawFactors {
+    /// The factors of a run that started at `start`; `nonzero` is counted from `f`.
+    pub fn new(
+        f: Vec<f64>,
+        to_windows: Vec<f64>,
+        culled: u64,
+        evaluated: u64,
+        start: Instant,
+    ) -> Self {
+        let nonzero = f.iter().filter(|v| **v != 0.0).count() as u64;
+        RawFactors {
+            f,
+            to_windows,
+            culled,
+            evaluated,
+            nonzero,
+            time: start.elapsed(),
+        }
+    }
+}
+
 /// Which faces can see each other at all: `vis[f * nf + g]` is false when face g lies
 /// wholly on or behind face f's plane or f behind g's (then no patch pair can exchange).
 pub fn face_visibility(patches: &Patches) -> Vec<bool> {
@@ -166,49 +187,36 @@ pub fn raw_factors(
     let vis = face_visibility(patches);
     let scale = ps.ds.scale;
     let done = AtomicU64::new(0);
-    let rows: Vec<(Vec<f64>, f64, u64, u64, u64)> = (0..n)
+    let rows: Vec<(Vec<f64>, f64, u64, u64)> = (0..n)
         .into_par_iter()
         .map(|i| {
             let pi = &patches.patches[i];
             let (c, nrm) = (pi.centroid, pi.normal);
             let (cands, culled) = row_candidates(patches, &vis, scale, i);
             let mut row = vec![0.0; n];
-            let mut nonzero = 0u64;
             for &j in &cands {
                 let j = j as usize;
                 let occ = &ps.face_occluders[patches.patches[j].face as usize];
-                let v = polygon_factor(&ps.ds, j, c, nrm, occ);
-                if v != 0.0 {
-                    nonzero += 1;
-                }
-                row[j] = v;
+                row[j] = polygon_factor(&ps.ds, j, c, nrm, occ);
             }
             let fw = window_factor(windows, c, nrm);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if d.is_multiple_of(64) || d == n as u64 {
                 progress("form factors", d, n as u64);
             }
-            (row, fw, culled, cands.len() as u64, nonzero)
+            (row, fw, culled, cands.len() as u64)
         })
         .collect();
     let mut f = Vec::with_capacity(n * n);
     let mut to_windows = Vec::with_capacity(n);
-    let (mut culled, mut evaluated, mut nonzero) = (0, 0, 0);
-    for (row, fw, c, e, z) in rows {
+    let (mut culled, mut evaluated) = (0, 0);
+    for (row, fw, c, e) in rows {
         f.extend_from_slice(&row);
         to_windows.push(fw);
         culled += c;
         evaluated += e;
-        nonzero += z;
     }
-    RawFactors {
-        f,
-        to_windows,
-        culled,
-        evaluated,
-        nonzero,
-        time: start.elapsed(),
-    }
+    RawFactors::new(f, to_windows, culled, evaluated, start)
 }
 
 /// What the form-factor step measured.

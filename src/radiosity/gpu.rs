@@ -179,18 +179,8 @@ pub fn raw_factors_gpu(
         .map(|p| window_factor(&windows, p.centroid, p.normal))
         .collect();
     let evaluated = stats.samples as u64;
-    let nonzero = f.iter().filter(|v| **v != 0.0).count() as u64;
-    Ok((
-        RawFactors {
-            f,
-            to_windows,
-            culled,
-            evaluated,
-            nonzero,
-            time: start.elapsed(),
-        },
-        stats,
-    ))
+    let raw = RawFactors::new(f, to_windows, culled, evaluated, start);
+    Ok((raw, stats))
 }
 
 /// Windows per scene in the gather dispatch: on lavapipe (Mesa 22.3.6, llvmpipe) the
