@@ -25,6 +25,15 @@ impl SkyModel {
     /// Every model, for tests and listings.
     pub const ALL: [SkyModel; 2] = [SkyModel::Uniform, SkyModel::CieOvercast];
 
+    /// The model's position in [`SkyModel::ALL`]: a new variant is a compile error here,
+    /// and the test `all_lists_every_model` fails until `ALL` holds it.
+    pub const fn index(self) -> usize {
+        match self {
+            SkyModel::Uniform => 0,
+            SkyModel::CieOvercast => 1,
+        }
+    }
+
     /// The model's name in scene files (`[sky] model = "…"`).
     pub fn name(self) -> &'static str {
         match self {
@@ -92,6 +101,29 @@ impl Sky {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `ALL` holds every variant of the enum as written in this file, each at its
+    /// `index()`.
+    #[test]
+    fn all_lists_every_model() {
+        for (i, m) in SkyModel::ALL.iter().enumerate() {
+            assert_eq!(m.index(), i, "{m:?}");
+        }
+        let text = include_str!("sky.rs");
+        let body = &text[text.find("pub enum SkyModel {").unwrap()..];
+        let body = &body[..body.find("\n}").unwrap()];
+        let variants = body
+            .lines()
+            .skip(1)
+            .map(str::trim)
+            .filter(|l| !l.starts_with("//") && l.ends_with(','))
+            .count();
+        assert_eq!(
+            variants,
+            SkyModel::ALL.len(),
+            "SkyModel::ALL misses a variant"
+        );
+    }
 
     #[test]
     fn names_round_trip() {
