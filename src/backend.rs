@@ -25,7 +25,7 @@ pub enum Resolved {
 
 /// The outcome of [`select`]: what runs, and a line for standard error saying which
 /// adapter was used or why `auto` fell back to the CPU.
-pub struct Selection {
+pub(crate) struct Selection {
     /// What runs.
     pub resolved: Resolved,
     /// A line for standard error, without the `skylight: ` prefix.
@@ -34,7 +34,7 @@ pub struct Selection {
 
 /// Resolves the requested backend. `gpu` without an adapter is an [`crate::Error::Gpu`]
 /// (exit status 1: a runtime failure, not a bad argument).
-pub fn select(requested: Backend) -> Result<Selection> {
+pub(crate) fn select(requested: Backend) -> Result<Selection> {
     match requested {
         Backend::Cpu => Ok(Selection {
             resolved: Resolved::Cpu,

@@ -59,7 +59,7 @@ fn median(mut v: Vec<Duration>) -> Duration {
 
 /// Max and RMS relative error of `a` against the reference `b` over surface pixels
 /// with E > 1 lx where both see the same face.
-pub fn frame_error(a: &Frame, b: &Frame) -> (f64, f64) {
+pub(crate) fn frame_error(a: &Frame, b: &Frame) -> (f64, f64) {
     let mut max: f64 = 0.0;
     let mut sum2 = 0.0;
     let mut n = 0usize;
@@ -82,7 +82,7 @@ pub fn frame_error(a: &Frame, b: &Frame) -> (f64, f64) {
 }
 
 /// Benchmarks rendering of `scene` at `size`×`size` on `ctx` against the CPU.
-pub fn bench_render(
+pub(crate) fn bench_render(
     ctx: &GpuContext,
     name: &str,
     scene: &Scene,
@@ -132,7 +132,7 @@ pub fn bench_render(
 }
 
 /// The results as a table for standard output.
-pub fn format_table(adapter: &str, rows: &[RenderBench]) -> String {
+pub(crate) fn format_table(adapter: &str, rows: &[RenderBench]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -190,7 +190,7 @@ pub fn format_csv(adapter: &str, rows: &[RenderBench]) -> String {
 /// One scene's interreflection measurements: the scene's own solution, its two indirect
 /// modes, and both against a converged solution with half the patch size.
 #[derive(Clone, Debug)]
-pub struct InterreflectionBench {
+pub(crate) struct InterreflectionBench {
     /// Scene name.
     pub scene: String,
     /// Patches of the scene's solution.
@@ -220,7 +220,10 @@ pub struct InterreflectionBench {
 }
 
 /// Benchmarks the interreflection of `scene` (None when the scene has none).
-pub fn bench_interreflection(name: &str, scene: &Scene) -> Result<Option<InterreflectionBench>> {
+pub(crate) fn bench_interreflection(
+    name: &str,
+    scene: &Scene,
+) -> Result<Option<InterreflectionBench>> {
     use crate::radiosity::{is_off, Options, Solution};
     if is_off(scene) || scene.camera.is_none() {
         return Ok(None);
@@ -294,7 +297,7 @@ pub fn bench_interreflection(name: &str, scene: &Scene) -> Result<Option<Interre
 }
 
 /// The interreflection results as a table.
-pub fn format_interreflection_table(rows: &[InterreflectionBench]) -> String {
+pub(crate) fn format_interreflection_table(rows: &[InterreflectionBench]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -341,7 +344,7 @@ pub fn format_interreflection_table(rows: &[InterreflectionBench]) -> String {
 
 /// One row of the time-against-error comparison of exact evaluation and Monte Carlo.
 #[derive(Clone, Debug)]
-pub struct McRow {
+pub(crate) struct McRow {
     /// Scene name.
     pub scene: String,
     /// "exact gpu f32", "exact cpu f64", "monte carlo gpu", "monte carlo cpu".
@@ -376,7 +379,7 @@ fn rel_errors(values: &[f64], exact: &[f64]) -> (f64, f64) {
 /// Exact (GPU f32 and CPU f64) against Monte Carlo (GPU and CPU, `gpu_counts` and
 /// `cpu_counts` rays per point) on the work-plane grid of the scene (height 0.85 m,
 /// spacing 0.25 m, margin 0.5 m), direct light only.
-pub fn bench_montecarlo(
+pub(crate) fn bench_montecarlo(
     ctx: &GpuContext,
     name: &str,
     scene: &Scene,
@@ -452,7 +455,7 @@ pub fn bench_montecarlo(
 
 /// Rays per point (log-interpolated) at which a Monte Carlo series reaches `target` RMS
 /// relative error, and the time that takes; None when it never does.
-pub fn reach(rows: &[McRow], method: &str, target: f64) -> Option<(f64, f64)> {
+pub(crate) fn reach(rows: &[McRow], method: &str, target: f64) -> Option<(f64, f64)> {
     let s: Vec<&McRow> = rows.iter().filter(|r| r.method == method).collect();
     for w in s.windows(2) {
         let (a, b) = (w[0], w[1]);
@@ -471,7 +474,7 @@ pub fn reach(rows: &[McRow], method: &str, target: f64) -> Option<(f64, f64)> {
 }
 
 /// The Monte Carlo comparison as a table, with the 1 % crossing per scene.
-pub fn format_montecarlo(rows: &[McRow]) -> String {
+pub(crate) fn format_montecarlo(rows: &[McRow]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -539,7 +542,7 @@ pub fn format_montecarlo(rows: &[McRow]) -> String {
 }
 
 /// The Monte Carlo comparison as CSV.
-pub fn format_montecarlo_csv(rows: &[McRow]) -> String {
+pub(crate) fn format_montecarlo_csv(rows: &[McRow]) -> String {
     let mut s = String::from("scene,method,rays_per_point,points,time_s,rms_rel,max_rel\n");
     for r in rows {
         let _ = writeln!(
@@ -559,7 +562,7 @@ pub fn format_montecarlo_csv(rows: &[McRow]) -> String {
 
 /// The log-log plot of time against RMS error (one series per scene and method; the
 /// f64 reference has no error and is not drawn).
-pub fn montecarlo_plot(rows: &[McRow]) -> Vec<u8> {
+pub(crate) fn montecarlo_plot(rows: &[McRow]) -> Vec<u8> {
     use crate::output::plot::{loglog, Series};
     const COLORS: [[u8; 3]; 8] = [
         [200, 30, 30],

@@ -106,7 +106,7 @@ pub struct ReceivingFace {
 
 /// All receiving faces of a scene: the room's faces in solid order, then each interior
 /// object's faces in order (a flat polygon object has two faces, one per side).
-pub fn receiving_faces(scene: &Scene) -> Vec<ReceivingFace> {
+pub(crate) fn receiving_faces(scene: &Scene) -> Vec<ReceivingFace> {
     let mut out = Vec::new();
     let room = &scene.room;
     for (f, face) in room.solid.faces.iter().enumerate() {
@@ -310,7 +310,7 @@ impl ConvexSet {
 
     /// conv(self ∪ other) for bounded sets. Its edges are edges of either set or segments
     /// between a point of one and a point of the other.
-    pub fn hull_with(&self, other: &ConvexSet) -> Self {
+    pub(crate) fn hull_with(&self, other: &ConvexSet) -> Self {
         let mut edges = self.edges.clone();
         for e in &other.edges {
             push_direction(&mut edges, *e);

@@ -58,7 +58,7 @@ impl Error {
     }
 
     /// A scene error.
-    pub fn scene(
+    pub(crate) fn scene(
         file: impl std::fmt::Display,
         entry: impl Into<String>,
         message: impl Into<String>,

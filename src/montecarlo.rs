@@ -10,22 +10,22 @@ use crate::render::gbuffer::{outside_luminance, ray_enter, room_exit, window_at}
 use glam::DVec3;
 
 /// Rays per invocation (keep in sync with MC_CHUNK in gbuffer.wgsl).
-pub const MC_CHUNK: u32 = 32;
+pub(crate) const MC_CHUNK: u32 = 32;
 
 /// PCG hash, as in gbuffer.wgsl.
-pub fn pcg_hash(v: u32) -> u32 {
+pub(crate) fn pcg_hash(v: u32) -> u32 {
     let state = v.wrapping_mul(747796405).wrapping_add(2891336453);
     let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277803737);
     (word >> 22) ^ word
 }
 
 /// A uniform number in [0, 1) from a counter, as in gbuffer.wgsl.
-pub fn uniform01(v: u32) -> f64 {
+pub(crate) fn uniform01(v: u32) -> f64 {
     (pcg_hash(v) >> 8) as f64 / 16777216.0
 }
 
 /// The luminance a ray from `o` in direction `d` meets first.
-pub fn trace_luminance(ds: &DirectScene, o: DVec3, d: DVec3) -> f64 {
+pub(crate) fn trace_luminance(ds: &DirectScene, o: DVec3, d: DVec3) -> f64 {
     let (t_exit, _) = room_exit(ds, o, d);
     if (0..ds.interior_count).any(|si| ray_enter(ds, si, o, d).is_some_and(|(t, _)| t < t_exit)) {
         return 0.0;
@@ -42,7 +42,14 @@ pub fn trace_luminance(ds: &DirectScene, o: DVec3, d: DVec3) -> f64 {
 
 /// The estimate of E at (p, n) from `rays` rays (rounded up to whole chunks), point
 /// index `point` and `seed` choosing the random numbers.
-pub fn montecarlo(ds: &DirectScene, p: DVec3, n: DVec3, point: u32, rays: u32, seed: u32) -> f64 {
+pub(crate) fn montecarlo(
+    ds: &DirectScene,
+    p: DVec3,
+    n: DVec3,
+    point: u32,
+    rays: u32,
+    seed: u32,
+) -> f64 {
     let n = n.normalize();
     let t = if n.x.abs() > 0.9 { DVec3::Y } else { DVec3::X };
     let b1 = n.cross(t).normalize();

@@ -24,10 +24,10 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// How a long stage reports progress: (what, done, total).
-pub type Progress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
+pub(crate) type Progress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
 
 /// Where the direct light is evaluated.
-pub enum Engine<'a> {
+pub(crate) enum Engine<'a> {
     /// The f64 reference, in parallel on the CPU.
     Cpu,
     /// The WGSL kernels.
@@ -36,12 +36,12 @@ pub enum Engine<'a> {
 
 impl<'a> Engine<'a> {
     /// The engine a backend selection resolved to.
-    pub fn of(selection: &'a Selection) -> Self {
+    pub(crate) fn of(selection: &'a Selection) -> Self {
         Self::resolved(&selection.resolved)
     }
 
     /// The engine of a resolved backend.
-    pub fn resolved(resolved: &'a Resolved) -> Self {
+    pub(crate) fn resolved(resolved: &'a Resolved) -> Self {
         match resolved {
             Resolved::Cpu => Engine::Cpu,
             Resolved::Gpu(ctx) => Engine::Gpu(ctx),
@@ -64,7 +64,7 @@ pub fn load(path: &Path) -> Result<Scene> {
 }
 
 /// The classification of a scene's receiving faces, with the time it took.
-pub struct Classified {
+pub(crate) struct Classified {
     /// Lit / partly lit / unlit per (face, window) and the conservative occluder lists.
     pub classification: Classification,
     /// How long [`classify`] took.
@@ -72,7 +72,7 @@ pub struct Classified {
 }
 
 /// Stage 2: the shadow-volume classification ([`crate::classify::classify`]).
-pub fn classify(scene: &Scene) -> Classified {
+pub(crate) fn classify(scene: &Scene) -> Classified {
     let t = Instant::now();
     let classification = crate::classify::classify(scene);
     Classified {
@@ -83,13 +83,13 @@ pub fn classify(scene: &Scene) -> Classified {
 
 /// Stage 3: the scene's interreflection solution (trivial when the scene has none),
 /// cached per scene content so that repeated renders and the preview's frames reuse it.
-pub fn solve(scene: &Scene, progress: Progress) -> Result<Arc<Solution>> {
+pub(crate) fn solve(scene: &Scene, progress: Progress) -> Result<Arc<Solution>> {
     Solution::cached(scene, progress)
 }
 
 /// Stage 4 for a camera: the direct light of every pixel of the scene's camera on
 /// `engine` (`progress` reports the rows of a CPU render).
-pub fn evaluate_frame(
+pub(crate) fn evaluate_frame(
     scene: &Scene,
     classified: &Classified,
     engine: &Engine,
@@ -113,12 +113,17 @@ pub fn evaluate_frame(
 }
 
 /// Stage 4 + indirect: adds the solution's interreflected light to a frame's surfaces.
-pub fn add_indirect(scene: &Scene, frame: &mut Frame, solution: &Solution, mode: IndirectMode) {
+pub(crate) fn add_indirect(
+    scene: &Scene,
+    frame: &mut Frame,
+    solution: &Solution,
+    mode: IndirectMode,
+) {
     crate::render::apply_indirect(scene, frame, solution, mode);
 }
 
 /// The direct light at points, as stage 4 returns it for `points` and `grid`.
-pub struct PointValues {
+pub(crate) struct PointValues {
     /// Direct illuminance per point (indirect 0 until [`crate::points::add_indirect`]).
     pub results: Vec<crate::points::PointResult>,
     /// True when the values are the kernel's f32 (printed with f32 precision).
@@ -131,7 +136,7 @@ pub struct PointValues {
 
 /// Stage 4 for points: the direct light at each (point, normal), every object considered,
 /// on `engine`; `tick` is called once per point on the CPU.
-pub fn evaluate_points(
+pub(crate) fn evaluate_points(
     scene: &Scene,
     engine: &Engine,
     points: &[(glam::DVec3, glam::DVec3)],
@@ -168,7 +173,7 @@ pub fn evaluate_points(
 }
 
 /// The computed frame, with the interreflection solution it used.
-pub struct Rendered {
+pub(crate) struct Rendered {
     /// The frame (direct + indirect per pixel).
     pub frame: Frame,
     /// The interreflection solution (trivial when the scene has none).
@@ -178,7 +183,7 @@ pub struct Rendered {
 /// Renders the scene's camera with direct and indirect light: the pipeline's classify,
 /// solve, evaluate and add-indirect stages in that order. `progress(stage, done, total)`
 /// reports the long steps (the interreflection solve, rows of a CPU render).
-pub fn render_scene(
+pub(crate) fn render_scene(
     scene: &Scene,
     engine: &Engine,
     indirect: IndirectMode,

@@ -21,10 +21,11 @@ use rayon::prelude::*;
 use std::path::Path;
 
 /// The input header, column by column.
-pub const INPUT_COLUMNS: [&str; 6] = ["x", "y", "z", "nx", "ny", "nz"];
+pub(crate) const INPUT_COLUMNS: [&str; 6] = ["x", "y", "z", "nx", "ny", "nz"];
 
 /// The output header.
-pub const OUTPUT_HEADER: &str = "x,y,z,nx,ny,nz,direct_lux,indirect_lux,total_lux,df_percent";
+pub(crate) const OUTPUT_HEADER: &str =
+    "x,y,z,nx,ny,nz,direct_lux,indirect_lux,total_lux,df_percent";
 
 /// A point on a receiving surface and that surface's normal (not necessarily unit length;
 /// the computation normalises it, the output echoes it as given).
@@ -38,7 +39,7 @@ pub struct SamplePoint {
 
 /// Points read from a CSV file, with the line each came from (for messages).
 #[derive(Clone, Debug, PartialEq, Default)]
-pub struct PointsFile {
+pub(crate) struct PointsFile {
     /// The file name used in messages.
     pub file: String,
     /// The points, in file order.
@@ -64,7 +65,7 @@ pub struct PointResult {
 
 impl PointResult {
     /// The result from a direct breakdown, an indirect value and E_h (the DF denominator).
-    pub fn new(direct: Breakdown, indirect_lux: f64, e_h: f64) -> Self {
+    pub(crate) fn new(direct: Breakdown, indirect_lux: f64, e_h: f64) -> Self {
         let direct_lux = direct.total();
         let total_lux = direct_lux + indirect_lux;
         let df_percent = if e_h > 0.0 {
@@ -92,7 +93,7 @@ fn input_error(file: &str, line: usize, message: impl Into<String>) -> Error {
 
 /// Reads a points CSV file. A file that cannot be read is an [`Error::Input`] too (exit
 /// status 2: the argument names no readable file).
-pub fn read_points(path: &Path) -> Result<PointsFile> {
+pub(crate) fn read_points(path: &Path) -> Result<PointsFile> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
         file: file.clone(),
@@ -103,7 +104,7 @@ pub fn read_points(path: &Path) -> Result<PointsFile> {
 }
 
 /// Parses points CSV text; `file` names it in messages.
-pub fn parse_points(text: &str, file: &str) -> Result<PointsFile> {
+pub(crate) fn parse_points(text: &str, file: &str) -> Result<PointsFile> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut out = PointsFile {
         file: file.to_string(),
@@ -180,7 +181,7 @@ pub fn parse_points(text: &str, file: &str) -> Result<PointsFile> {
 
 /// Checks that every point lies inside the room or on its boundary (tolerance
 /// 1e-6 · max(1, scene scale)); the first one outside is an [`Error::Input`] naming its line.
-pub fn check_inside_room(scene: &Scene, pts: &PointsFile) -> Result<()> {
+pub(crate) fn check_inside_room(scene: &Scene, pts: &PointsFile) -> Result<()> {
     let tol = 1e-6 * scene.scale().max(1.0);
     for (pt, &line) in pts.points.iter().zip(&pts.lines) {
         let d = scene.room.solid.plane_distance(pt.p);
@@ -204,7 +205,7 @@ pub fn compute_points(scene: &Scene, pts: &[SamplePoint]) -> Vec<PointResult> {
 }
 
 /// As [`compute_points`], calling `done` once after each point (for a progress bar).
-pub fn compute_points_with<F: Fn() + Sync>(
+pub(crate) fn compute_points_with<F: Fn() + Sync>(
     scene: &Scene,
     pts: &[SamplePoint],
     done: F,
@@ -223,7 +224,7 @@ pub fn compute_points_with<F: Fn() + Sync>(
 /// Adds the interreflection solution's indirect illuminance at each point (the exact
 /// gather Σ_j M_j C_j(P) with occlusion, in parallel) and updates totals and daylight
 /// factors. Does nothing for an inactive solution.
-pub fn add_indirect(
+pub(crate) fn add_indirect(
     solution: &crate::radiosity::Solution,
     e_h: f64,
     pts: &[(glam::DVec3, glam::DVec3)],
@@ -243,7 +244,7 @@ pub fn add_indirect(
 /// The output CSV: header, then one line per point (`pts` and `results` in the same order).
 /// Results print with enough digits to round-trip an f64 (CPU), or an f32 when `single`
 /// (GPU results carry f32 precision; more digits would pretend otherwise).
-pub fn format_results(pts: &[SamplePoint], results: &[PointResult], single: bool) -> String {
+pub(crate) fn format_results(pts: &[SamplePoint], results: &[PointResult], single: bool) -> String {
     use std::fmt::Write;
     assert_eq!(pts.len(), results.len(), "one result per point");
     let mut s = String::with_capacity(64 + 160 * pts.len());

@@ -8,9 +8,9 @@
 use glam::DVec3;
 
 /// [`SkyModel::Uniform`] in the packed GPU scene (`SKY_UNIFORM` in `common.wgsl`).
-pub const SKY_UNIFORM: u32 = 0;
+pub(crate) const SKY_UNIFORM: u32 = 0;
 /// [`SkyModel::CieOvercast`] in the packed GPU scene (`SKY_CIE_OVERCAST` in `common.wgsl`).
-pub const SKY_CIE_OVERCAST: u32 = 1;
+pub(crate) const SKY_CIE_OVERCAST: u32 = 1;
 
 /// Sky luminance distribution.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -23,7 +23,7 @@ pub enum SkyModel {
 
 impl SkyModel {
     /// Every model, for tests and listings.
-    pub const ALL: [SkyModel; 2] = [SkyModel::Uniform, SkyModel::CieOvercast];
+    pub(crate) const ALL: [SkyModel; 2] = [SkyModel::Uniform, SkyModel::CieOvercast];
 
     /// The model's position in [`SkyModel::ALL`]: a new variant is a compile error here,
     /// and the test `all_lists_every_model` fails until `ALL` holds it.
@@ -35,7 +35,7 @@ impl SkyModel {
     }
 
     /// The model's name in scene files (`[sky] model = "…"`).
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             SkyModel::Uniform => "uniform",
             SkyModel::CieOvercast => "cie-overcast",
@@ -43,7 +43,7 @@ impl SkyModel {
     }
 
     /// The model of a scene file's name, if any.
-    pub fn from_name(name: &str) -> Option<SkyModel> {
+    pub(crate) fn from_name(name: &str) -> Option<SkyModel> {
         SkyModel::ALL.into_iter().find(|m| m.name() == name)
     }
 
@@ -51,7 +51,7 @@ impl SkyModel {
     /// the sky's reference luminance (L0 uniform, Lz CIE overcast). The one place per
     /// language where the distribution is written: `sky_relative_luminance` in
     /// `common.wgsl` is the twin.
-    pub fn relative_luminance(self, d: DVec3) -> f64 {
+    pub(crate) fn relative_luminance(self, d: DVec3) -> f64 {
         match self {
             SkyModel::Uniform => 1.0,
             SkyModel::CieOvercast => (1.0 + 2.0 * d.z) / 3.0,
@@ -60,7 +60,7 @@ impl SkyModel {
 
     /// The unobstructed horizontal illuminance per unit reference luminance, divided by
     /// π: ∫ L(θ)/L_ref sin θ dω / π over the upper hemisphere (1 uniform, 7/9 CIE).
-    pub fn horizontal_fraction(self) -> f64 {
+    pub(crate) fn horizontal_fraction(self) -> f64 {
         match self {
             SkyModel::Uniform => 1.0,
             SkyModel::CieOvercast => 7.0 / 9.0,
@@ -68,7 +68,7 @@ impl SkyModel {
     }
 
     /// The model's code in the packed GPU scene (`Params.sky_model`, `Camera.sky_model`).
-    pub fn gpu_code(self) -> u32 {
+    pub(crate) fn gpu_code(self) -> u32 {
         match self {
             SkyModel::Uniform => SKY_UNIFORM,
             SkyModel::CieOvercast => SKY_CIE_OVERCAST,
@@ -87,7 +87,7 @@ pub struct Sky {
 
 impl Sky {
     /// Luminance (cd/m²) seen toward the unit direction `d` above the horizon.
-    pub fn luminance_toward(&self, d: DVec3) -> f64 {
+    pub(crate) fn luminance_toward(&self, d: DVec3) -> f64 {
         self.luminance * self.model.relative_luminance(d)
     }
 

@@ -60,7 +60,7 @@ pub struct PointsArgs {
 
 impl PointsArgs {
     /// Checks the output path.
-    pub fn validated(self) -> Result<Self> {
+    pub(crate) fn validated(self) -> Result<Self> {
         if let Some(o) = &self.output {
             check_output_path(o)?;
         }
@@ -106,7 +106,7 @@ pub struct RenderArgs {
 
 /// `skylight render`'s arguments, checked.
 #[derive(Debug)]
-pub struct RenderJob {
+pub(crate) struct RenderJob {
     /// The scene file.
     pub scene: PathBuf,
     /// Output PNG.
@@ -129,7 +129,7 @@ pub struct RenderJob {
 
 impl RenderArgs {
     /// Checks every output path, the exposure and the bands.
-    pub fn validated(self) -> Result<RenderJob> {
+    pub(crate) fn validated(self) -> Result<RenderJob> {
         for p in [Some(&self.output), self.hdr.as_ref(), self.hdr_df.as_ref()]
             .into_iter()
             .flatten()
@@ -172,10 +172,11 @@ pub struct Figure5Args {
 
 impl Figure5Args {
     /// The four output files, in the order (a), (b), (c), (d).
-    pub const NAMES: [&'static str; 4] = ["fig5a.png", "fig5b.png", "fig5c.png", "fig5d.png"];
+    pub(crate) const NAMES: [&'static str; 4] =
+        ["fig5a.png", "fig5b.png", "fig5c.png", "fig5d.png"];
 
     /// Checks the four output paths.
-    pub fn validated(self) -> Result<Self> {
+    pub(crate) fn validated(self) -> Result<Self> {
         for n in Self::NAMES {
             check_output_path(&self.out.join(n))?;
         }
@@ -210,12 +211,12 @@ pub struct BenchArgs {
 
 impl BenchArgs {
     /// The Monte Carlo table's file in `dir`.
-    pub const MONTECARLO_CSV: &'static str = "bench-montecarlo.csv";
+    pub(crate) const MONTECARLO_CSV: &'static str = "bench-montecarlo.csv";
     /// The Monte Carlo plot's file in `dir`.
-    pub const MONTECARLO_PNG: &'static str = "bench-montecarlo.png";
+    pub(crate) const MONTECARLO_PNG: &'static str = "bench-montecarlo.png";
 
     /// Checks the output paths and the image size; fills in the default scene list.
-    pub fn validated(mut self) -> Result<Self> {
+    pub(crate) fn validated(mut self) -> Result<Self> {
         if let Some(c) = &self.csv {
             check_output_path(c)?;
         }

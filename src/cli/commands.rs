@@ -44,7 +44,7 @@ fn write_output(path: Option<&Path>, bytes: &[u8]) -> Result<()> {
 }
 
 /// `skylight points`.
-pub fn points(args: PointsArgs) -> Result<()> {
+pub(crate) fn points(args: PointsArgs) -> Result<()> {
     let args = args.validated()?;
     let scene = pipeline::load(&args.scene)?;
     let pts = points::read_points(&args.points)?;
@@ -73,7 +73,7 @@ pub fn points(args: PointsArgs) -> Result<()> {
 }
 
 /// `skylight grid`.
-pub fn grid(args: &crate::grid::GridArgs) -> Result<()> {
+pub(crate) fn grid(args: &crate::grid::GridArgs) -> Result<()> {
     use crate::grid;
     let opts = grid::Options::from_args(args)?;
     let scene = pipeline::load(&args.scene)?;
@@ -97,7 +97,7 @@ pub fn grid(args: &crate::grid::GridArgs) -> Result<()> {
 }
 
 /// `skylight check`.
-pub fn check(scene_path: &Path) -> Result<()> {
+pub(crate) fn check(scene_path: &Path) -> Result<()> {
     let scene = pipeline::load(scene_path)?;
     let mut text = output::scene_summary(&scene);
     let solution = solve(&scene)?;
@@ -125,7 +125,7 @@ fn require_camera(scene: &crate::scene::Scene, path: &Path, command: &str) -> Re
 }
 
 /// `skylight render`.
-pub fn render(job: RenderJob) -> Result<()> {
+pub(crate) fn render(job: RenderJob) -> Result<()> {
     let scene = pipeline::load(&job.scene)?;
     require_camera(&scene, &job.scene, "render")?;
     let selection = select_backend(job.backend)?;
@@ -169,7 +169,7 @@ pub fn render(job: RenderJob) -> Result<()> {
 }
 
 /// `skylight bench`.
-pub fn bench(args: BenchArgs) -> Result<()> {
+pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     use crate::bench;
     let args = args.validated()?;
     let loaded: Vec<(String, crate::scene::Scene)> = args
@@ -232,7 +232,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
 }
 
 /// `skylight figure5`.
-pub fn figure5(args: Figure5Args) -> Result<()> {
+pub(crate) fn figure5(args: Figure5Args) -> Result<()> {
     let args = args.validated()?;
     let names = Figure5Args::NAMES;
     let out = &args.out;

@@ -6,11 +6,11 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 
 /// A progress bar for one command.
-pub struct Bar(ProgressBar);
+pub(crate) struct Bar(ProgressBar);
 
 impl Bar {
     /// A bar of `len` steps labelled `what` (`len` 0: the stages set it).
-    pub fn new(len: u64, what: &str) -> Self {
+    pub(crate) fn new(len: u64, what: &str) -> Self {
         if !std::io::stderr().is_terminal() {
             return Bar(ProgressBar::hidden());
         }
@@ -23,19 +23,19 @@ impl Bar {
     }
 
     /// One step done.
-    pub fn inc(&self) {
+    pub(crate) fn inc(&self) {
         self.0.inc(1);
     }
 
     /// The pipeline's progress callback: (stage, done, total) relabels and moves the bar.
-    pub fn report(&self, stage: &str, done: u64, total: u64) {
+    pub(crate) fn report(&self, stage: &str, done: u64, total: u64) {
         self.0.set_message(stage.to_string());
         self.0.set_length(total);
         self.0.set_position(done);
     }
 
     /// Removes the bar from the terminal.
-    pub fn finish(self) {
+    pub(crate) fn finish(self) {
         self.0.finish_and_clear();
     }
 }

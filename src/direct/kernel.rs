@@ -13,12 +13,12 @@ use std::f64::consts::PI;
 
 /// P is on a window's plane when its height is within `PLANE_TOL · (|P − O| + scale)`;
 /// there the window is evaluated at that height (the limit h → 0⁺, see [`window_frame`]).
-pub const PLANE_TOL: f64 = 1e-12;
+pub(crate) const PLANE_TOL: f64 = 1e-12;
 /// P is on a solid's face plane when its distance is within `FACE_TOL · (scale + |P|)`.
-pub const FACE_TOL: f64 = 1e-10;
+pub(crate) const FACE_TOL: f64 = 1e-10;
 /// P is on the line through a solid's edge when `|(a − P) × (b − a)|` is within
 /// `EDGE_LINE_TOL · |a − P| |b − a|` (the edge then projects to a point).
-pub const EDGE_LINE_TOL: f64 = 1e-14;
+pub(crate) const EDGE_LINE_TOL: f64 = 1e-14;
 /// A piece whose doubled area in P's unit-distance frame (at least twice its solid angle)
 /// is at most this is dropped.
 pub const MIN_PIECE_AREA2: f64 = 1e-24;
@@ -26,7 +26,7 @@ pub const MIN_PIECE_AREA2: f64 = 1e-24;
 /// than 1e-6 of the window's size) is split at a square of half-size √(its reach) before
 /// anything else ([`far_split`]), so that no vertex near P's foot is made from vertices
 /// that far away.
-pub const FAR_SPLIT: f64 = 1e6;
+pub(crate) const FAR_SPLIT: f64 = 1e6;
 
 /// P's unit-distance (gnomonic) frame for one window: a window-plane point with (u, v)
 /// coordinates q has frame coordinates g = (q − foot) / height, and the direction from P
@@ -49,18 +49,18 @@ pub struct ViewFrame {
 
 impl ViewFrame {
     /// The direction from P (not normalised; unit distance to the plane) of frame point g.
-    pub fn lift(&self, g: DVec2) -> DVec3 {
+    pub(crate) fn lift(&self, g: DVec2) -> DVec3 {
         self.e1 * g.x + self.e2 * g.y - self.normal
     }
 
     /// Frame coordinates of the window-plane point with (u, v) coordinates `q`.
-    pub fn to_frame(&self, q: DVec2) -> DVec2 {
+    pub(crate) fn to_frame(self, q: DVec2) -> DVec2 {
         (q - self.foot) / self.height
     }
 
     /// The direction from P of a window-plane edge vector given by its frame-coordinate
     /// difference (no cancellation between two long vectors).
-    pub fn lift_edge(&self, dg: DVec2) -> DVec3 {
+    pub(crate) fn lift_edge(&self, dg: DVec2) -> DVec3 {
         self.e1 * dg.x + self.e2 * dg.y
     }
 }
@@ -89,7 +89,7 @@ pub fn window_frame(scene: &DirectScene, w: usize, p: DVec3) -> Option<ViewFrame
 }
 
 /// True when `q` lies in the convex window polygon (anticlockwise) grown by `tol`.
-pub fn foot_in_window(poly: &[DVec2], q: DVec2, tol: f64) -> bool {
+pub(crate) fn foot_in_window(poly: &[DVec2], q: DVec2, tol: f64) -> bool {
     let m = poly.len();
     (0..m).all(|i| {
         let e = poly[(i + 1) % m] - poly[i];
@@ -117,7 +117,7 @@ impl HalfPlane {
     /// The half-plane of window-plane points x with `normal · (x − P) ≥ 0`: the trace of a
     /// half-space through P on the window plane, in P's unit-distance frame. It depends on
     /// directions only, not on where P is.
-    pub fn through_p(normal: DVec3, frame: &ViewFrame) -> Self {
+    pub(crate) fn through_p(normal: DVec3, frame: &ViewFrame) -> Self {
         HalfPlane {
             a: normal.dot(frame.e1),
             b: normal.dot(frame.e2),
@@ -192,7 +192,7 @@ pub fn clip_halfplane(poly: &[DVec2], h: HalfPlane, keep_inside: bool) -> Vec<DV
 /// Splits a convex polygon by `h` in one pass: (part with h ≥ 0, part with h ≤ 0);
 /// vertices on the line go to both, a side with fewer than 3 vertices is empty. The same
 /// result as [`clip_halfplane`] to each side.
-pub fn split_halfplane(poly: &[DVec2], h: HalfPlane) -> (Vec<DVec2>, Vec<DVec2>) {
+pub(crate) fn split_halfplane(poly: &[DVec2], h: HalfPlane) -> (Vec<DVec2>, Vec<DVec2>) {
     let n = poly.len();
     let mut inside = Vec::with_capacity(n + 1);
     let mut outside = Vec::with_capacity(n + 1);
@@ -225,7 +225,7 @@ pub fn split_halfplane(poly: &[DVec2], h: HalfPlane) -> (Vec<DVec2>, Vec<DVec2>)
 
 /// The window in P's frame clipped to P's tangent half-space; empty when the window lies
 /// below P's horizon.
-pub fn window_tangent_clip(
+pub(crate) fn window_tangent_clip(
     scene: &DirectScene,
     w: usize,
     frame: &ViewFrame,
@@ -239,7 +239,7 @@ pub fn window_tangent_clip(
 }
 
 /// Window `w`'s vertices in P's frame.
-pub fn window_in_frame(scene: &DirectScene, w: usize, frame: &ViewFrame) -> Vec<DVec2> {
+pub(crate) fn window_in_frame(scene: &DirectScene, w: usize, frame: &ViewFrame) -> Vec<DVec2> {
     scene
         .window_polygon(w)
         .iter()
@@ -258,7 +258,7 @@ pub fn window_in_frame(scene: &DirectScene, w: usize, frame: &ViewFrame) -> Vec<
 /// within √2 R of the origin (errors ~u·R) and every vertex of the outer parts at least R
 /// from it, where an error of u·reach is an angle of u·reach/R = u·R. f64 only: the GPU
 /// flags such samples instead (`far_crossing` in shaders/direct.wgsl).
-pub fn far_split(poly: Vec<DVec2>) -> Vec<Vec<DVec2>> {
+pub(crate) fn far_split(poly: Vec<DVec2>) -> Vec<Vec<DVec2>> {
     let reach = poly
         .iter()
         .map(|g| g.abs().max_element())
@@ -388,7 +388,7 @@ pub fn silhouette_halfplanes(
 /// which P's own horizon removes anyway; on an edge (a point on the floor at the foot of a
 /// desk) it is the wedge the solid fills. Empty when P is strictly inside (`max_dist <
 /// −tol`), or in the plane of a flat polygon (a zero-width wedge).
-pub fn tangent_cone_halfplanes(
+pub(crate) fn tangent_cone_halfplanes(
     scene: &DirectScene,
     s: u32,
     frame: &ViewFrame,
@@ -412,7 +412,7 @@ pub fn tangent_cone_halfplanes(
 /// The side planes of the pyramid from P over the visible window (normals through P,
 /// pointing inwards; zero for an edge too short to have one): a solid wholly outside one of
 /// them cannot be seen through it.
-pub fn pyramid_planes(poly: &[DVec2], frame: &ViewFrame) -> Vec<DVec3> {
+pub(crate) fn pyramid_planes(poly: &[DVec2], frame: &ViewFrame) -> Vec<DVec3> {
     let inside = frame.lift(poly_centroid(poly));
     let m = poly.len();
     (0..m)
@@ -452,14 +452,19 @@ pub fn outside_pyramid(scene: &DirectScene, s: u32, p: DVec3, pyramid: &[DVec3])
 
 /// True when the polygon lies entirely on the outer side (h ≤ 0) of one of the half-planes,
 /// i.e. it does not overlap their intersection.
-pub fn misses_cone(poly: &[DVec2], hps: &[HalfPlane]) -> bool {
+pub(crate) fn misses_cone(poly: &[DVec2], hps: &[HalfPlane]) -> bool {
     hps.iter().any(|h| poly.iter().all(|q| h.eval(*q) <= 0.0))
 }
 
 /// Cuts the cone `hps` out of `piece`: the parts outside it (one per half-plane, those of
 /// doubled area above `min_area2`) go to `out` with the piece's owner; returns the part
 /// inside every half-plane (possibly empty).
-pub fn carve(piece: Piece, hps: &[HalfPlane], min_area2: f64, out: &mut Vec<Piece>) -> Vec<DVec2> {
+pub(crate) fn carve(
+    piece: Piece,
+    hps: &[HalfPlane],
+    min_area2: f64,
+    out: &mut Vec<Piece>,
+) -> Vec<DVec2> {
     let mut rest = piece.poly;
     for h in hps {
         let (inside, outside) = split_halfplane(&rest, *h);
@@ -493,7 +498,7 @@ pub fn subtract_convex(pieces: Vec<Piece>, hps: &[HalfPlane], min_area2: f64) ->
 
 /// Distance (in units of |d|) along the ray P + t·d to where it enters solid `s`;
 /// infinite when it misses.
-pub fn entry_depth(scene: &DirectScene, s: u32, p: DVec3, d: DVec3) -> f64 {
+pub(crate) fn entry_depth(scene: &DirectScene, s: u32, p: DVec3, d: DVec3) -> f64 {
     let solid = &scene.solids[s as usize];
     let planes =
         &scene.planes[solid.first_plane as usize..(solid.first_plane + solid.plane_count) as usize];
@@ -526,7 +531,7 @@ pub fn entry_depth(scene: &DirectScene, s: u32, p: DVec3, d: DVec3) -> f64 {
 }
 
 /// Mean of the vertices (a point strictly inside a non-degenerate convex polygon).
-pub fn poly_centroid(poly: &[DVec2]) -> DVec2 {
+pub(crate) fn poly_centroid(poly: &[DVec2]) -> DVec2 {
     poly.iter().copied().sum::<DVec2>() / poly.len() as f64
 }
 
@@ -581,13 +586,13 @@ pub fn overlay_exterior(
 
 /// The angle of the vector (x, y), y ≥ 0, in [0, π] (atan2; the WGSL mirror computes it
 /// itself because drivers' atan2 may be thousands of ULP off).
-pub fn edge_angle(y: f64, x: f64) -> f64 {
+pub(crate) fn edge_angle(y: f64, x: f64) -> f64 {
     y.atan2(x)
 }
 
 /// Lambert's boundary integral: the configuration factor from P (normal `n`) of a polygon
 /// in P's frame of a window, C = 1/(2π) Σ β_l cos δ_l (the appendix of the seed paper).
-pub fn configuration_factor(poly: &[DVec2], frame: &ViewFrame, n: DVec3) -> f64 {
+pub(crate) fn configuration_factor(poly: &[DVec2], frame: &ViewFrame, n: DVec3) -> f64 {
     let m = poly.len();
     let mut sum = 0.0;
     for i in 0..m {
@@ -618,7 +623,7 @@ pub fn horizon_halfplane(frame: &ViewFrame) -> HalfPlane {
 /// The solid angle of a spherical polygon given by unit directions in positive
 /// orientation (anticlockwise seen from outside the sphere), by a triangle fan of
 /// 2·atan2(a·(b×c), 1 + a·b + b·c + c·a) (Van Oosterom & Strackee).
-pub fn solid_angle(dirs: &[DVec3]) -> f64 {
+pub(crate) fn solid_angle(dirs: &[DVec3]) -> f64 {
     let a = dirs[0];
     let mut omega = 0.0;
     for k in 1..dirs.len() - 1 {
@@ -634,7 +639,7 @@ pub fn solid_angle(dirs: &[DVec3]) -> f64 {
 /// The second moment M2(w) = ∫ (w·u)² dω over a spherical polygon (unit directions,
 /// positive orientation) with solid angle `omega` (Arvo 1995, irradiance tensors):
 /// ⅓ [Ω|w|² + Σ_i (w·n_i)((w·u_i) sin Θ_i + (w·t_i)(1 − cos Θ_i))].
-pub fn second_moment(dirs: &[DVec3], omega: f64, w: DVec3) -> f64 {
+pub(crate) fn second_moment(dirs: &[DVec3], omega: f64, w: DVec3) -> f64 {
     let m = dirs.len();
     let mut s = omega * w.length_squared();
     for i in 0..m {
@@ -662,7 +667,7 @@ pub fn second_moment(dirs: &[DVec3], omega: f64, w: DVec3) -> f64 {
 /// ∫ (n·u)(z·u) dω over a polygon on window `w`'s plane seen from P: the first moment
 /// about the zenith that the CIE overcast sky adds to Lambert's integral,
 /// ¼ [M2(n + z) − M2(n − z)].
-pub fn zenith_moment(poly: &[DVec2], frame: &ViewFrame, n: DVec3) -> f64 {
+pub(crate) fn zenith_moment(poly: &[DVec2], frame: &ViewFrame, n: DVec3) -> f64 {
     // Pieces run anticlockwise seen from P; the moment formulas want the opposite.
     let dirs: Vec<DVec3> = poly
         .iter()
@@ -676,7 +681,7 @@ pub fn zenith_moment(poly: &[DVec2], frame: &ViewFrame, n: DVec3) -> f64 {
 /// The sky's part of a piece above the horizon, per unit sky luminance and divided by π:
 /// C for the uniform sky; (C + 2/π ∫(n·u)(z·u)dω)/3 for the CIE overcast sky,
 /// L(θ) = Lz (1 + 2 sin θ)/3 with sin θ = z·u.
-pub fn sky_factor(poly: &[DVec2], frame: &ViewFrame, n: DVec3, model: SkyModel) -> f64 {
+pub(crate) fn sky_factor(poly: &[DVec2], frame: &ViewFrame, n: DVec3, model: SkyModel) -> f64 {
     let c = configuration_factor(poly, frame, n);
     match model {
         SkyModel::Uniform => c,
@@ -687,7 +692,7 @@ pub fn sky_factor(poly: &[DVec2], frame: &ViewFrame, n: DVec3, model: SkyModel) 
 /// Splits a piece that shows no exterior object into its sky part (above the horizon) and
 /// ground part; returns (sky factor (see [`sky_factor`]), C_ground). The ground part is
 /// skipped without ground.
-pub fn horizon_split(
+pub(crate) fn horizon_split(
     poly: &[DVec2],
     frame: &ViewFrame,
     n: DVec3,

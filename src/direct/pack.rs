@@ -25,10 +25,6 @@ pub struct PackedWindow {
 }
 
 impl PackedWindow {
-    /// Signed distance of `p` from the window plane, positive on the room side.
-    pub fn height(&self, p: DVec3) -> f64 {
-        self.normal.dot(p - self.origin)
-    }
     /// The 3-D point of window-plane coordinates `uv`, relative to `p`.
     pub fn lift(&self, uv: DVec2, o_minus_p: DVec3) -> DVec3 {
         o_minus_p + self.e1 * uv.x + self.e2 * uv.y
@@ -110,7 +106,7 @@ pub struct DirectScene {
 
 impl PackedPlane {
     /// A plane as the kernel reads it.
-    pub fn of(plane: &crate::geometry::Plane) -> Self {
+    pub(crate) fn of(plane: &crate::geometry::Plane) -> Self {
         PackedPlane {
             normal: plane.normal,
             offset: plane.offset,
@@ -119,7 +115,7 @@ impl PackedPlane {
 }
 
 /// The face planes of a solid, in face order.
-pub fn face_planes(s: &crate::geometry::ConvexSolid) -> Vec<PackedPlane> {
+pub(crate) fn face_planes(s: &crate::geometry::ConvexSolid) -> Vec<PackedPlane> {
     s.faces.iter().map(|f| PackedPlane::of(&f.plane)).collect()
 }
 
@@ -143,7 +139,7 @@ pub struct SolidParts {
 
 impl SolidParts {
     /// The packed form of a solid as it is.
-    pub fn of(s: &crate::geometry::ConvexSolid, face_base: u32) -> Self {
+    pub(crate) fn of(s: &crate::geometry::ConvexSolid, face_base: u32) -> Self {
         SolidParts {
             planes: face_planes(s),
             edges: s
@@ -217,7 +213,7 @@ impl DirectScene {
     }
 
     /// Appends a packed solid of the given luminance (0 for an interior object).
-    pub fn push_parts(&mut self, s: &SolidParts, luminance: f64) {
+    pub(crate) fn push_parts(&mut self, s: &SolidParts, luminance: f64) {
         let first_plane = self.planes.len() as u32;
         let first_edge = self.edges.len() as u32;
         self.planes.extend_from_slice(&s.planes);
@@ -252,13 +248,13 @@ impl DirectScene {
 
     /// The sky's unobstructed horizontal illuminance E_h (see
     /// [`crate::scene::Sky::horizontal_illuminance`]).
-    pub fn horizontal_illuminance(&self) -> f64 {
+    pub(crate) fn horizontal_illuminance(&self) -> f64 {
         self.sky.horizontal_illuminance()
     }
 
     /// The largest luminance of the exterior objects (0 without any; interior solids
     /// have luminance 0 in the direct computation).
-    pub fn max_exterior_luminance(&self) -> f64 {
+    pub(crate) fn max_exterior_luminance(&self) -> f64 {
         self.solids.iter().map(|s| s.luminance).fold(0.0, f64::max)
     }
 

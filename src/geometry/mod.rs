@@ -47,12 +47,12 @@ pub fn centroid(vertices: &[DVec3]) -> DVec3 {
 }
 
 /// Area of a planar polygon.
-pub fn polygon_area(vertices: &[DVec3]) -> f64 {
+pub(crate) fn polygon_area(vertices: &[DVec3]) -> f64 {
     0.5 * newell_normal(vertices).length()
 }
 
 /// Largest distance between any two vertices (a length scale for tolerances).
-pub fn diameter(vertices: &[DVec3]) -> f64 {
+pub(crate) fn diameter(vertices: &[DVec3]) -> f64 {
     let mut d: f64 = 0.0;
     for a in vertices {
         for b in vertices {
@@ -103,7 +103,7 @@ impl std::fmt::Display for PolygonProblem {
 
 /// Checks that a polygon is planar, strictly convex and non-degenerate; returns its
 /// plane (normal following the vertex order by the right-hand rule).
-pub fn check_convex_polygon(vertices: &[DVec3]) -> Result<Plane, PolygonProblem> {
+pub(crate) fn check_convex_polygon(vertices: &[DVec3]) -> Result<Plane, PolygonProblem> {
     let n = vertices.len();
     if n < 3 {
         return Err(PolygonProblem::TooFewVertices(n));

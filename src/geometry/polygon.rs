@@ -25,7 +25,7 @@ pub fn area2(poly: &[DVec2]) -> f64 {
 
 /// The polygon with its vertices in anticlockwise order (reversed when its signed area is
 /// negative; a degenerate polygon is returned as it is).
-pub fn anticlockwise(mut poly: Vec<DVec2>) -> Vec<DVec2> {
+pub(crate) fn anticlockwise(mut poly: Vec<DVec2>) -> Vec<DVec2> {
     if area2(&poly) < 0.0 {
         poly.reverse();
     }
@@ -57,7 +57,7 @@ pub fn clip_halfplane(poly: &[DVec2], a: DVec2, c: f64) -> Vec<DVec2> {
 
 /// The smallest and largest coordinates of the vertices, `(lo, hi)`; `(+∞, −∞)` for an
 /// empty list.
-pub fn bounds(poly: &[DVec2]) -> (DVec2, DVec2) {
+pub(crate) fn bounds(poly: &[DVec2]) -> (DVec2, DVec2) {
     poly.iter().fold(
         (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
         |(lo, hi), q| (lo.min(*q), hi.max(*q)),
@@ -66,7 +66,7 @@ pub fn bounds(poly: &[DVec2]) -> (DVec2, DVec2) {
 
 /// True when `q` lies in the convex polygon (anticlockwise) or on its boundary, with no
 /// tolerance: on the left of, or on, every edge's line.
-pub fn contains(poly: &[DVec2], q: DVec2) -> bool {
+pub(crate) fn contains(poly: &[DVec2], q: DVec2) -> bool {
     let n = poly.len();
     (0..n).all(|k| (poly[(k + 1) % n] - poly[k]).perp_dot(q - poly[k]) >= 0.0)
 }
@@ -95,7 +95,7 @@ pub fn area_centroid(poly: &[DVec2]) -> DVec2 {
 /// Convex hull of points, anticlockwise (Andrew's monotone chain). Points closer than
 /// 1e-12 are merged and collinear points dropped, so collinear input gives its two end
 /// points and a single point gives itself.
-pub fn convex_hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
+pub(crate) fn convex_hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
     pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
     pts.dedup_by(|a, b| (*a - *b).length() < 1e-12);
     if pts.len() < 3 {

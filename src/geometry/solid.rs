@@ -115,7 +115,10 @@ impl ConvexSolid {
 
     /// A closed convex polyhedron from vertices and faces (either winding, as long as
     /// all faces agree is not required: each face is re-oriented to point outward).
-    pub fn from_faces(vertices: Vec<DVec3>, faces: Vec<Vec<u32>>) -> Result<Self, SolidError> {
+    pub(crate) fn from_faces(
+        vertices: Vec<DVec3>,
+        faces: Vec<Vec<u32>>,
+    ) -> Result<Self, SolidError> {
         if faces.len() < 4 {
             return Err(SolidError::Degenerate(format!(
                 "a polyhedron needs at least 4 faces, found {}",
@@ -214,7 +217,7 @@ impl ConvexSolid {
     }
 
     /// A two-sided convex polygon.
-    pub fn from_polygon(vertices: Vec<DVec3>) -> Result<Self, PolygonProblem> {
+    pub(crate) fn from_polygon(vertices: Vec<DVec3>) -> Result<Self, PolygonProblem> {
         let plane = check_convex_polygon(&vertices)?;
         let n = vertices.len() as u32;
         let front: Vec<u32> = (0..n).collect();
@@ -250,7 +253,7 @@ impl ConvexSolid {
     }
 
     /// The vertices of face `f`, in order.
-    pub fn face_points(&self, f: usize) -> Vec<DVec3> {
+    pub(crate) fn face_points(&self, f: usize) -> Vec<DVec3> {
         self.faces[f]
             .vertices
             .iter()
@@ -282,7 +285,7 @@ impl ConvexSolid {
     }
 
     /// The same solid moved by `offset`.
-    pub fn translated(&self, offset: DVec3) -> Self {
+    pub(crate) fn translated(&self, offset: DVec3) -> Self {
         let mut s = self.clone();
         for v in &mut s.vertices {
             *v += offset;
@@ -295,7 +298,7 @@ impl ConvexSolid {
     }
 
     /// The same solid with every length multiplied by `factor` (> 0) about the origin.
-    pub fn scaled(&self, factor: f64) -> Self {
+    pub(crate) fn scaled(&self, factor: f64) -> Self {
         let mut s = self.clone();
         for v in &mut s.vertices {
             *v *= factor;
@@ -305,55 +308,6 @@ impl ConvexSolid {
         }
         s.inner_point *= factor;
         s
-    }
-
-    /// Entry distance of the ray `origin + t·dir` (t > 0) into the solid, if it hits.
-    /// For a flat polygon: the distance to its plane if the hit lies inside the polygon.
-    pub fn ray_entry(&self, origin: DVec3, dir: DVec3) -> Option<f64> {
-        let mut t_in = 0.0f64;
-        let mut t_out = f64::INFINITY;
-        if self.flat {
-            let pl = self.faces[0].plane;
-            let denom = pl.normal.dot(dir);
-            if denom == 0.0 {
-                return None;
-            }
-            let t = (pl.offset - pl.normal.dot(origin)) / denom;
-            if t <= 0.0 {
-                return None;
-            }
-            let hit = origin + dir * t;
-            let pts = self.face_points(0);
-            let n = pts.len();
-            for k in 0..n {
-                let e = pts[(k + 1) % n] - pts[k];
-                if e.cross(hit - pts[k]).dot(pl.normal) < 0.0 {
-                    return None;
-                }
-            }
-            return Some(t);
-        }
-        for f in &self.faces {
-            let denom = f.plane.normal.dot(dir);
-            let dist = f.plane.offset - f.plane.normal.dot(origin);
-            if denom == 0.0 {
-                if dist < 0.0 {
-                    return None;
-                }
-                continue;
-            }
-            let t = dist / denom;
-            if denom < 0.0 {
-                t_in = t_in.max(t);
-            } else {
-                t_out = t_out.min(t);
-            }
-        }
-        if t_in <= t_out && t_out > 0.0 {
-            Some(t_in)
-        } else {
-            None
-        }
     }
 }
 
@@ -391,13 +345,5 @@ mod tests {
         )
         .unwrap();
         assert_eq!(s.edges.len(), 6);
-    }
-
-    #[test]
-    fn ray_entry_of_box() {
-        let b = ConvexSolid::from_box(DVec3::ZERO, DVec3::ONE).unwrap();
-        let t = b.ray_entry(DVec3::new(-1.0, 0.5, 0.5), DVec3::X).unwrap();
-        assert!((t - 1.0).abs() < 1e-15);
-        assert!(b.ray_entry(DVec3::new(-1.0, 2.5, 0.5), DVec3::X).is_none());
     }
 }

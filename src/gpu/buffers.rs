@@ -9,7 +9,7 @@ use wgpu::util::DeviceExt;
 
 /// A storage buffer with the given contents (one zeroed element when empty: wgpu rejects
 /// zero-sized bindings).
-pub fn storage(
+pub(crate) fn storage(
     device: &wgpu::Device,
     label: &str,
     bytes: &[u8],
@@ -31,7 +31,7 @@ pub fn storage(
 
 /// A bind group of whole buffers at bindings 0, 1, 2, … in the order given (every kernel
 /// here binds only buffers, numbered in declaration order).
-pub fn bind_buffers(
+pub(crate) fn bind_buffers(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     label: &str,
@@ -53,7 +53,7 @@ pub fn bind_buffers(
 }
 
 /// An empty storage buffer of `size` bytes that can be copied out.
-pub fn output_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
+pub(crate) fn output_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size: size.max(256),
@@ -63,7 +63,11 @@ pub fn output_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buf
 }
 
 /// Copies `len` elements of a GPU buffer back to the CPU (waits for the GPU).
-pub fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer, len: usize) -> Result<Vec<T>> {
+pub(crate) fn read_buffer<T: Pod>(
+    ctx: &GpuContext,
+    buffer: &wgpu::Buffer,
+    len: usize,
+) -> Result<Vec<T>> {
     let bytes = (len.max(1) * std::mem::size_of::<T>()) as u64;
     let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
@@ -97,7 +101,7 @@ pub fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer, len: usize) 
 }
 
 /// A uniform buffer holding `value`.
-pub fn uniform<T: Pod>(device: &wgpu::Device, label: &str, value: &T) -> wgpu::Buffer {
+pub(crate) fn uniform<T: Pod>(device: &wgpu::Device, label: &str, value: &T) -> wgpu::Buffer {
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(label),
         contents: bytemuck::bytes_of(value),
@@ -107,7 +111,7 @@ pub fn uniform<T: Pod>(device: &wgpu::Device, label: &str, value: &T) -> wgpu::B
 
 /// Records one compute pass of `pipeline` with `buffers` bound at 0, 1, 2, … of group 0,
 /// dispatches `workgroups` and submits it. Does not wait.
-pub fn submit_pass(
+pub(crate) fn submit_pass(
     ctx: &GpuContext,
     pipeline: &wgpu::ComputePipeline,
     label: &str,

@@ -21,7 +21,7 @@ impl GpuContext {
     /// Compiles `entry` of a WGSL `source` into a compute pipeline with the layout the
     /// shader implies (every kernel here binds group 0 only). The one place the crate
     /// creates shader modules for compute; validation errors reach [`GpuContext::check`].
-    pub fn compute_pipeline(
+    pub(crate) fn compute_pipeline(
         &self,
         label: &str,
         source: &str,
@@ -96,7 +96,7 @@ impl GpuContext {
 
     /// Wraps an opened device, recording its uncaptured errors and its loss (instead of
     /// wgpu's default panic) so that [`GpuContext::check`] reports them as errors.
-    pub fn from_device(
+    pub(crate) fn from_device(
         device: wgpu::Device,
         queue: wgpu::Queue,
         info: wgpu::AdapterInfo,
@@ -125,7 +125,7 @@ impl GpuContext {
     }
 
     /// The error the device reported since it was opened, if any.
-    pub fn check(&self) -> Result<()> {
+    pub(crate) fn check(&self) -> Result<()> {
         match self.errors.lock().ok().and_then(|slot| slot.clone()) {
             Some(e) => Err(Error::Gpu(e)),
             None => Ok(()),
@@ -145,7 +145,7 @@ impl GpuContext {
 /// `WGPU_BACKEND` names others. The GL backend is left out by default: the kernels bind
 /// ten storage buffers per stage, more than GL implementations commonly offer, so a GL
 /// adapter would be found and then fail.
-pub fn instance_descriptor() -> wgpu::InstanceDescriptor {
+pub(crate) fn instance_descriptor() -> wgpu::InstanceDescriptor {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
     if std::env::var_os("WGPU_BACKEND").is_none() {
         desc.backends = wgpu::Backends::PRIMARY;

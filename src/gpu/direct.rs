@@ -15,7 +15,7 @@ const WORKGROUP: u32 = 64;
 const TILE: u32 = 65_536;
 
 /// The scene's static buffers on the device.
-pub struct SceneBuffers {
+pub(crate) struct SceneBuffers {
     /// Windows.
     pub windows: wgpu::Buffer,
     /// Window vertices (u, v).
@@ -32,7 +32,7 @@ pub struct SceneBuffers {
 
 impl SceneBuffers {
     /// Uploads a packed scene.
-    pub fn upload(ctx: &GpuContext, scene: &GpuScene) -> Self {
+    pub(crate) fn upload(ctx: &GpuContext, scene: &GpuScene) -> Self {
         let d = &ctx.device;
         let none = wgpu::BufferUsages::empty();
         SceneBuffers {
@@ -54,7 +54,7 @@ impl SceneBuffers {
 impl SceneBuffers {
     /// The bindings of gbuffer.wgsl's entries (`main` and `montecarlo`): the camera
     /// uniform, the scene, the samples and the per-pixel (or per-chunk) output.
-    pub fn gbuffer_bindings<'a>(
+    pub(crate) fn gbuffer_bindings<'a>(
         &'a self,
         camera: &'a wgpu::Buffer,
         samples: &'a wgpu::Buffer,
@@ -75,7 +75,7 @@ impl SceneBuffers {
 }
 
 /// Occluder lists on the device.
-pub struct ListBuffers {
+pub(crate) struct ListBuffers {
     /// Lists, one per (receiving face, window).
     pub lists: wgpu::Buffer,
     /// Solid indices.
@@ -84,7 +84,7 @@ pub struct ListBuffers {
 
 impl ListBuffers {
     /// Uploads lists.
-    pub fn upload(ctx: &GpuContext, lists: &[GpuList], items: &[u32]) -> Self {
+    pub(crate) fn upload(ctx: &GpuContext, lists: &[GpuList], items: &[u32]) -> Self {
         let none = wgpu::BufferUsages::empty();
         ListBuffers {
             lists: storage(&ctx.device, "lists", bytemuck::cast_slice(lists), none),
@@ -108,7 +108,7 @@ pub struct GpuRun {
 
 impl DirectKernel {
     /// Compiles the kernel.
-    pub fn new(ctx: &GpuContext) -> Self {
+    pub(crate) fn new(ctx: &GpuContext) -> Self {
         DirectKernel {
             pipeline: ctx.compute_pipeline("direct.wgsl", &super::shaders::direct_source(), "main"),
         }
@@ -117,7 +117,7 @@ impl DirectKernel {
     /// Submits the kernel over `count` samples already on the device, writing `results`
     /// (one [`GpuResult`] per sample). Does not wait.
     #[allow(clippy::too_many_arguments)]
-    pub fn dispatch(
+    pub(crate) fn dispatch(
         &self,
         ctx: &GpuContext,
         scene: &GpuScene,
@@ -165,7 +165,7 @@ impl DirectKernel {
     }
 
     /// Uploads `samples` with their lists, evaluates them and reads the results back.
-    pub fn run(
+    pub(crate) fn run(
         &self,
         ctx: &GpuContext,
         scene: &GpuScene,

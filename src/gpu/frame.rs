@@ -13,7 +13,7 @@ use crate::Result;
 use std::time::{Duration, Instant};
 
 /// Everything the kernels wrote for a frame, row-major, top row first.
-pub struct RawFrame {
+pub(crate) struct RawFrame {
     /// What each pixel shows.
     pub pixels: Vec<GpuPixel>,
     /// The sample of each pixel (position and normal; meaningless where nothing lit is
@@ -26,14 +26,14 @@ pub struct RawFrame {
 }
 
 /// The compiled G-buffer and direct kernels (compile once, render many frames).
-pub struct FrameKernels {
+pub(crate) struct FrameKernels {
     gbuffer: GbufferKernel,
     direct: DirectKernel,
 }
 
 impl FrameKernels {
     /// Compiles both kernels.
-    pub fn new(ctx: &GpuContext) -> Self {
+    pub(crate) fn new(ctx: &GpuContext) -> Self {
         FrameKernels {
             gbuffer: GbufferKernel::new(ctx),
             direct: DirectKernel::new(ctx),
@@ -43,7 +43,7 @@ impl FrameKernels {
     /// Renders `cam` over the packed scene with the receiving faces' occluder `lists`;
     /// at most `max_band_rows` rows per band when given (tests check banding changes
     /// nothing).
-    pub fn run(
+    pub(crate) fn run(
         &self,
         ctx: &GpuContext,
         packed: &GpuScene,

@@ -7,13 +7,13 @@ use super::direct::SceneBuffers;
 use super::pack::GpuCamera;
 
 /// The compiled G-buffer kernel.
-pub struct GbufferKernel {
+pub(crate) struct GbufferKernel {
     pipeline: wgpu::ComputePipeline,
 }
 
 impl GbufferKernel {
     /// Compiles the kernel.
-    pub fn new(ctx: &GpuContext) -> Self {
+    pub(crate) fn new(ctx: &GpuContext) -> Self {
         GbufferKernel {
             pipeline: ctx.compute_pipeline(
                 "gbuffer.wgsl",
@@ -26,7 +26,7 @@ impl GbufferKernel {
     /// Submits primary visibility for `camera` into `samples` and `pixels`
     /// (width × band_rows entries each, for the band of rows the camera names). Does not
     /// wait.
-    pub fn dispatch(
+    pub(crate) fn dispatch(
         &self,
         ctx: &GpuContext,
         bufs: &SceneBuffers,

@@ -17,7 +17,7 @@ pub struct MonteCarloKernel {
 
 impl MonteCarloKernel {
     /// Compiles the kernel.
-    pub fn new(ctx: &GpuContext) -> Self {
+    pub(crate) fn new(ctx: &GpuContext) -> Self {
         MonteCarloKernel {
             pipeline: ctx.compute_pipeline(
                 "gbuffer.wgsl (montecarlo)",
@@ -28,7 +28,7 @@ impl MonteCarloKernel {
     }
 
     /// The GPU estimator: E at every point from `rays` rays each.
-    pub fn run(
+    pub(crate) fn run(
         &self,
         ctx: &GpuContext,
         scene: &GpuScene,

@@ -141,7 +141,7 @@ pub struct GpuParams {
 /// heavy sample *and its neighbours*; on a CPU adapter a sample that would spend more than
 /// 4096 counted iterations is therefore flagged and recomputed on the CPU. Real GPUs have
 /// no such limit.
-pub fn work_budget(info: &wgpu::AdapterInfo) -> u32 {
+pub(crate) fn work_budget(info: &wgpu::AdapterInfo) -> u32 {
     if info.device_type == wgpu::DeviceType::Cpu {
         4096
     } else {
@@ -152,7 +152,7 @@ pub fn work_budget(info: &wgpu::AdapterInfo) -> u32 {
 /// Keep in sync with `struct Camera` in shaders/common.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuCamera {
+pub(crate) struct GpuCamera {
     /// Eye (room-local).
     pub eye: [f32; 4],
     /// Unit view direction; w: tan(fov/2).
@@ -198,7 +198,7 @@ pub struct GpuCamera {
 /// Keep in sync with `struct PixelInfo` in shaders/common.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
-pub struct GpuPixel {
+pub(crate) struct GpuPixel {
     /// 0 room face, 1 object face, 2 through a window, 3 nothing.
     pub kind: u32,
     /// Receiving-face id.
@@ -226,7 +226,7 @@ pub struct GpuResult {
 
 impl GpuResult {
     /// The value as the f64 breakdown the CPU reference returns.
-    pub fn breakdown(&self) -> crate::direct::Breakdown {
+    pub(crate) fn breakdown(&self) -> crate::direct::Breakdown {
         crate::direct::Breakdown {
             sky: self.sky as f64,
             ground: self.ground as f64,
@@ -235,14 +235,14 @@ impl GpuResult {
     }
 
     /// Whether the kernel flagged the sample (its value is then not to be used).
-    pub fn is_flagged(&self) -> bool {
+    pub(crate) fn is_flagged(&self) -> bool {
         self.status != 0.0
     }
 }
 
 /// A batch of kernel results, decoded once for every caller.
 #[derive(Clone, Debug, Default)]
-pub struct Decoded {
+pub(crate) struct Decoded {
     /// The kernel's value per sample (flagged ones included: replace them).
     pub values: Vec<crate::direct::Breakdown>,
     /// Indices of the flagged samples, ascending.
@@ -253,7 +253,7 @@ pub struct Decoded {
 
 impl Decoded {
     /// Decodes results.
-    pub fn new(results: &[GpuResult]) -> Self {
+    pub(crate) fn new(results: &[GpuResult]) -> Self {
         let mut out = Decoded {
             values: Vec::with_capacity(results.len()),
             ..Default::default()
@@ -269,7 +269,10 @@ impl Decoded {
     }
 
     /// Replaces every flagged value by `fallback(i)` (the f64 reference), in parallel.
-    pub fn replace_flagged(&mut self, fallback: impl Fn(usize) -> crate::direct::Breakdown + Sync) {
+    pub(crate) fn replace_flagged(
+        &mut self,
+        fallback: impl Fn(usize) -> crate::direct::Breakdown + Sync,
+    ) {
         use rayon::prelude::*;
         let redone: Vec<(usize, crate::direct::Breakdown)> =
             self.flagged.par_iter().map(|&i| (i, fallback(i))).collect();
@@ -281,7 +284,7 @@ impl Decoded {
 
 /// Why the direct kernel flagged a sample for the f64 fallback, by the status it writes
 /// (index 0: not flagged). Keep in sync with the `FLAG_*` constants of shaders/direct.wgsl.
-pub const FLAG_REASONS: [&str; 7] = [
+pub(crate) const FLAG_REASONS: [&str; 7] = [
     "not flagged",
     "capacity",
     "loop budget",
@@ -297,7 +300,7 @@ pub struct FlagCounts(pub [usize; 7]);
 
 impl FlagCounts {
     /// Counts one kernel status (0 or a reason; anything unknown counts as capacity).
-    pub fn add(&mut self, status: f32) {
+    pub(crate) fn add(&mut self, status: f32) {
         let i = status as usize;
         self.0[if i < self.0.len() { i } else { 1 }] += 1;
     }
@@ -326,11 +329,11 @@ impl std::fmt::Display for FlagCounts {
 pub const NO_LIST: u32 = u32::MAX;
 
 /// [`GpuPixel::kind`]: a room face (`KIND_ROOM` in `common.wgsl`).
-pub const KIND_ROOM: u32 = 0;
+pub(crate) const KIND_ROOM: u32 = 0;
 /// [`GpuPixel::kind`]: an interior object's face (`KIND_OBJECT`).
-pub const KIND_OBJECT: u32 = 1;
+pub(crate) const KIND_OBJECT: u32 = 1;
 /// [`GpuPixel::kind`]: sky, ground or an exterior object through a window (`KIND_WINDOW`).
-pub const KIND_WINDOW: u32 = 2;
+pub(crate) const KIND_WINDOW: u32 = 2;
 /// [`GpuPixel::kind`]: nothing (`KIND_NONE`).
 pub const KIND_NONE: u32 = 3;
 
@@ -365,14 +368,14 @@ fn v4(v: DVec3, w: f32) -> [f32; 4] {
 }
 
 /// The power of two nearest to `scale` (the GPU's length unit).
-pub fn length_unit(scale: f64) -> f64 {
+pub(crate) fn length_unit(scale: f64) -> f64 {
     2f64.powi(scale.log2().round() as i32)
 }
 
 impl GpuScene {
     /// Converts the packed f64 scene: positions relative to `origin`, in units of
     /// [`length_unit`]`(scale)`.
-    pub fn new(ds: &DirectScene, origin: DVec3) -> Self {
+    pub(crate) fn new(ds: &DirectScene, origin: DVec3) -> Self {
         let unit = length_unit(ds.scale);
         let inv = 1.0 / unit;
         let local = |x: DVec3, w: f32| v4((x - origin) * inv, w);
@@ -455,7 +458,7 @@ impl GpuScene {
     }
 
     /// The camera uniform for a scene camera.
-    pub fn camera(&self, cam: &crate::scene::Camera, ground: bool) -> GpuCamera {
+    pub(crate) fn camera(&self, cam: &crate::scene::Camera, ground: bool) -> GpuCamera {
         let frame = crate::scene::CameraFrame::new(cam);
         GpuCamera {
             eye: v4((cam.eye - self.origin) / self.unit, 0.0),
@@ -495,7 +498,7 @@ impl GpuScene {
 
 impl GpuScene {
     /// The world position of a GPU sample's position.
-    pub fn world_position(&self, s: &GpuSample) -> DVec3 {
+    pub(crate) fn world_position(&self, s: &GpuSample) -> DVec3 {
         DVec3::new(s.p[0] as f64, s.p[1] as f64, s.p[2] as f64) * self.unit + self.origin
     }
 }

@@ -10,7 +10,7 @@ use crate::gpu::GpuContext;
 use crate::{Error, Result};
 
 /// The window's surface and the blit.
-pub struct Presenter {
+pub(crate) struct Presenter {
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
     pipeline: wgpu::RenderPipeline,
@@ -22,7 +22,7 @@ pub struct Presenter {
 
 impl Presenter {
     /// Configures `surface` at `width` × `height` and builds the blit pipeline.
-    pub fn new(
+    pub(crate) fn new(
         ctx: &GpuContext,
         adapter: &wgpu::Adapter,
         surface: wgpu::Surface<'static>,
@@ -118,12 +118,12 @@ impl Presenter {
     }
 
     /// The surface's size.
-    pub fn size(&self) -> (u32, u32) {
+    pub(crate) fn size(&self) -> (u32, u32) {
         (self.config.width, self.config.height)
     }
 
     /// The window changed size (zero sizes, a minimised window, are skipped).
-    pub fn resize(&mut self, ctx: &GpuContext, width: u32, height: u32) {
+    pub(crate) fn resize(&mut self, ctx: &GpuContext, width: u32, height: u32) {
         if width == 0 || height == 0 || (width, height) == self.size() {
             return;
         }
@@ -180,7 +180,7 @@ impl Presenter {
     /// Shows `rgb` (RGB8, `width` × `height`), stretched over the whole window. Returns
     /// false when the frame could not be shown now (window hidden, surface outdated: it is
     /// reconfigured for the next one).
-    pub fn present(
+    pub(crate) fn present(
         &mut self,
         ctx: &GpuContext,
         rgb: &[u8],

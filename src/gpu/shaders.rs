@@ -2,15 +2,15 @@
 //! mirrored by `gpu::pack`) prepended by plain string concatenation.
 
 /// Shared structs and constants.
-pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+pub(crate) const COMMON: &str = include_str!("../../shaders/common.wgsl");
 /// The direct-illuminance kernel.
-pub const DIRECT: &str = include_str!("../../shaders/direct.wgsl");
+pub(crate) const DIRECT: &str = include_str!("../../shaders/direct.wgsl");
 
 /// The primary-visibility kernel.
-pub const GBUFFER: &str = include_str!("../../shaders/gbuffer.wgsl");
+pub(crate) const GBUFFER: &str = include_str!("../../shaders/gbuffer.wgsl");
 
 /// The preview window's blit: a fullscreen triangle sampling the composed frame.
-pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
+pub(crate) const BLIT: &str = include_str!("../../shaders/blit.wgsl");
 
 /// Every kernel by name, as compiled (common prepended).
 pub fn all() -> Vec<(&'static str, String)> {
@@ -22,12 +22,12 @@ pub fn all() -> Vec<(&'static str, String)> {
 }
 
 /// The G-buffer kernel's full source.
-pub fn gbuffer_source() -> String {
+pub(crate) fn gbuffer_source() -> String {
     format!("{COMMON}\n{GBUFFER}")
 }
 
 /// The direct kernel's full source.
-pub fn direct_source() -> String {
+pub(crate) fn direct_source() -> String {
     format!("{COMMON}\n{DIRECT}")
 }
 

@@ -10,7 +10,9 @@ use crate::Result;
 
 /// An instance for presenting on `display` (for winit: its `OwnedDisplayHandle`), with the
 /// same environment overrides as [`GpuContext::new`] (`WGPU_BACKEND`, …).
-pub fn instance_for_display(display: Box<dyn wgpu::wgt::WgpuHasDisplayHandle>) -> wgpu::Instance {
+pub(crate) fn instance_for_display(
+    display: Box<dyn wgpu::wgt::WgpuHasDisplayHandle>,
+) -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(
         display,
     ))
@@ -20,7 +22,7 @@ impl GpuContext {
     /// Finds an adapter that can present to `surface` (a real GPU, or lavapipe) and opens a
     /// device on it with the adapter's full limits, like [`GpuContext::new`]. Returns the
     /// adapter too: configuring the surface needs it.
-    pub fn for_surface(
+    pub(crate) fn for_surface(
         instance: &wgpu::Instance,
         surface: &wgpu::Surface<'_>,
     ) -> Result<(Self, wgpu::Adapter)> {

@@ -41,7 +41,7 @@ impl Default for PlaneSpec {
 
 impl PlaneSpec {
     /// Checks what can be checked without the scene (a [`Error::Usage`] otherwise).
-    pub fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         if !(self.spacing.is_finite() && self.spacing > 0.0) {
             return Err(Error::Usage(format!(
                 "--spacing must be a positive number of metres, found {}",
@@ -249,7 +249,7 @@ impl Grid {
     }
 
     /// The CSV status of point k: `ok` or `inside-object:NAME`.
-    pub fn status_text(&self, k: usize) -> String {
+    pub(crate) fn status_text(&self, k: usize) -> String {
         match self.points[k].status {
             PointStatus::Ok => "ok".into(),
             PointStatus::InsideObject(o) => format!("inside-object:{}", self.object_names[o]),

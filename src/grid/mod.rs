@@ -90,7 +90,7 @@ impl GridValues {
 }
 
 /// A line for standard error saying how the indirect light was included.
-pub fn interreflection_note(solution: &crate::radiosity::Solution) -> Option<String> {
+pub(crate) fn interreflection_note(solution: &crate::radiosity::Solution) -> Option<String> {
     solution.is_active().then(|| {
         let st = solution.stats();
         format!(
@@ -137,7 +137,7 @@ pub fn evaluate(
 
 /// Writes every requested output (CSV, JSON, PNG) and the text summary: on standard
 /// output, or on standard error when standard output carries the CSV or the JSON.
-pub fn write_outputs(
+pub(crate) fn write_outputs(
     scene: &Scene,
     grid: &Grid,
     values: &GridValues,

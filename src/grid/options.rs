@@ -102,7 +102,7 @@ pub struct Options {
 impl Options {
     /// Validates the arguments and checks every output path, before any computation; all
     /// failures are [`Error::Usage`] (exit status 2).
-    pub fn from_args(args: &GridArgs) -> Result<Options> {
+    pub(crate) fn from_args(args: &GridArgs) -> Result<Options> {
         let plane = PlaneSpec {
             height: args.height,
             spacing: args.spacing,

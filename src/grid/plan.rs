@@ -118,7 +118,7 @@ impl PlanLayout {
     }
 
     /// The world x-y point at continuous pixel coordinates.
-    pub fn to_world(&self, px: DVec2) -> DVec2 {
+    pub(crate) fn to_world(&self, px: DVec2) -> DVec2 {
         DVec2::new(
             self.x_min + (px.x - self.left) / self.scale,
             self.y_max - (px.y - self.top) / self.scale,

@@ -2,7 +2,7 @@
 //! trailing zeros (and a bare trailing point) dropped, and no `-0`.
 
 /// `x` with at most `places` decimals: 1.2500 → "1.25", 2.0 → "2", -0.00001 → "0".
-pub fn trimmed(x: f64, places: usize) -> String {
+pub(crate) fn trimmed(x: f64, places: usize) -> String {
     let s = format!("{x:.places$}");
     let s = if s.contains('.') {
         s.trim_end_matches('0').trim_end_matches('.').to_string()

@@ -4,7 +4,7 @@
 use super::text::{draw_text, text_width};
 
 /// One series: a name, a colour and (x, y) points (both > 0; others are skipped).
-pub struct Series {
+pub(crate) struct Series {
     /// Legend text.
     pub name: String,
     /// Line colour.
@@ -174,7 +174,7 @@ impl Axes {
 }
 
 /// Draws the plot; returns RGB8 of `width` × `height`.
-pub fn loglog(
+pub(crate) fn loglog(
     width: u32,
     height: u32,
     title: &str,

@@ -87,7 +87,7 @@ fn cells(poly: &[DVec3], size: f64) -> usize {
 
 /// Estimated number of interreflection patches: every room face and every face of every
 /// interior object (both sides of a flat polygon) cut into cells of at most `size`.
-pub fn estimate_patches(scene: &Scene, size: f64) -> usize {
+pub(crate) fn estimate_patches(scene: &Scene, size: f64) -> usize {
     let faces = |s: &ConvexSolid| {
         (0..s.faces.len())
             .map(|f| cells(&s.face_points(f), size))

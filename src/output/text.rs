@@ -24,11 +24,11 @@
 use font8x8::UnicodeFonts;
 
 /// Width of one character cell, in font pixels.
-pub const CELL_WIDTH: u32 = 8;
+pub(crate) const CELL_WIDTH: u32 = 8;
 /// Height of one glyph, in font pixels.
-pub const GLYPH_HEIGHT: u32 = 8;
+pub(crate) const GLYPH_HEIGHT: u32 = 8;
 /// Distance between the tops of two lines, in font pixels (glyph + 2 of spacing).
-pub const LINE_ADVANCE: u32 = 10;
+pub(crate) const LINE_ADVANCE: u32 = 10;
 
 /// The glyph of `c` (row bytes, top row first; bit 0 is the leftmost pixel).
 fn find(c: char) -> Option<[u8; 8]> {
@@ -67,13 +67,13 @@ fn line_chars(line: &str) -> impl Iterator<Item = char> + '_ {
 }
 
 /// The distance in pixels between the tops of two lines of text at `scale`.
-pub fn line_height(scale: u32) -> u32 {
+pub(crate) fn line_height(scale: u32) -> u32 {
     LINE_ADVANCE * scale.max(1)
 }
 
 /// The width in pixels of `text` at `scale`: its longest line's character count × 8 ×
 /// scale (0 for empty text).
-pub fn text_width(text: &str, scale: u32) -> u32 {
+pub(crate) fn text_width(text: &str, scale: u32) -> u32 {
     let cells = lines(text)
         .map(|l| line_chars(l).count() as u64)
         .max()
@@ -120,7 +120,7 @@ fn clip(
 /// at `(x, y)`, in `color`, each font pixel `scale` × `scale` image pixels. See the module
 /// documentation for layout and clipping.
 #[allow(clippy::too_many_arguments)]
-pub fn draw_text(
+pub(crate) fn draw_text(
     rgb: &mut [u8],
     width: u32,
     height: u32,
@@ -169,7 +169,7 @@ pub fn draw_text(
 
 /// A rectangle of pixels: its top-left corner (which may lie outside the image) and size.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Rect {
+pub(crate) struct Rect {
     /// Left column.
     pub x: i32,
     /// Top row.
@@ -182,7 +182,7 @@ pub struct Rect {
 
 impl Rect {
     /// The rectangle at (x, y) of size w × h.
-    pub fn new(x: i32, y: i32, w: u32, h: u32) -> Self {
+    pub(crate) fn new(x: i32, y: i32, w: u32, h: u32) -> Self {
         Rect { x, y, w, h }
     }
 
@@ -192,7 +192,7 @@ impl Rect {
 }
 
 /// Fills `rect` with `color` (clipped like [`draw_text`]).
-pub fn fill_rect(rgb: &mut [u8], width: u32, height: u32, rect: Rect, color: [u8; 3]) {
+pub(crate) fn fill_rect(rgb: &mut [u8], width: u32, height: u32, rect: Rect, color: [u8; 3]) {
     let rows = rows_held(rgb, width, height);
     paint(rgb, width, rows, rect.wide(), color);
 }
@@ -213,7 +213,7 @@ fn paint(rgb: &mut [u8], width: u32, rows: u32, rect: (i64, i64, i64, i64), colo
 
 /// Multiplies the pixels of `rect` by `factor` (clamped to [0, 1]): a translucent dark
 /// backdrop that keeps the picture visible behind text.
-pub fn shade_rect(rgb: &mut [u8], width: u32, height: u32, rect: Rect, factor: f32) {
+pub(crate) fn shade_rect(rgb: &mut [u8], width: u32, height: u32, rect: Rect, factor: f32) {
     let f = factor.clamp(0.0, 1.0);
     let rows = rows_held(rgb, width, height);
     let (x, y, w, h) = rect.wide();

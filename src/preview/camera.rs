@@ -15,7 +15,7 @@ const MIN_POLAR_DEG: f64 = 3.0;
 
 /// Whether `eye` is a valid camera position: strictly inside the room, by `margin`, and
 /// not inside (or within `margin` of) any interior object.
-pub fn eye_allowed(scene: &Scene, eye: DVec3, margin: f64) -> bool {
+pub(crate) fn eye_allowed(scene: &Scene, eye: DVec3, margin: f64) -> bool {
     if !eye.is_finite() {
         return false;
     }
@@ -30,14 +30,14 @@ pub fn eye_allowed(scene: &Scene, eye: DVec3, margin: f64) -> bool {
 }
 
 /// The margin [`eye_allowed`] uses for the moves: a thousandth of the room's size.
-pub fn margin(scene: &Scene) -> f64 {
+pub(crate) fn margin(scene: &Scene) -> f64 {
     1e-3 * scene.scale().max(1e-3)
 }
 
 /// A camera for scenes without `[camera]`: from near the room's centre, at 1.6 m (or
 /// mid-height in low rooms), looking at the first window (or along +x), 60° field of
 /// view.
-pub fn default_camera(scene: &Scene, width: u32, height: u32) -> Camera {
+pub(crate) fn default_camera(scene: &Scene, width: u32, height: u32) -> Camera {
     let (lo, hi) = scene.room.solid.bounds();
     let mut eye = (lo + hi) * 0.5;
     eye.z = (lo.z + 1.6).min(0.5 * (lo.z + hi.z));
@@ -76,7 +76,7 @@ pub fn default_camera(scene: &Scene, width: u32, height: u32) -> Camera {
 }
 
 /// Unit view direction.
-pub fn forward(cam: &Camera) -> DVec3 {
+pub(crate) fn forward(cam: &Camera) -> DVec3 {
     (cam.look_at - cam.eye).normalize()
 }
 
@@ -104,7 +104,7 @@ fn turn(v: DVec3, up: DVec3, yaw: f64, pitch: f64) -> DVec3 {
 /// the eye would leave the room or enter an object it is pulled in towards `look_at`
 /// along the new direction, like a camera boom meeting a wall. Refused (returns false,
 /// camera unchanged) when no valid position is found or the view would line up with `up`.
-pub fn orbit(cam: &mut Camera, scene: &Scene, yaw: f64, pitch: f64) -> bool {
+pub(crate) fn orbit(cam: &mut Camera, scene: &Scene, yaw: f64, pitch: f64) -> bool {
     let up = unit_up(cam);
     let arm = turn(cam.eye - cam.look_at, up, yaw, pitch);
     let m = margin(scene);
@@ -128,7 +128,7 @@ pub fn orbit(cam: &mut Camera, scene: &Scene, yaw: f64, pitch: f64) -> bool {
 
 /// Turns the view about the eye (yaw about `up`, pitch up, radians): `look_at` moves on
 /// the sphere around the eye.
-pub fn look(cam: &mut Camera, yaw: f64, pitch: f64) -> bool {
+pub(crate) fn look(cam: &mut Camera, yaw: f64, pitch: f64) -> bool {
     let up = unit_up(cam);
     let v = turn(cam.look_at - cam.eye, up, yaw, -pitch);
     if !polar_ok(v, up) {
@@ -143,7 +143,7 @@ pub fn look(cam: &mut Camera, yaw: f64, pitch: f64) -> bool {
 
 /// Moves the eye towards `look_at`, scaling their distance by `factor` (< 1: closer),
 /// never closer than 1 % of the room's size.
-pub fn dolly(cam: &mut Camera, scene: &Scene, factor: f64) -> bool {
+pub(crate) fn dolly(cam: &mut Camera, scene: &Scene, factor: f64) -> bool {
     if !(factor.is_finite() && factor > 0.0) {
         return false;
     }
@@ -164,7 +164,13 @@ pub fn dolly(cam: &mut Camera, scene: &Scene, factor: f64) -> bool {
 /// Flies: moves eye and `look_at` together by `forward` along the horizontal view
 /// direction, `right` to the right and `rise` along `up` (metres). Against a wall or an
 /// object the move slides along it (each component that stays valid is kept).
-pub fn fly(cam: &mut Camera, scene: &Scene, forward_m: f64, right_m: f64, rise_m: f64) -> bool {
+pub(crate) fn fly(
+    cam: &mut Camera,
+    scene: &Scene,
+    forward_m: f64,
+    right_m: f64,
+    rise_m: f64,
+) -> bool {
     let up = unit_up(cam);
     let f = forward(cam);
     let mut fh = f - up * f.dot(up);
@@ -212,7 +218,7 @@ pub fn to_toml(cam: &Camera) -> String {
 
 /// The pixel position (x right, y down, pixel centres at half-integers) where world point
 /// `p` appears, or None when it is behind the eye.
-pub fn project(cam: &Camera, p: DVec3) -> Option<(f64, f64)> {
+pub(crate) fn project(cam: &Camera, p: DVec3) -> Option<(f64, f64)> {
     let fr = CameraFrame::new(cam);
     let v = p - cam.eye;
     let z = v.dot(fr.forward);

@@ -5,7 +5,7 @@
 
 /// Something the user asked for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Action {
+pub(crate) enum Action {
     /// Daylight-factor bands on/off.
     ToggleBands,
     /// Direct light only / direct + interreflection.
@@ -30,7 +30,7 @@ pub enum Action {
 
 /// The action of a key, by the text it types (case-insensitive) or its name
 /// (`"Escape"`, `"F1"`, …). Movement keys (W A S D Q E) are not actions: see [`Held`].
-pub fn action_for_key(key: &str) -> Option<Action> {
+pub(crate) fn action_for_key(key: &str) -> Option<Action> {
     Some(match key.to_ascii_lowercase().as_str() {
         "b" | "f" => Action::ToggleBands,
         "i" => Action::ToggleIndirect,
@@ -47,7 +47,7 @@ pub fn action_for_key(key: &str) -> Option<Action> {
 }
 
 /// The keys, for the on-screen help (shown when the window is wide enough).
-pub const HELP: [&str; 3] = [
+pub(crate) const HELP: [&str; 3] = [
     "drag: orbit  right-drag: look  wheel: zoom  WASD QE: fly",
     "click: pick  B: DF bands  I: indirect  + - 0: exposure",
     "C: print camera  R: reset  H: hide text  Esc: quit",
@@ -55,7 +55,7 @@ pub const HELP: [&str; 3] = [
 
 /// A movement key.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MoveKey {
+pub(crate) enum MoveKey {
     /// W.
     Forward,
     /// S.
@@ -74,7 +74,7 @@ pub enum MoveKey {
 
 /// Which movement keys are held.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Held {
+pub(crate) struct Held {
     forward: bool,
     back: bool,
     left: bool,
@@ -86,7 +86,7 @@ pub struct Held {
 
 impl Held {
     /// A key went down (`pressed`) or up.
-    pub fn set(&mut self, key: MoveKey, pressed: bool) {
+    pub(crate) fn set(&mut self, key: MoveKey, pressed: bool) {
         match key {
             MoveKey::Forward => self.forward = pressed,
             MoveKey::Back => self.back = pressed,
@@ -99,12 +99,12 @@ impl Held {
     }
 
     /// Everything released (the window lost focus).
-    pub fn clear(&mut self) {
+    pub(crate) fn clear(&mut self) {
         *self = Held::default();
     }
 
     /// (forward, right, up) in units of the fly speed; zero when nothing is held.
-    pub fn velocity(&self) -> (f64, f64, f64) {
+    pub(crate) fn velocity(&self) -> (f64, f64, f64) {
         let axis = |p: bool, n: bool| (p as i32 - n as i32) as f64;
         let k = if self.fast { 3.0 } else { 1.0 };
         (
@@ -115,14 +115,14 @@ impl Held {
     }
 
     /// Whether any movement key is held.
-    pub fn moving(&self) -> bool {
+    pub(crate) fn moving(&self) -> bool {
         self.velocity() != (0.0, 0.0, 0.0)
     }
 }
 
 /// Mouse buttons the preview uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Button {
+pub(crate) enum Button {
     /// Left: orbit, or pick on a click.
     Left,
     /// Right (or middle): look around.
@@ -130,11 +130,11 @@ pub enum Button {
 }
 
 /// How far (pixels) the pointer may travel between press and release for a click.
-pub const CLICK_SLOP: f64 = 4.0;
+pub(crate) const CLICK_SLOP: f64 = 4.0;
 
 /// The pointer and the press in progress.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Mouse {
+pub(crate) struct Mouse {
     /// Last pointer position (window pixels), if known.
     pub pos: Option<(f64, f64)>,
     press: Option<(Button, (f64, f64), bool)>,
@@ -142,7 +142,7 @@ pub struct Mouse {
 
 /// What a pointer event amounts to.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Gesture {
+pub(crate) enum Gesture {
     /// Nothing to do.
     None,
     /// Drag by (dx, dy) pixels with this button held.
@@ -153,7 +153,7 @@ pub enum Gesture {
 
 impl Mouse {
     /// The pointer moved to `pos`.
-    pub fn moved(&mut self, pos: (f64, f64)) -> Gesture {
+    pub(crate) fn moved(&mut self, pos: (f64, f64)) -> Gesture {
         let prev = self.pos.replace(pos);
         let Some((button, start, dragging)) = self.press.as_mut() else {
             return Gesture::None;
@@ -169,14 +169,14 @@ impl Mouse {
     }
 
     /// A button went down.
-    pub fn pressed(&mut self, button: Button) {
+    pub(crate) fn pressed(&mut self, button: Button) {
         if let Some(pos) = self.pos {
             self.press = Some((button, pos, false));
         }
     }
 
     /// A button went up.
-    pub fn released(&mut self, button: Button) -> Gesture {
+    pub(crate) fn released(&mut self, button: Button) -> Gesture {
         match self.press.take() {
             Some((b, start, false)) if b == button && button == Button::Left => {
                 Gesture::Click(start.0, start.1)
@@ -186,7 +186,7 @@ impl Mouse {
     }
 
     /// Whether a drag is in progress.
-    pub fn dragging(&self) -> bool {
+    pub(crate) fn dragging(&self) -> bool {
         matches!(self.press, Some((_, _, true)))
     }
 }

@@ -91,7 +91,7 @@ const BENCH_STILL: u32 = 3;
 const BENCH_WARMUP: usize = 10;
 
 /// Runs the preview until the window closes or the automation is done.
-pub fn run(args: PreviewArgs) -> Result<()> {
+pub(crate) fn run(args: PreviewArgs) -> Result<()> {
     let exposure = Exposure::from_arg(args.exposure)?;
     for (name, v) in [("--width", args.width), ("--height", args.height)] {
         if let Some(v) = v {

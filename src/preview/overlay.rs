@@ -5,17 +5,17 @@
 use crate::output::text::{draw_text, line_height, shade_rect, text_width, Rect, CELL_WIDTH};
 
 /// Colour of ordinary on-screen text.
-pub const TEXT: [u8; 3] = [235, 235, 235];
+pub(crate) const TEXT: [u8; 3] = [235, 235, 235];
 /// Colour of secondary text (help).
-pub const DIM: [u8; 3] = [170, 170, 170];
+pub(crate) const DIM: [u8; 3] = [170, 170, 170];
 /// Colour of error text.
-pub const ERROR: [u8; 3] = [255, 90, 80];
+pub(crate) const ERROR: [u8; 3] = [255, 90, 80];
 /// Colour of the picked point's text and marker.
-pub const PICK: [u8; 3] = [255, 220, 60];
+pub(crate) const PICK: [u8; 3] = [255, 220, 60];
 
 /// Nearest-neighbour scaling of an RGB8 image `sw` × `sh` to `dw` × `dh` (a copy when the
 /// sizes agree).
-pub fn upscale(src: &[u8], sw: u32, sh: u32, dw: u32, dh: u32) -> Vec<u8> {
+pub(crate) fn upscale(src: &[u8], sw: u32, sh: u32, dw: u32, dh: u32) -> Vec<u8> {
     if sw == dw && sh == dh {
         return src.to_vec();
     }
@@ -38,7 +38,7 @@ pub fn upscale(src: &[u8], sw: u32, sh: u32, dw: u32, dh: u32) -> Vec<u8> {
 }
 
 /// Splits `text` into lines of at most `max_chars` characters, at spaces where it can.
-pub fn wrap(text: &str, max_chars: usize) -> Vec<String> {
+pub(crate) fn wrap(text: &str, max_chars: usize) -> Vec<String> {
     let max = max_chars.max(8);
     let mut out = Vec::new();
     for para in text.split('\n') {
@@ -66,7 +66,7 @@ pub fn wrap(text: &str, max_chars: usize) -> Vec<String> {
 }
 
 /// Text scale for a window `width` pixels wide: 1 below 1200 pixels, 2 above.
-pub fn text_scale(width: u32) -> u32 {
+pub(crate) fn text_scale(width: u32) -> u32 {
     if width >= 1200 {
         2
     } else {
@@ -75,13 +75,13 @@ pub fn text_scale(width: u32) -> u32 {
 }
 
 /// How many characters of on-screen text fit across an image `width` pixels wide.
-pub fn max_chars(width: u32) -> usize {
+pub(crate) fn max_chars(width: u32) -> usize {
     let scale = text_scale(width);
     (width.saturating_sub(6 * scale) / (CELL_WIDTH * scale)) as usize
 }
 
 /// `line` cut to `max` characters (the last one a `~` when it was cut).
-pub fn truncate(line: &str, max: usize) -> String {
+pub(crate) fn truncate(line: &str, max: usize) -> String {
     if line.chars().count() <= max {
         return line.to_string();
     }
@@ -93,7 +93,7 @@ pub fn truncate(line: &str, max: usize) -> String {
 /// Draws `lines` (text, colour) on shaded strips, from the top (`from_top`) or the bottom
 /// of the image; lines longer than the image is wide are cut (wrap them first with
 /// [`wrap`] and [`max_chars`] where every word matters).
-pub fn draw_lines(
+pub(crate) fn draw_lines(
     rgb: &mut [u8],
     width: u32,
     height: u32,
@@ -121,7 +121,7 @@ pub fn draw_lines(
 }
 
 /// A cross-hair with a gap at its centre, at pixel position `(x, y)`.
-pub fn draw_marker(rgb: &mut [u8], width: u32, height: u32, x: f64, y: f64, color: [u8; 3]) {
+pub(crate) fn draw_marker(rgb: &mut [u8], width: u32, height: u32, x: f64, y: f64, color: [u8; 3]) {
     use crate::output::text::fill_rect;
     let clamp = |v: f64| v.clamp(-1e6, 1e6).floor() as i32;
     let (cx, cy) = (clamp(x), clamp(y));

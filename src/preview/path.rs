@@ -30,7 +30,7 @@ use std::time::{Duration, Instant};
 
 /// One step of a camera path.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Step {
+pub(crate) struct Step {
     /// Wait for the scene file to change first, at most this long.
     pub wait: Option<Duration>,
     /// New eye.
@@ -167,7 +167,7 @@ fn convert(raw: RawStep, base: &Path) -> std::result::Result<Step, String> {
 }
 
 /// Reads a camera path. Relative screenshot paths are relative to the current directory.
-pub fn read_path(path: &Path) -> Result<Vec<Step>> {
+pub(crate) fn read_path(path: &Path) -> Result<Vec<Step>> {
     let text = std::fs::read_to_string(path).map_err(|source| match source.kind() {
         std::io::ErrorKind::NotFound => {
             Error::Usage(format!("{}: camera path file not found", path.display()))
@@ -182,7 +182,7 @@ pub fn read_path(path: &Path) -> Result<Vec<Step>> {
 
 /// Parses camera-path TOML (`file` names it in messages; relative screenshot paths are
 /// joined to `base`).
-pub fn parse_path(text: &str, file: &Path, base: &Path) -> Result<Vec<Step>> {
+pub(crate) fn parse_path(text: &str, file: &Path, base: &Path) -> Result<Vec<Step>> {
     let input = |location: String, message: String| Error::Input {
         file: file.display().to_string(),
         location,
@@ -207,7 +207,7 @@ pub fn parse_path(text: &str, file: &Path, base: &Path) -> Result<Vec<Step>> {
 /// view back and forth about the eye (half a degree a frame, ±15°), `walking` frames
 /// flying forward 5 mm a frame (every frame a new eye position), then `still` frames of
 /// the same view rendered afresh at full resolution.
-pub fn bench_path(turning: u32, walking: u32, still: u32) -> Vec<Step> {
+pub(crate) fn bench_path(turning: u32, walking: u32, still: u32) -> Vec<Step> {
     let mut steps = Vec::new();
     for i in 0..turning {
         let yaw = if (i / 30) % 2 == 0 { 0.5 } else { -0.5 };
@@ -235,7 +235,7 @@ pub fn bench_path(turning: u32, walking: u32, still: u32) -> Vec<Step> {
 
 /// What the player wants for the next frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Before {
+pub(crate) enum Before {
     /// Render a frame (afresh when `force`).
     Render {
         /// Render even if nothing changed.
@@ -248,7 +248,7 @@ pub enum Before {
 }
 
 /// Plays a camera path on a [`Session`].
-pub struct Player {
+pub(crate) struct Player {
     steps: Vec<Step>,
     index: usize,
     started: bool,
@@ -260,7 +260,7 @@ pub struct Player {
 
 impl Player {
     /// A player at the first step.
-    pub fn new(steps: Vec<Step>) -> Self {
+    pub(crate) fn new(steps: Vec<Step>) -> Self {
         Player {
             steps,
             index: 0,
@@ -273,23 +273,23 @@ impl Player {
     }
 
     /// Whether the current step is waiting for the scene file.
-    pub fn waiting(&self) -> bool {
+    pub(crate) fn waiting(&self) -> bool {
         self.deadline.is_some()
     }
 
     /// The label of the step being played (between [`Player::before_frame`] and
     /// [`Player::after_frame`]).
-    pub fn label(&self) -> Option<&'static str> {
+    pub(crate) fn label(&self) -> Option<&'static str> {
         self.steps.get(self.index).and_then(|s| s.label)
     }
 
     /// Whether a scripted key asked to quit.
-    pub fn quit(&self) -> bool {
+    pub(crate) fn quit(&self) -> bool {
         self.quit
     }
 
     /// The scene file changed (a reload or a failed one): ends a wait.
-    pub fn scene_changed(&mut self) {
+    pub(crate) fn scene_changed(&mut self) {
         if self.deadline.is_some() {
             self.changed = true;
         }
@@ -297,7 +297,7 @@ impl Player {
 
     /// Before a frame: starts the step if it has not started (wait, camera, moves, keys,
     /// click).
-    pub fn before_frame(&mut self, session: &mut Session, now: Instant) -> Result<Before> {
+    pub(crate) fn before_frame(&mut self, session: &mut Session, now: Instant) -> Result<Before> {
         if self.quit || self.index >= self.steps.len() {
             return Ok(Before::Finished);
         }
@@ -368,7 +368,7 @@ impl Player {
     }
 
     /// After a frame: counts it, saves the step's screenshot after its last frame.
-    pub fn after_frame(&mut self, session: &Session) -> Result<()> {
+    pub(crate) fn after_frame(&mut self, session: &Session) -> Result<()> {
         if !self.started {
             return Ok(());
         }

@@ -12,7 +12,7 @@ use glam::DVec3;
 
 /// What was picked.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Picked {
+pub(crate) enum Picked {
     /// A surface point.
     Surface {
         /// Receiving-face id.
@@ -43,7 +43,7 @@ pub enum Picked {
 
 /// A pick: the pixel clicked and what it showed.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Pick {
+pub(crate) struct Pick {
     /// Window pixel (x, y).
     pub pixel: (u32, u32),
     /// What it showed.
@@ -51,7 +51,7 @@ pub struct Pick {
 }
 
 /// The name of receiving face `face`: the room face's kind, or the object it belongs to.
-pub fn face_name(scene: &Scene, face: u32) -> String {
+pub(crate) fn face_name(scene: &Scene, face: u32) -> String {
     let f = face as usize;
     let room_faces = scene.room.solid.faces.len();
     if f < room_faces {
@@ -74,7 +74,13 @@ pub fn face_name(scene: &Scene, face: u32) -> String {
 
 /// Evaluates the exact direct illuminance at a surface point, and the indirect one by the
 /// exact gather when `with_indirect`.
-pub fn evaluate(loaded: &Loaded, face: u32, p: DVec3, n: DVec3, with_indirect: bool) -> Picked {
+pub(crate) fn evaluate(
+    loaded: &Loaded,
+    face: u32,
+    p: DVec3,
+    n: DVec3,
+    with_indirect: bool,
+) -> Picked {
     let e = direct_illuminance(&loaded.direct, p, n);
     let indirect = if with_indirect {
         loaded.solution.indirect_exact(p, n)
@@ -94,7 +100,7 @@ pub fn evaluate(loaded: &Loaded, face: u32, p: DVec3, n: DVec3, with_indirect: b
 }
 
 /// Picks pixel (x, y) of `cam` (its width and height are the window's).
-pub fn pick(loaded: &Loaded, cam: &Camera, x: u32, y: u32, with_indirect: bool) -> Pick {
+pub(crate) fn pick(loaded: &Loaded, cam: &Camera, x: u32, y: u32, with_indirect: bool) -> Pick {
     let frame = CameraFrame::new(cam);
     let hit = trace_primary(
         &loaded.direct,
@@ -121,7 +127,7 @@ pub fn pick(loaded: &Loaded, cam: &Camera, x: u32, y: u32, with_indirect: bool) 
 
 /// The same point evaluated again in a reloaded scene; None when it is no longer on the
 /// room's boundary or inside it (the edit moved the walls away from it).
-pub fn repick(loaded: &Loaded, old: &Pick, with_indirect: bool) -> Option<Pick> {
+pub(crate) fn repick(loaded: &Loaded, old: &Pick, with_indirect: bool) -> Option<Pick> {
     match &old.picked {
         Picked::Surface { face, p, n, .. } => {
             let tol = 1e-6 * loaded.scene.scale().max(1.0);
@@ -147,7 +153,7 @@ fn v(p: DVec3) -> String {
 
 impl Pick {
     /// One line for the terminal.
-    pub fn line(&self) -> String {
+    pub(crate) fn line(&self) -> String {
         let (x, y) = self.pixel;
         match &self.picked {
             Picked::Surface { face, what, p, n, e, indirect, df } => format!(
@@ -170,7 +176,7 @@ impl Pick {
     }
 
     /// Short lines for the screen.
-    pub fn screen_lines(&self) -> Vec<String> {
+    pub(crate) fn screen_lines(&self) -> Vec<String> {
         match &self.picked {
             Picked::Surface {
                 what, p, n, e, indirect, df, ..
@@ -197,7 +203,7 @@ impl Pick {
     }
 
     /// The picked point, for the marker.
-    pub fn point(&self) -> Option<DVec3> {
+    pub(crate) fn point(&self) -> Option<DVec3> {
         match &self.picked {
             Picked::Surface { p, .. } | Picked::Window { p, .. } => Some(*p),
             Picked::Nothing => None,

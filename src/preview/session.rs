@@ -15,16 +15,16 @@ use crate::Result;
 use std::time::{Duration, Instant};
 
 /// How long the camera must rest (interactive use) before the full-resolution frame.
-pub const SETTLE: Duration = Duration::from_millis(200);
+pub(crate) const SETTLE: Duration = Duration::from_millis(200);
 /// Render time aimed at for a frame while moving.
-pub const MOVING_TARGET: Duration = Duration::from_millis(25);
+pub(crate) const MOVING_TARGET: Duration = Duration::from_millis(25);
 /// Resolution divisors used while moving (each side divided by this).
-pub const MIN_DIVISOR: u32 = 2;
+pub(crate) const MIN_DIVISOR: u32 = 2;
 /// The coarsest.
-pub const MAX_DIVISOR: u32 = 16;
+pub(crate) const MAX_DIVISOR: u32 = 16;
 
 /// Something that renders frames: the GPU renderer, or (in tests) the CPU reference.
-pub trait FrameSource {
+pub(crate) trait FrameSource {
     /// Renders `cam` (its width and height are the frame's) of the loaded scene.
     fn render(&mut self, loaded: &Loaded, cam: Camera) -> Result<Frame>;
 }
@@ -36,8 +36,10 @@ impl FrameSource for GpuRenderer<'_> {
 }
 
 /// The f64 CPU reference as a frame source (slow; for tests without a GPU).
-pub struct CpuSource;
+#[cfg(test)]
+pub(crate) struct CpuSource;
 
+#[cfg(test)]
 impl FrameSource for CpuSource {
     fn render(&mut self, loaded: &Loaded, cam: Camera) -> Result<Frame> {
         let mut scene = loaded.scene.clone();
@@ -48,7 +50,7 @@ impl FrameSource for CpuSource {
 
 /// How the session starts.
 #[derive(Clone, Debug)]
-pub struct Settings {
+pub(crate) struct Settings {
     /// Exposure (automatic, or a fixed white luminance).
     pub exposure: Exposure,
     /// DF bands shown.
@@ -80,7 +82,7 @@ struct Cached {
 
 /// What one frame step did.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FrameInfo {
+pub(crate) struct FrameInfo {
     /// Whether the scene was rendered (false: the last frame was reused).
     pub rendered: bool,
     /// Whether the frame counted as moving.
@@ -92,7 +94,7 @@ pub struct FrameInfo {
 }
 
 /// The preview's state.
-pub struct Session {
+pub(crate) struct Session {
     watcher: SceneWatcher,
     loaded: Loaded,
     camera: Camera,
@@ -120,7 +122,7 @@ pub struct Session {
 impl Session {
     /// A session on a loaded scene; the camera is the scene's (the window's size), or a
     /// default one when the scene has none.
-    pub fn new(watcher: SceneWatcher, loaded: Loaded, settings: Settings) -> Self {
+    pub(crate) fn new(watcher: SceneWatcher, loaded: Loaded, settings: Settings) -> Self {
         let camera = start_camera(&loaded, settings.width, settings.height);
         let indirect = loaded.solution.is_active();
         Session {
@@ -150,68 +152,65 @@ impl Session {
     }
 
     /// The scene in use.
-    pub fn loaded(&self) -> &Loaded {
+    #[cfg(test)]
+    pub(crate) fn loaded(&self) -> &Loaded {
         &self.loaded
     }
 
     /// The camera (width and height are the window's).
-    pub fn camera(&self) -> Camera {
+    pub(crate) fn camera(&self) -> Camera {
         self.camera
     }
 
     /// The last composed picture (RGB8, window size).
-    pub fn image(&self) -> &[u8] {
+    pub(crate) fn image(&self) -> &[u8] {
         &self.image
     }
 
     /// The window size.
-    pub fn size(&self) -> (u32, u32) {
+    pub(crate) fn size(&self) -> (u32, u32) {
         (self.camera.width, self.camera.height)
     }
 
     /// The current pick.
-    pub fn pick(&self) -> Option<&Pick> {
+    #[cfg(test)]
+    pub(crate) fn pick(&self) -> Option<&Pick> {
         self.pick.as_ref()
     }
 
-    /// Whether the DF bands are on.
-    pub fn bands(&self) -> bool {
-        self.bands
-    }
-
     /// The watched file's watcher.
-    pub fn watcher(&self) -> &SceneWatcher {
+    pub(crate) fn watcher(&self) -> &SceneWatcher {
         &self.watcher
     }
 
     /// Sets the adapter name for the on-screen line.
-    pub fn set_adapter(&mut self, name: String) {
+    pub(crate) fn set_adapter(&mut self, name: String) {
         self.settings.adapter = name;
     }
 
     /// The adapter name.
-    pub fn adapter(&self) -> &str {
+    pub(crate) fn adapter(&self) -> &str {
         &self.settings.adapter
     }
 
     /// Records the time the last whole frame took (for the on-screen line).
-    pub fn set_frame_time(&mut self, t: Duration) {
+    pub(crate) fn set_frame_time(&mut self, t: Duration) {
         self.frame_time = Some(t);
     }
 
     /// Records an error the GPU reported outside any call (shown on screen).
-    pub fn set_gpu_error(&mut self, e: Option<String>) {
+    pub(crate) fn set_gpu_error(&mut self, e: Option<String>) {
         self.gpu_error = e;
     }
 
     /// Whether the camera moved less than [`SETTLE`] ago (interactive use).
-    pub fn settling(&self, now: Instant) -> Option<Instant> {
+    pub(crate) fn settling(&self, now: Instant) -> Option<Instant> {
         let t = self.last_move? + SETTLE;
         (t > now && self.settings.interactive).then_some(t)
     }
 
     /// Whether the shown frame is a reduced one that a still frame should replace.
-    pub fn needs_refine(&self) -> bool {
+    pub(crate) fn needs_refine(&self) -> bool {
         self.settings.progressive && self.cache.as_ref().is_some_and(|c| !c.full)
     }
 
@@ -223,38 +222,38 @@ impl Session {
     }
 
     /// Mouse drag with the orbit button (pixels).
-    pub fn orbit(&mut self, dx: f64, dy: f64) -> bool {
+    pub(crate) fn orbit(&mut self, dx: f64, dy: f64) -> bool {
         let k = std::f64::consts::PI / self.camera.height.max(1) as f64;
         let ok = camera::orbit(&mut self.camera, &self.loaded.scene, -dx * k, dy * k);
         self.moved(ok)
     }
 
     /// Mouse drag with the look button (pixels).
-    pub fn look(&mut self, dx: f64, dy: f64) -> bool {
+    pub(crate) fn look(&mut self, dx: f64, dy: f64) -> bool {
         let k = self.camera.fov_deg.to_radians() / self.camera.height.max(1) as f64;
         let ok = camera::look(&mut self.camera, -dx * k, -dy * k);
         self.moved(ok)
     }
 
     /// Wheel: `steps` notches (positive: closer).
-    pub fn zoom(&mut self, steps: f64) -> bool {
+    pub(crate) fn zoom(&mut self, steps: f64) -> bool {
         let ok = camera::dolly(&mut self.camera, &self.loaded.scene, 0.9f64.powf(steps));
         self.moved(ok)
     }
 
     /// Fly by (forward, right, up) metres.
-    pub fn fly(&mut self, f: f64, r: f64, u: f64) -> bool {
+    pub(crate) fn fly(&mut self, f: f64, r: f64, u: f64) -> bool {
         let ok = camera::fly(&mut self.camera, &self.loaded.scene, f, r, u);
         self.moved(ok)
     }
 
     /// Fly speed in metres per second at velocity 1: a fifth of the room's size.
-    pub fn fly_speed(&self) -> f64 {
+    pub(crate) fn fly_speed(&self) -> f64 {
         0.2 * self.loaded.scene.scale()
     }
 
     /// Orbit / look by angles in degrees (camera paths).
-    pub fn turn_deg(&mut self, orbit: Option<(f64, f64)>, look: Option<(f64, f64)>) {
+    pub(crate) fn turn_deg(&mut self, orbit: Option<(f64, f64)>, look: Option<(f64, f64)>) {
         if let Some((y, p)) = orbit {
             let ok = camera::orbit(
                 &mut self.camera,
@@ -271,7 +270,7 @@ impl Session {
     }
 
     /// Replaces parts of the camera (camera paths); the result must be a valid camera.
-    pub fn set_camera(&mut self, cam: Camera) -> std::result::Result<(), String> {
+    pub(crate) fn set_camera(&mut self, cam: Camera) -> std::result::Result<(), String> {
         let dir = cam.look_at - cam.eye;
         if dir.length().is_nan()
             || dir.length() <= 1e-9
@@ -302,7 +301,7 @@ impl Session {
     }
 
     /// The window changed size.
-    pub fn resize(&mut self, width: u32, height: u32) {
+    pub(crate) fn resize(&mut self, width: u32, height: u32) {
         let (w, h) = (width.max(1), height.max(1));
         if (w, h) != self.size() {
             self.camera.width = w;
@@ -313,7 +312,7 @@ impl Session {
     }
 
     /// Performs a key's action; true when it asks to quit.
-    pub fn apply(&mut self, action: Action) -> bool {
+    pub(crate) fn apply(&mut self, action: Action) -> bool {
         match action {
             Action::ToggleBands => {
                 self.bands = !self.bands;
@@ -368,7 +367,7 @@ impl Session {
     }
 
     /// A click at window position (x, y): picks the point, prints it and shows it.
-    pub fn click(&mut self, x: f64, y: f64) -> &Pick {
+    pub(crate) fn click(&mut self, x: f64, y: f64) -> &Pick {
         let (w, h) = self.size();
         let px = (x.max(0.0) as u32).min(w - 1);
         let py = (y.max(0.0) as u32).min(h - 1);
@@ -379,7 +378,7 @@ impl Session {
 
     /// Polls the scene file (when due); true when something changed (a reload or a new
     /// error), which the caller shows.
-    pub fn poll_scene(&mut self, now: Instant) -> bool {
+    pub(crate) fn poll_scene(&mut self, now: Instant) -> bool {
         match self.watcher.poll(now) {
             WatchEvent::Unchanged => false,
             WatchEvent::Reloaded(l) => {
@@ -394,7 +393,7 @@ impl Session {
     }
 
     /// When the next scene poll is due.
-    pub fn next_poll(&self) -> Instant {
+    pub(crate) fn next_poll(&self) -> Instant {
         self.watcher.next_poll()
     }
 
@@ -421,7 +420,7 @@ impl Session {
 
     /// One frame: renders if needed (reduced resolution while moving, full when still,
     /// or afresh when `force`), then composes [`Session::image`].
-    pub fn frame(&mut self, src: &mut dyn FrameSource, force: bool) -> FrameInfo {
+    pub(crate) fn frame(&mut self, src: &mut dyn FrameSource, force: bool) -> FrameInfo {
         let now = Instant::now();
         let changed = self.prev_camera.is_some_and(|c| c != self.camera);
         let moving = self.settings.progressive

@@ -14,10 +14,10 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};
 
 /// How often the scene file's metadata is looked at.
-pub const POLL_INTERVAL: Duration = Duration::from_millis(500);
+pub(crate) const POLL_INTERVAL: Duration = Duration::from_millis(500);
 
 /// A scene with what every frame and every pick needs from it, built once per load.
-pub struct Loaded {
+pub(crate) struct Loaded {
     /// The validated scene.
     pub scene: Scene,
     /// Its packed f64 form (picking).
@@ -33,7 +33,7 @@ pub struct Loaded {
 
 impl Loaded {
     /// Packs and classifies `scene` and solves its interreflection (cached per content).
-    pub fn new(scene: Scene, generation: u64) -> Self {
+    pub(crate) fn new(scene: Scene, generation: u64) -> Self {
         let direct = DirectScene::new(&scene);
         let classification = crate::pipeline::classify(&scene).classification;
         let solution = match crate::pipeline::solve(&scene, &|_, _, _| {}) {
@@ -56,7 +56,7 @@ impl Loaded {
 }
 
 /// What one poll found.
-pub enum WatchEvent {
+pub(crate) enum WatchEvent {
     /// Nothing new (or the poll was not due yet).
     Unchanged,
     /// The file changed and is a valid scene.
@@ -96,12 +96,12 @@ fn hash(bytes: &[u8]) -> u64 {
 /// Loads a scene for the preview: the pipeline's load stage, as for the other commands
 /// (a missing file is a bad argument, exit status 2; coordinates f64 cannot resolve are
 /// refused).
-pub fn load_scene(path: &Path) -> Result<Scene> {
+pub(crate) fn load_scene(path: &Path) -> Result<Scene> {
     crate::pipeline::load(path)
 }
 
 /// Watches one scene file.
-pub struct SceneWatcher {
+pub(crate) struct SceneWatcher {
     path: PathBuf,
     stamp: Option<Stamp>,
     content: Option<u64>,
@@ -114,7 +114,7 @@ pub struct SceneWatcher {
 impl SceneWatcher {
     /// Loads `path` (its errors are the caller's: a preview does not start on a bad file)
     /// and starts watching it.
-    pub fn open(path: &Path) -> Result<(Self, Loaded)> {
+    pub(crate) fn open(path: &Path) -> Result<(Self, Loaded)> {
         let st = stamp(path).ok();
         let bytes = std::fs::read(path).ok();
         let scene = load_scene(path)?;
@@ -130,17 +130,17 @@ impl SceneWatcher {
     }
 
     /// The watched file.
-    pub fn path(&self) -> &Path {
+    pub(crate) fn path(&self) -> &Path {
         &self.path
     }
 
     /// When the next poll is due.
-    pub fn next_poll(&self) -> Instant {
+    pub(crate) fn next_poll(&self) -> Instant {
         self.next_poll
     }
 
     /// Polls if due at `now` (see [`SceneWatcher::check`]).
-    pub fn poll(&mut self, now: Instant) -> WatchEvent {
+    pub(crate) fn poll(&mut self, now: Instant) -> WatchEvent {
         if now < self.next_poll {
             return WatchEvent::Unchanged;
         }
@@ -150,7 +150,7 @@ impl SceneWatcher {
 
     /// Looks at the file now: unchanged metadata → [`WatchEvent::Unchanged`]; changed
     /// bytes → reload.
-    pub fn check(&mut self) -> WatchEvent {
+    pub(crate) fn check(&mut self) -> WatchEvent {
         let st = match stamp(&self.path) {
             Ok(s) => s,
             Err(e) => return self.fail(format!("{}: {e}", self.path.display()), None),

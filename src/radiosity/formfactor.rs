@@ -75,7 +75,7 @@ fn plane_tol(scale: f64, p: DVec3) -> f64 {
 }
 
 /// True when polygon `poly` lies wholly on or behind the tangent plane of (p, n).
-pub fn behind_tangent(poly: &[DVec3], p: DVec3, n: DVec3, tol: f64) -> bool {
+pub(crate) fn behind_tangent(poly: &[DVec3], p: DVec3, n: DVec3, tol: f64) -> bool {
     poly.iter().all(|v| n.dot(*v - p) <= tol)
 }
 
@@ -97,7 +97,7 @@ pub struct RawFactors {
 
 impl RawFactors {
     /// The factors of a run that started at `start`; `nonzero` is counted from `f`.
-    pub fn new(
+    pub(crate) fn new(
         f: Vec<f64>,
         to_windows: Vec<f64>,
         culled: u64,
@@ -118,7 +118,7 @@ impl RawFactors {
 
 /// Which faces can see each other at all: `vis[f * nf + g]` is false when face g lies
 /// wholly on or behind face f's plane or f behind g's (then no patch pair can exchange).
-pub fn face_visibility(patches: &Patches) -> Vec<bool> {
+pub(crate) fn face_visibility(patches: &Patches) -> Vec<bool> {
     let nf = patches.faces.len();
     let tol = patches.tolerance;
     let mut vis = vec![false; nf * nf];
@@ -142,7 +142,12 @@ pub fn face_visibility(patches: &Patches) -> Vec<bool> {
 /// The patches j that patch i's centroid may see (ascending), and how many were culled:
 /// faces that cannot see i's face, faces whose plane i's centroid is not strictly in front
 /// of, and patches wholly behind i's tangent plane (each of those gives exactly 0).
-pub fn row_candidates(patches: &Patches, vis: &[bool], scale: f64, i: usize) -> (Vec<u32>, u64) {
+pub(crate) fn row_candidates(
+    patches: &Patches,
+    vis: &[bool],
+    scale: f64,
+    i: usize,
+) -> (Vec<u32>, u64) {
     let nf = patches.faces.len();
     let pi = &patches.patches[i];
     let (c, nrm) = (pi.centroid, pi.normal);
@@ -168,7 +173,7 @@ pub fn row_candidates(patches: &Patches, vis: &[bool], scale: f64, i: usize) -> 
 
 /// Σ_w C(P → window w) with every interior object as occluder (`windows` from
 /// [`super::pack::window_scene`]).
-pub fn window_factor(windows: &DirectScene, p: DVec3, n: DVec3) -> f64 {
+pub(crate) fn window_factor(windows: &DirectScene, p: DVec3, n: DVec3) -> f64 {
     let all = windows.all_interior();
     (0..windows.windows.len())
         .map(|w| polygon_factor(windows, w, p, n, &all))
@@ -291,7 +296,7 @@ impl FormFactors {
     }
 
     /// y = F' x, in parallel over rows.
-    pub fn apply(&self, x: &[f64]) -> Vec<f64> {
+    pub(crate) fn apply(&self, x: &[f64]) -> Vec<f64> {
         (0..self.n)
             .into_par_iter()
             .map(|i| {
@@ -303,7 +308,7 @@ impl FormFactors {
 }
 
 /// Balances raw centroid factors (see the module notes) and measures the change.
-pub fn balance(
+pub(crate) fn balance(
     raw: RawFactors,
     area: &[f64],
     progress: &(dyn Fn(&str, u64, u64) + Sync),

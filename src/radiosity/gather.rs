@@ -29,12 +29,12 @@ use std::time::{Duration, Instant};
 
 /// The distance corner evaluation points are moved into their patches, × max(1 m, room
 /// diameter) (the scene validation's length tolerance).
-pub const NUDGE: f64 = 1e-6;
+pub(crate) const NUDGE: f64 = 1e-6;
 
 /// Exact indirect illuminance at P with unit normal `n`: Σ_j M_j C(P → patch j) with the
 /// patches' occluders. Patches in P's own plane, behind P's tangent plane or with P behind
 /// theirs contribute nothing and are skipped before any work.
-pub fn gather_exact(
+pub(crate) fn gather_exact(
     patches: &Patches,
     ps: &PatchScene,
     exitance: &[f64],
@@ -65,7 +65,7 @@ pub fn gather_exact(
 }
 
 /// True when q lies in the convex polygon (anticlockwise) or within `tol` of it.
-pub fn contains(poly: &[DVec2], q: DVec2, tol: f64) -> bool {
+pub(crate) fn contains(poly: &[DVec2], q: DVec2, tol: f64) -> bool {
     let m = poly.len();
     (0..m).all(|k| {
         let a = poly[k];
@@ -76,7 +76,7 @@ pub fn contains(poly: &[DVec2], q: DVec2, tol: f64) -> bool {
 }
 
 /// The point of the convex polygon nearest to q (q itself when inside).
-pub fn nearest_point(poly: &[DVec2], q: DVec2) -> DVec2 {
+pub(crate) fn nearest_point(poly: &[DVec2], q: DVec2) -> DVec2 {
     if contains(poly, q, 0.0) {
         return q;
     }
@@ -100,7 +100,7 @@ pub fn nearest_point(poly: &[DVec2], q: DVec2) -> DVec2 {
 }
 
 /// Distance from q to the convex polygon (0 inside).
-pub fn distance(poly: &[DVec2], q: DVec2) -> f64 {
+pub(crate) fn distance(poly: &[DVec2], q: DVec2) -> f64 {
     (nearest_point(poly, q) - q).length()
 }
 
@@ -125,10 +125,10 @@ pub struct Corners {
 /// Relative spread below which the one-sided values at a node are one value: well above
 /// the effect of the nudge on a continuous field (∼ NUDGE × diameter × |∇E| / E), well
 /// below the jumps at footprint corners (tens of percent).
-pub const NODE_MERGE: f64 = 1e-3;
+pub(crate) const NODE_MERGE: f64 = 1e-3;
 
 /// Evaluates the corner values (see the module notes).
-pub fn corner_values(
+pub(crate) fn corner_values(
     patches: &Patches,
     ps: &PatchScene,
     exitance: &[f64],
@@ -211,7 +211,7 @@ pub fn corner_values(
 
 /// The patch of face `face` that a point with frame coordinates `q` belongs to: the one
 /// of its cell containing it, else the nearest patch of the face.
-pub fn patch_at(patches: &Patches, face: u32, q: DVec2) -> Option<u32> {
+pub(crate) fn patch_at(patches: &Patches, face: u32, q: DVec2) -> Option<u32> {
     let grid = patches.faces.get(face as usize)?;
     if grid.patch_count == 0 {
         return None;
@@ -241,7 +241,7 @@ pub fn patch_at(patches: &Patches, face: u32, q: DVec2) -> Option<u32> {
 
 /// Bilinear interpolation of the corner values of the patch that P (on face `face`)
 /// belongs to, in its cell's coordinates (clamped to the cell).
-pub fn interpolate(patches: &Patches, corners: &[[f64; 4]], face: u32, p: DVec3) -> f64 {
+pub(crate) fn interpolate(patches: &Patches, corners: &[[f64; 4]], face: u32, p: DVec3) -> f64 {
     let Some(grid) = patches.faces.get(face as usize) else {
         return 0.0;
     };

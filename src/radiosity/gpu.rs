@@ -36,7 +36,7 @@ use std::time::{Duration, Instant};
 
 /// Patches per block of the form-factor dispatch (each sample loops over the block's
 /// windows; all but one are skipped by their `unlit` list entry).
-pub const BLOCK: usize = 32;
+pub(crate) const BLOCK: usize = 32;
 
 /// What a GPU evaluation did besides the numbers.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -189,7 +189,7 @@ pub fn raw_factors_gpu(
 /// windows with occluders differ by up to 87 %, and a sample's value depends on the
 /// other samples of the dispatch; see `docs/interreflection.md`), so the gather is split
 /// into blocks of this many patches and summed.
-pub const GATHER_BLOCK: usize = 64;
+pub(crate) const GATHER_BLOCK: usize = 64;
 
 /// Exact indirect illuminance at points on the GPU: Σ_j M_j C_j(P) for each (P, n).
 pub fn gather_gpu(

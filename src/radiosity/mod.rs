@@ -55,10 +55,10 @@ use std::time::{Duration, Instant};
 
 /// Most patches a solution may have (the factors are stored dense: N² f64, twice during
 /// the balancing; 20 000 patches are 3.2 GB each).
-pub const MAX_PATCHES: usize = 20_000;
+pub(crate) const MAX_PATCHES: usize = 20_000;
 
 /// Progress callback: (stage, done, total); total 0 when unknown.
-pub type Progress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
+pub(crate) type Progress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
 
 /// How to solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,7 +74,7 @@ pub struct Options {
 
 impl Options {
     /// The scene's `[interreflection]` settings, with interpolation nodes.
-    pub fn of(scene: &Scene) -> Self {
+    pub(crate) fn of(scene: &Scene) -> Self {
         Options {
             bounces: scene.interreflection.bounces,
             patch_size: scene.interreflection.patch_size,
@@ -175,7 +175,7 @@ impl Enclosure {
     }
 
     /// Patch reflectances.
-    pub fn reflectances(&self) -> Vec<f64> {
+    pub(crate) fn reflectances(&self) -> Vec<f64> {
         self.patches.patches.iter().map(|p| p.reflectance).collect()
     }
 
@@ -566,7 +566,7 @@ impl Solution {
     /// transmittance = exitance (sky and ground luminance 1/π, uniform sky, no exterior
     /// solids), so the kernel's Σ_w π τ_w L C_w is Σ_j M_j C_j(P). Use it with
     /// [`Solution::gather_lists`]. `None` for the trivial solution.
-    pub fn gather_scene(&self) -> Option<DirectScene> {
+    pub(crate) fn gather_scene(&self) -> Option<DirectScene> {
         let e = self.enclosure.as_ref()?;
         let mut ds = e.scene.ds.clone();
         for (w, m) in ds.windows.iter_mut().zip(&self.bounced.exitance) {
@@ -578,7 +578,7 @@ impl Solution {
     /// Per-window occluder lists for [`Solution::gather_scene`]: (occluder first, count)
     /// into the returned items, one entry per patch, the same for every sample (a single
     /// list group), and a flag per patch that is true when its exitance is 0 (skip it).
-    pub fn gather_lists(&self) -> (Vec<(u32, u32, bool)>, Vec<u32>) {
+    pub(crate) fn gather_lists(&self) -> (Vec<(u32, u32, bool)>, Vec<u32>) {
         let Some(e) = self.enclosure.as_ref() else {
             return (Vec::new(), Vec::new());
         };
@@ -607,7 +607,7 @@ impl Solution {
 }
 
 /// How many solutions [`Solution::cached`] keeps.
-pub const CACHE_SIZE: usize = 4;
+pub(crate) const CACHE_SIZE: usize = 4;
 
 type Cache = Mutex<Vec<(u64, Arc<Solution>)>>;
 static CACHE: OnceLock<Cache> = OnceLock::new();

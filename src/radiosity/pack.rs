@@ -32,7 +32,7 @@ use std::f64::consts::PI;
 
 /// A convex polygon to pack as a "window": a frame and vertices relative to its origin.
 #[derive(Clone, Debug, PartialEq)]
-pub struct SourcePolygon {
+pub(crate) struct SourcePolygon {
     /// Origin of the (u, v) frame (for patches: the area centroid).
     pub origin: DVec3,
     /// First in-plane axis (unit).
@@ -51,7 +51,7 @@ pub struct SourcePolygon {
 
 /// Where a solid lies relative to a plane.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Clipped {
+pub(crate) enum Clipped {
     /// Wholly in front (within the tolerance): use it as it is.
     Whole,
     /// Wholly behind or on the plane: it cannot hide anything in front.
@@ -83,7 +83,7 @@ fn clip_poly_3d(poly: &[DVec3], h: impl Fn(DVec3) -> f64) -> Vec<DVec3> {
 
 /// The part of solid `s` in front of the plane through `o` with unit normal `n`
 /// (heights `n·(x − o) ≥ 0`), classified with the length tolerance `tol`.
-pub fn clip_solid(s: &ConvexSolid, n: DVec3, o: DVec3, tol: f64, face_base: u32) -> Clipped {
+pub(crate) fn clip_solid(s: &ConvexSolid, n: DVec3, o: DVec3, tol: f64, face_base: u32) -> Clipped {
     let h = |x: DVec3| n.dot(x - o);
     let (lo, hi) = s
         .vertices
@@ -209,7 +209,7 @@ fn clip_polyhedron(s: &ConvexSolid, n: DVec3, o: DVec3, tol: f64, face_base: u32
 /// (no exterior objects; sky and ground luminance 1/π, uniform sky, so that
 /// [`crate::direct::evaluate_window`] returns the configuration factor times the
 /// polygon's "transmittance").
-pub fn from_polygons(
+pub(crate) fn from_polygons(
     polygons: &[SourcePolygon],
     solids: &[SolidParts],
     room_planes: Vec<PackedPlane>,
@@ -263,7 +263,7 @@ pub struct PatchScene {
 }
 
 /// Receiving-face id of each object's first face (room faces come first).
-pub fn object_face_bases(scene: &Scene) -> Vec<u32> {
+pub(crate) fn object_face_bases(scene: &Scene) -> Vec<u32> {
     let mut base = scene.room.solid.faces.len() as u32;
     scene
         .objects
@@ -277,7 +277,7 @@ pub fn object_face_bases(scene: &Scene) -> Vec<u32> {
 }
 
 /// Packs the patches of a scene with per-face occluder lists (see the module notes).
-pub fn patch_scene(scene: &Scene, patches: &Patches) -> PatchScene {
+pub(crate) fn patch_scene(scene: &Scene, patches: &Patches) -> PatchScene {
     let bases = object_face_bases(scene);
     let mut solids: Vec<SolidParts> = scene
         .objects

@@ -50,7 +50,7 @@ pub struct FaceFrame {
 
 impl FaceFrame {
     /// The frame of a face: the edge direction with the smallest bounding rectangle.
-    pub fn new(polygon: &[DVec3], normal: DVec3) -> Self {
+    pub(crate) fn new(polygon: &[DVec3], normal: DVec3) -> Self {
         let origin = crate::geometry::centroid(polygon);
         let m = polygon.len();
         let mut best: Option<(f64, DVec3)> = None;
@@ -88,7 +88,7 @@ impl FaceFrame {
     }
 
     /// Frame coordinates of a point (projected onto the plane).
-    pub fn uv(&self, p: DVec3) -> DVec2 {
+    pub(crate) fn uv(&self, p: DVec3) -> DVec2 {
         let d = p - self.origin;
         DVec2::new(d.dot(self.e1), d.dot(self.e2))
     }
@@ -99,7 +99,7 @@ impl FaceFrame {
     }
 
     /// Signed height of `p` above the plane (positive on the receiving side).
-    pub fn height(&self, p: DVec3) -> f64 {
+    pub(crate) fn height(&self, p: DVec3) -> f64 {
         self.normal.dot(p - self.origin)
     }
 }
@@ -164,18 +164,18 @@ impl FaceGrid {
     }
 
     /// The cell containing frame coordinates `q` (clamped to the grid).
-    pub fn cell_of(&self, q: DVec2) -> (u32, u32) {
+    pub(crate) fn cell_of(&self, q: DVec2) -> (u32, u32) {
         (locate(&self.us, q.x) as u32, locate(&self.vs, q.y) as u32)
     }
 
     /// The patches of cell (a, b).
-    pub fn patches_in(&self, a: u32, b: u32) -> &[u32] {
+    pub(crate) fn patches_in(&self, a: u32, b: u32) -> &[u32] {
         &self.cell_patches[a as usize + b as usize * self.nu()]
     }
 }
 
 /// Index k of the interval `[xs[k], xs[k+1]]` containing x, clamped to 0..xs.len()−1.
-pub fn locate(xs: &[f64], x: f64) -> usize {
+pub(crate) fn locate(xs: &[f64], x: f64) -> usize {
     let n = xs.len() - 1;
     // partition_point: the number of nodes ≤ x.
     let k = xs.partition_point(|&g| g <= x);
@@ -240,7 +240,7 @@ impl Patches {
 /// Grid lines on [lo, hi]: breakpoints at lo, hi and every `extra` value strictly inside
 /// (merged within `tol`), each interval between breakpoints cut into
 /// `ceil(length / size)` equal parts.
-pub fn axis_lines(lo: f64, hi: f64, extra: &[f64], size: f64, tol: f64) -> Vec<f64> {
+pub(crate) fn axis_lines(lo: f64, hi: f64, extra: &[f64], size: f64, tol: f64) -> Vec<f64> {
     let mut bp = vec![lo];
     let mut inner: Vec<f64> = extra
         .iter()
@@ -271,7 +271,7 @@ pub fn axis_lines(lo: f64, hi: f64, extra: &[f64], size: f64, tol: f64) -> Vec<f
 
 /// The half-planes whose intersection is the convex polygon `poly` (anticlockwise):
 /// inside = left of each edge, unit normals.
-pub fn polygon_halfplanes(poly: &[DVec2]) -> Vec<HalfPlane> {
+pub(crate) fn polygon_halfplanes(poly: &[DVec2]) -> Vec<HalfPlane> {
     let m = poly.len();
     (0..m)
         .filter_map(|k| {
@@ -292,7 +292,7 @@ pub fn polygon_halfplanes(poly: &[DVec2]) -> Vec<HalfPlane> {
 }
 
 /// Convex polygon `poly` clipped to the convex polygon `by` (both anticlockwise).
-pub fn clip_convex(poly: &[DVec2], by: &[DVec2]) -> Vec<DVec2> {
+pub(crate) fn clip_convex(poly: &[DVec2], by: &[DVec2]) -> Vec<DVec2> {
     let mut out = poly.to_vec();
     for h in polygon_halfplanes(by) {
         out = clip_halfplane(&out, h, true);
@@ -308,7 +308,7 @@ pub fn clip_convex(poly: &[DVec2], by: &[DVec2]) -> Vec<DVec2> {
 pub use crate::geometry::polygon::area_centroid as polygon_centroid;
 
 /// Cuts every receiving face of `scene` into patches of edge at most `patch_size`.
-pub fn build_patches(scene: &Scene, faces: &[ReceivingFace], patch_size: f64) -> Patches {
+pub(crate) fn build_patches(scene: &Scene, faces: &[ReceivingFace], patch_size: f64) -> Patches {
     let tol = 1e-6 * scene.scale().max(1.0);
     let mut grids = Vec::with_capacity(faces.len());
     let mut patches = Vec::new();
@@ -506,7 +506,7 @@ fn cell_pieces(
 
 /// The number of patches [`build_patches`] would make, without making them (cells of
 /// each face's grid that overlap the face; holes not subtracted), for sizing and limits.
-pub fn estimate_patch_count(faces: &[ReceivingFace], patch_size: f64) -> usize {
+pub(crate) fn estimate_patch_count(faces: &[ReceivingFace], patch_size: f64) -> usize {
     faces
         .iter()
         .map(|rf| {

@@ -24,11 +24,11 @@ use std::time::{Duration, Instant};
 
 /// Stop criterion of the converge mode: the flux of the last order below this fraction
 /// of the first order's.
-pub const CONVERGE_FRACTION: f64 = 1e-4;
+pub(crate) const CONVERGE_FRACTION: f64 = 1e-4;
 
 /// Cap on the number of orders in converge mode (a closed room with ρ = 1 never
 /// converges).
-pub const MAX_ORDERS: u32 = 10_000;
+pub(crate) const MAX_ORDERS: u32 = 10_000;
 
 /// The flux balance of a solution (lumens).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -47,7 +47,7 @@ pub struct FluxBalance {
 
 impl FluxBalance {
     /// entered − absorbed − escaped − remainder (0 up to round-off).
-    pub fn residual(&self) -> f64 {
+    pub(crate) fn residual(&self) -> f64 {
         self.entered - self.absorbed - self.escaped - self.remainder
     }
 
@@ -95,7 +95,7 @@ pub struct Bounced {
 }
 
 /// Runs the bounces over the balanced factors.
-pub fn bounce(
+pub(crate) fn bounce(
     ff: &FormFactors,
     area: &[f64],
     rho: &[f64],

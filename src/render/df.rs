@@ -74,7 +74,7 @@ pub fn band_of(df: f64, bands: &[f64]) -> Option<usize> {
 }
 
 /// Daylight factor (percent) of every pixel; None where the pixel shows no surface.
-pub fn pixel_df(frame: &Frame, e_h: f64) -> Vec<Option<f64>> {
+pub(crate) fn pixel_df(frame: &Frame, e_h: f64) -> Vec<Option<f64>> {
     frame
         .pixels
         .iter()
@@ -172,7 +172,7 @@ pub fn with_legend(rgb: &[u8], width: u32, height: u32, bands: &[f64]) -> (Vec<u
 }
 
 /// A threshold as it is printed on the scale ("0.5", "1", "10").
-pub fn format_threshold(b: f64) -> String {
+pub(crate) fn format_threshold(b: f64) -> String {
     if (b - b.round()).abs() < 1e-9 {
         format!("{}", b.round() as i64)
     } else {

@@ -24,7 +24,7 @@ pub struct PrimaryHit {
 }
 
 /// The unit direction of the ray through the centre of pixel (x, y).
-pub fn primary_ray(cam: &Camera, frame: &CameraFrame, x: u32, y: u32) -> DVec3 {
+pub(crate) fn primary_ray(cam: &Camera, frame: &CameraFrame, x: u32, y: u32) -> DVec3 {
     let ndc_x =
         (2.0 * (x as f64 + 0.5) / cam.width as f64 - 1.0) * frame.tan_half_fov * frame.aspect;
     let ndc_y = (1.0 - 2.0 * (y as f64 + 0.5) / cam.height as f64) * frame.tan_half_fov;
@@ -32,7 +32,7 @@ pub fn primary_ray(cam: &Camera, frame: &CameraFrame, x: u32, y: u32) -> DVec3 {
 }
 
 /// Where a ray from inside the room leaves it: (t, room face).
-pub fn room_exit(ds: &DirectScene, o: DVec3, d: DVec3) -> (f64, usize) {
+pub(crate) fn room_exit(ds: &DirectScene, o: DVec3, d: DVec3) -> (f64, usize) {
     let mut best = (f64::INFINITY, 0);
     for (f, pl) in ds.room_planes.iter().enumerate() {
         let denom = pl.normal.dot(d);
@@ -47,7 +47,7 @@ pub fn room_exit(ds: &DirectScene, o: DVec3, d: DVec3) -> (f64, usize) {
 }
 
 /// Entry of the ray into solid `si`: (t, face within the solid), or None.
-pub fn ray_enter(ds: &DirectScene, si: u32, o: DVec3, d: DVec3) -> Option<(f64, u32)> {
+pub(crate) fn ray_enter(ds: &DirectScene, si: u32, o: DVec3, d: DVec3) -> Option<(f64, u32)> {
     let s = &ds.solids[si as usize];
     let planes = &ds.planes[s.first_plane as usize..(s.first_plane + s.plane_count) as usize];
     if s.flat {
@@ -92,7 +92,7 @@ pub fn ray_enter(ds: &DirectScene, si: u32, o: DVec3, d: DVec3) -> Option<(f64, 
 }
 
 /// The window containing room-boundary point `x`, if any.
-pub fn window_at(ds: &DirectScene, x: DVec3) -> Option<usize> {
+pub(crate) fn window_at(ds: &DirectScene, x: DVec3) -> Option<usize> {
     let tol = 1e-9 * ds.scale;
     (0..ds.windows.len()).find(|&wi| {
         let w = &ds.windows[wi];
@@ -111,7 +111,7 @@ pub fn window_at(ds: &DirectScene, x: DVec3) -> Option<usize> {
 }
 
 /// The luminance seen along a ray leaving the room at `x` through window `wi`.
-pub fn outside_luminance(ds: &DirectScene, wi: usize, x: DVec3, d: DVec3) -> f64 {
+pub(crate) fn outside_luminance(ds: &DirectScene, wi: usize, x: DVec3, d: DVec3) -> f64 {
     let mut best = f64::INFINITY;
     let mut lum = 0.0;
     for si in ds.interior_count..ds.solids.len() as u32 {

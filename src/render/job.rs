@@ -9,7 +9,12 @@ use crate::scene::Scene;
 
 /// The tone-mapped image (RGB8) and its height: with `bands`, the daylight-factor bands
 /// are laid over it and the colour scale appended below.
-pub fn image(frame: &Frame, e_h: f64, exposure: Exposure, bands: Option<&[f64]>) -> (Vec<u8>, u32) {
+pub(crate) fn image(
+    frame: &Frame,
+    e_h: f64,
+    exposure: Exposure,
+    bands: Option<&[f64]>,
+) -> (Vec<u8>, u32) {
     let mut rgb = tonemap::tonemap(frame, exposure);
     match bands {
         None => (rgb, frame.height),
@@ -21,7 +26,7 @@ pub fn image(frame: &Frame, e_h: f64, exposure: Exposure, bands: Option<&[f64]>)
 }
 
 /// Mean daylight factor (percent) over the surface pixels of a frame.
-pub fn mean_df(frame: &Frame, e_h: f64) -> f64 {
+pub(crate) fn mean_df(frame: &Frame, e_h: f64) -> f64 {
     let v: Vec<f64> = df::pixel_df(frame, e_h).into_iter().flatten().collect();
     if v.is_empty() {
         0.0
@@ -32,7 +37,7 @@ pub fn mean_df(frame: &Frame, e_h: f64) -> f64 {
 
 /// Mean luminance (cd/m²) of the pixels that show the room face with outward normal +z
 /// (the ceiling of a box room), or None when none is in view.
-pub fn mean_ceiling_luminance(scene: &Scene, frame: &Frame) -> Option<f64> {
+pub(crate) fn mean_ceiling_luminance(scene: &Scene, frame: &Frame) -> Option<f64> {
     let ceilings: Vec<u32> = scene
         .room
         .face_kind

@@ -5,7 +5,7 @@ use crate::gpu::pack::GpuList;
 use crate::gpu::ListSet;
 
 /// One [`GpuList`] per (receiving face, window), index `face * window_count + window`.
-pub fn gpu_lists(c: &Classification) -> ListSet {
+pub(crate) fn gpu_lists(c: &Classification) -> ListSet {
     let mut set = ListSet::default();
     for entry in &c.entries {
         let occ_first = set.items.len() as u32;

@@ -97,7 +97,7 @@ pub struct RenderStats {
 }
 
 /// Surface reflectance per receiving-face id.
-pub fn face_reflectances(scene: &Scene) -> Vec<f64> {
+pub(crate) fn face_reflectances(scene: &Scene) -> Vec<f64> {
     let mut out = scene.room.face_reflectance.clone();
     for o in &scene.objects {
         out.extend(std::iter::repeat_n(o.reflectance, o.solid.faces.len()));
@@ -119,7 +119,7 @@ pub enum IndirectMode {
 
 /// Adds the interreflection solution's indirect illuminance to every surface pixel and
 /// updates the luminance. Does nothing for an inactive (trivial) solution.
-pub fn apply_indirect(
+pub(crate) fn apply_indirect(
     scene: &Scene,
     frame: &mut Frame,
     solution: &crate::radiosity::Solution,
@@ -277,7 +277,7 @@ fn render_with(
 }
 
 /// Direct illuminance at a point of receiving face `face`, using the face's lists.
-pub fn evaluate_face_sample(
+pub(crate) fn evaluate_face_sample(
     ds: &DirectScene,
     c: &Classification,
     face: u32,

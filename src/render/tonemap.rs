@@ -23,7 +23,7 @@ pub enum Exposure {
 impl Exposure {
     /// The exposure an `--exposure` argument asks for: automatic when absent, else that
     /// white luminance, which must be positive and finite (a usage error otherwise).
-    pub fn from_arg(white: Option<f64>) -> Result<Exposure> {
+    pub(crate) fn from_arg(white: Option<f64>) -> Result<Exposure> {
         match white {
             None => Ok(Exposure::Auto),
             Some(w) if w.is_finite() && w > 0.0 => Ok(Exposure::White(w)),
@@ -35,7 +35,7 @@ impl Exposure {
 }
 
 /// The luminance that maps to white for this frame.
-pub fn white_luminance(frame: &Frame, exposure: Exposure) -> f64 {
+pub(crate) fn white_luminance(frame: &Frame, exposure: Exposure) -> f64 {
     match exposure {
         Exposure::White(w) => w,
         Exposure::Auto => {
@@ -94,11 +94,11 @@ use image::ImageEncoder;
 
 /// Luminous efficacy Radiance uses to convert W to lm (179 lm/W): `falsecolor` and
 /// `pvalue -o` multiply by it, so illuminance in lux is stored as E / 179.
-pub const RADIANCE_EFFICACY: f64 = 179.0;
+pub(crate) const RADIANCE_EFFICACY: f64 = 179.0;
 
 /// Writes per-pixel values (lux) as a Radiance RGBE picture (grey), atomically.
 /// Radiance's tools read it; multiply by 179 (as `falsecolor` does) to get lux back.
-pub fn write_hdr(path: &Path, width: u32, height: u32, lux: &[f64]) -> Result<()> {
+pub(crate) fn write_hdr(path: &Path, width: u32, height: u32, lux: &[f64]) -> Result<()> {
     let data: Vec<image::Rgb<f32>> = lux
         .iter()
         .map(|e| {

@@ -134,12 +134,12 @@ pub struct Interreflection {
 
 /// The shortest room diameter and the longest coordinate the f64 evaluation accepts:
 /// squares and cross products of lengths stay far inside f64's range (1e±308).
-pub const MIN_LENGTH: f64 = 1e-100;
+pub(crate) const MIN_LENGTH: f64 = 1e-100;
 /// See [`MIN_LENGTH`].
-pub const MAX_LENGTH: f64 = 1e100;
+pub(crate) const MAX_LENGTH: f64 = 1e100;
 /// How far from the origin a room may be, in room diameters: f64's spacing there is
 /// 2.2e-16 × that = 2.2e-9 of the room, about what the 1e-9 contract allows.
-pub const MAX_OFFSET_RATIO: f64 = 1e7;
+pub(crate) const MAX_OFFSET_RATIO: f64 = 1e7;
 
 /// A validated scene.
 #[derive(Clone, Debug, PartialEq)]
