@@ -4,7 +4,7 @@
 //! [`Error::Usage`] (exit status 2).
 
 use crate::backend::Backend;
-use crate::output::check_output_path;
+use crate::output::{check_distinct, check_output_path, Prepared};
 use crate::render::{df, tonemap::Exposure, IndirectMode};
 use crate::{Error, Result};
 use clap::{Args, Parser, Subcommand};
@@ -59,10 +59,11 @@ pub struct PointsArgs {
 }
 
 impl PointsArgs {
-    /// Checks the output path.
+    /// Checks the output path: a possible file, neither the scene nor the points file.
     pub(crate) fn validated(self) -> Result<Self> {
         if let Some(o) = &self.output {
             check_output_path(o)?;
+            check_distinct(&[&self.scene, &self.points], &[o])?;
         }
         Ok(self)
     }
@@ -104,17 +105,16 @@ pub struct RenderArgs {
     pub indirect: IndirectMode,
 }
 
-/// `skylight render`'s arguments, checked.
-#[derive(Debug)]
+/// `skylight render`'s arguments, checked, with its output files prepared.
 pub(crate) struct RenderJob {
     /// The scene file.
     pub scene: PathBuf,
     /// Output PNG.
-    pub png: PathBuf,
+    pub png: Prepared,
     /// Illuminance picture.
-    pub hdr: Option<PathBuf>,
+    pub hdr: Option<Prepared>,
     /// Daylight-factor picture.
-    pub hdr_df: Option<PathBuf>,
+    pub hdr_df: Option<Prepared>,
     /// Where to compute.
     pub backend: Backend,
     /// Tone-mapping white.
@@ -128,22 +128,27 @@ pub(crate) struct RenderJob {
 }
 
 impl RenderArgs {
-    /// Checks every output path, the exposure and the bands.
+    /// Checks the exposure, the bands and every output path (none may be the scene or
+    /// another output), then prepares the outputs.
     pub(crate) fn validated(self) -> Result<RenderJob> {
-        for p in [Some(&self.output), self.hdr.as_ref(), self.hdr_df.as_ref()]
-            .into_iter()
-            .flatten()
-        {
-            check_output_path(p)?;
-        }
         let exposure = Exposure::from_arg(self.exposure)?;
         let bands = self.bands.unwrap_or_else(|| df::DEFAULT_BANDS.to_vec());
         df::check_bands(&bands)?;
+        let outputs: Vec<&Path> = [Some(&self.output), self.hdr.as_ref(), self.hdr_df.as_ref()]
+            .into_iter()
+            .flatten()
+            .map(|p| p.as_path())
+            .collect();
+        for p in &outputs {
+            check_output_path(p)?;
+        }
+        check_distinct(&[&self.scene], &outputs)?;
+        let prepare = |p: &Option<PathBuf>| p.as_deref().map(Prepared::new).transpose();
         Ok(RenderJob {
+            png: Prepared::new(&self.output)?,
+            hdr: prepare(&self.hdr)?,
+            hdr_df: prepare(&self.hdr_df)?,
             scene: self.scene,
-            png: self.output,
-            hdr: self.hdr,
-            hdr_df: self.hdr_df,
             backend: self.backend,
             exposure,
             stats: self.stats,
@@ -175,12 +180,20 @@ impl Figure5Args {
     pub(crate) const NAMES: [&'static str; 4] =
         ["fig5a.png", "fig5b.png", "fig5c.png", "fig5d.png"];
 
-    /// Checks the four output paths.
+    /// Checks the four output paths (none may be one of the scenes).
     pub(crate) fn validated(self) -> Result<Self> {
-        for n in Self::NAMES {
-            check_output_path(&self.out.join(n))?;
+        let outputs = self.outputs();
+        for p in &outputs {
+            check_output_path(p)?;
         }
+        let refs: Vec<&Path> = outputs.iter().map(|p| p.as_path()).collect();
+        check_distinct(&[&self.a, &self.b], &refs)?;
         Ok(self)
+    }
+
+    /// The four output files, in the order (a), (b), (c), (d).
+    pub(crate) fn outputs(&self) -> [PathBuf; 4] {
+        Self::NAMES.map(|n| self.out.join(n))
     }
 }
 
@@ -224,6 +237,14 @@ impl BenchArgs {
             check_output_path(&d.join(Self::MONTECARLO_CSV))?;
             check_output_path(&d.join(Self::MONTECARLO_PNG))?;
         }
+        let mut outputs: Vec<PathBuf> = self.csv.iter().cloned().collect();
+        if let Some(d) = &self.montecarlo {
+            outputs.push(d.join(Self::MONTECARLO_CSV));
+            outputs.push(d.join(Self::MONTECARLO_PNG));
+        }
+        let outs: Vec<&Path> = outputs.iter().map(|p| p.as_path()).collect();
+        let ins: Vec<&Path> = self.scenes.iter().map(|p| p.as_path()).collect();
+        check_distinct(&ins, &outs)?;
         if !(1..=16384).contains(&self.size) {
             return Err(Error::Usage(format!(
                 "--size must be 1 to 16384, found {}",

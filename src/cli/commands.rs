@@ -46,6 +46,13 @@ fn write_output(path: Option<&Path>, bytes: &[u8]) -> Result<()> {
 /// `skylight points`.
 pub(crate) fn points(args: PointsArgs) -> Result<()> {
     let args = args.validated()?;
+    // The output file exists (as a temporary) before the work: a directory that cannot
+    // take it fails now, not after a million points.
+    let out = args
+        .output
+        .as_deref()
+        .map(output::Prepared::new)
+        .transpose()?;
     let scene = pipeline::load(&args.scene)?;
     let pts = points::read_points(&args.points)?;
     points::check_inside_room(&scene, &pts)?;
@@ -66,10 +73,11 @@ pub(crate) fn points(args: PointsArgs) -> Result<()> {
         );
     }
     points::add_indirect(&solution, e_h, &pairs, &mut values.results);
-    write_output(
-        args.output.as_deref(),
-        points::format_results(&pts.points, &values.results, values.single).as_bytes(),
-    )
+    let text = points::format_results(&pts.points, &values.results, values.single);
+    match out {
+        Some(o) => o.commit(text.as_bytes()),
+        None => write_output(None, text.as_bytes()),
+    }
 }
 
 /// `skylight grid`.
@@ -140,17 +148,24 @@ pub(crate) fn render(job: RenderJob) -> Result<()> {
     let frame = rendered.frame;
     let e_h = scene.sky.horizontal_illuminance();
     let (rgb, height) = job::image(&frame, e_h, job.exposure, job.bands.as_deref());
-    tonemap::write_png(&job.png, frame.width, height, &rgb)?;
-    if let Some(h) = &job.hdr {
-        tonemap::write_hdr(h, frame.width, frame.height, &tonemap::illuminance(&frame))?;
+    let (w, h) = (frame.width, frame.height);
+    let mut bytes = vec![tonemap::png_bytes(job.png.path(), w, height, &rgb)?];
+    let mut outs = vec![job.png];
+    if let Some(out) = job.hdr {
+        let lux = tonemap::illuminance(&frame);
+        bytes.push(tonemap::hdr_bytes(out.path(), w, h, &lux)?);
+        outs.push(out);
     }
-    if let Some(h) = &job.hdr_df {
+    if let Some(out) = job.hdr_df {
         let dfs: Vec<f64> = df::pixel_df(&frame, e_h)
             .into_iter()
             .map(|d| d.unwrap_or(0.0))
             .collect();
-        tonemap::write_hdr(h, frame.width, frame.height, &dfs)?;
+        bytes.push(tonemap::hdr_bytes(out.path(), w, h, &dfs)?);
+        outs.push(out);
     }
+    // All the files or none: a failure while writing one leaves every output as it was.
+    output::commit_all(outs.into_iter().zip(bytes.iter().map(|b| &b[..])).collect())?;
     if job.stats {
         let s = &frame.stats;
         eprintln!(
@@ -234,8 +249,12 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
 /// `skylight figure5`.
 pub(crate) fn figure5(args: Figure5Args) -> Result<()> {
     let args = args.validated()?;
-    let names = Figure5Args::NAMES;
-    let out = &args.out;
+    let paths = args.outputs();
+    let prepared: Vec<output::Prepared> = paths
+        .iter()
+        .map(|p| output::Prepared::new(p))
+        .collect::<Result<_>>()?;
+    let mut images: Vec<Vec<u8>> = vec![Vec::new(); 4];
     let scenes = [pipeline::load(&args.a)?, pipeline::load(&args.b)?];
     for (s, p) in scenes.iter().zip([&args.a, &args.b]) {
         require_camera(s, p, "figure5")?;
@@ -250,9 +269,9 @@ pub(crate) fn figure5(args: Figure5Args) -> Result<()> {
         let e_h = scene.sky.horizontal_illuminance();
         let exposure = tonemap::Exposure::Auto;
         let (shaded, h) = job::image(&r.frame, e_h, exposure, None);
-        tonemap::write_png(&out.join(names[k]), r.frame.width, h, &shaded)?;
+        images[k] = tonemap::png_bytes(&paths[k], r.frame.width, h, &shaded)?;
         let (banded, h) = job::image(&r.frame, e_h, exposure, Some(df::DEFAULT_BANDS));
-        tonemap::write_png(&out.join(names[k + 2]), r.frame.width, h, &banded)?;
+        images[k + 2] = tonemap::png_bytes(&paths[k + 2], r.frame.width, h, &banded)?;
         let mean = job::mean_df(&r.frame, e_h);
         let label = ["a", "b"][k];
         let stats = r.solution.stats();
@@ -269,6 +288,12 @@ pub(crate) fn figure5(args: Figure5Args) -> Result<()> {
         ceiling.push(job::mean_ceiling_luminance(scene, &r.frame));
     }
     bar.finish();
+    output::commit_all(
+        prepared
+            .into_iter()
+            .zip(images.iter().map(|b| &b[..]))
+            .collect(),
+    )?;
     if let [Some(ca), Some(cb)] = ceiling[..] {
         println!(
             "mean ceiling luminance: (a) {ca:.2} cd/m², (b) {cb:.2} cd/m² — (b) is {} on the ceiling than (a){}",
@@ -278,7 +303,7 @@ pub(crate) fn figure5(args: Figure5Args) -> Result<()> {
     }
     println!(
         "wrote {}",
-        names.map(|n| out.join(n).display().to_string()).join(", ")
+        paths.map(|p| p.display().to_string()).join(", ")
     );
     Ok(())
 }

@@ -134,6 +134,15 @@ impl Options {
             }
             check_output_path(p)?;
         }
+        let files: Vec<&std::path::Path> = [&csv, &json]
+            .into_iter()
+            .filter_map(|s| match s {
+                Sink::File(p) => Some(p.as_path()),
+                _ => None,
+            })
+            .chain(args.png.as_deref())
+            .collect();
+        crate::output::check_distinct(&[&args.scene], &files)?;
         Ok(Options {
             plane,
             csv,

@@ -43,35 +43,151 @@ pub fn check_output_path(path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Writes `bytes` to `path` atomically: first to a temporary file `.NAME.tmp-PID` in the
-/// same directory (so the rename stays on one file system), flushed to disk, then renamed
-/// over `path`. On failure the temporary file is removed and `path` is left as it was.
-/// Errors are [`Error::Io`] naming `path`.
+/// An output file made ready before the computation, so that a read-only directory, a
+/// name too long for the file system or a missing directory fails at once and not after
+/// the work. Dropping it without committing removes the temporary file and leaves `path`
+/// as it was.
+pub struct Prepared {
+    path: PathBuf,
+    target: Target,
+}
+
+/// Where a prepared output's bytes go.
+enum Target {
+    /// A temporary file in the output's directory, created with O_EXCL under a random
+    /// name (a planted file or link is never followed), renamed over `path` at the end.
+    Temporary(tempfile::NamedTempFile),
+    /// `path` exists and is not a regular file (a FIFO, `/dev/null`, `/dev/stdout`, a
+    /// terminal, or a link to one): the bytes are written into it; nothing is ever
+    /// renamed over it.
+    InPlace,
+}
+
+impl Prepared {
+    /// Checks `path` ([`check_output_path`]) and creates its temporary file.
+    pub fn new(path: &Path) -> Result<Prepared> {
+        check_output_path(path)?;
+        // Follows links: a link to a device is written into like the device.
+        let special = std::fs::metadata(path)
+            .map(|m| !m.is_file())
+            .unwrap_or(false);
+        let target = if special {
+            Target::InPlace
+        } else {
+            let mut prefix = std::ffi::OsString::from(".");
+            prefix.push(path.file_name().unwrap_or_default());
+            prefix.push(".");
+            let mut builder = tempfile::Builder::new();
+            builder.prefix(&prefix).suffix(".tmp");
+            // Like File::create: 0666 less the umask (tempfile's default is 0600).
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                builder.permissions(std::fs::Permissions::from_mode(0o666));
+            }
+            let tmp = builder
+                .tempfile_in(parent_dir(path))
+                .map_err(|source| Error::Io {
+                    path: path.to_path_buf(),
+                    source,
+                })?;
+            Target::Temporary(tmp)
+        };
+        Ok(Prepared {
+            path: path.to_path_buf(),
+            target,
+        })
+    }
+
+    /// The output's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Writes `bytes` as the file's whole content.
+    pub fn commit(self, bytes: &[u8]) -> Result<()> {
+        commit_all(vec![(self, bytes)])
+    }
+}
+
+/// Writes several outputs of one run as a set: every temporary file is written and
+/// flushed first, and only when all are complete are they renamed over their paths (then
+/// the special files are written in place), so a failure leaves no output changed. Errors
+/// are [`Error::Io`] naming the output.
+pub fn commit_all(mut outputs: Vec<(Prepared, &[u8])>) -> Result<()> {
+    for (out, bytes) in &mut outputs {
+        if let Target::Temporary(tmp) = &mut out.target {
+            let f = tmp.as_file_mut();
+            f.write_all(bytes)
+                .and_then(|()| f.sync_all())
+                .map_err(|source| Error::Io {
+                    path: out.path.clone(),
+                    source,
+                })?;
+        }
+    }
+    for (out, bytes) in outputs {
+        let io_err = |source: std::io::Error| Error::Io {
+            path: out.path.clone(),
+            source,
+        };
+        match out.target {
+            Target::Temporary(tmp) => tmp
+                .persist(&out.path)
+                .map(drop)
+                .map_err(|e| io_err(e.error))?,
+            Target::InPlace => std::fs::OpenOptions::new()
+                .write(true)
+                .open(&out.path)
+                .and_then(|mut f| f.write_all(bytes))
+                .map_err(io_err)?,
+        }
+    }
+    Ok(())
+}
+
+/// Writes `bytes` to `path` atomically: into a fresh temporary file in the same directory
+/// (so the rename stays on one file system), flushed to disk, then renamed over `path`;
+/// a special file (FIFO, device) is written in place instead. On failure `path` is left
+/// as it was. Errors are [`Error::Io`] naming `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io_err = |source: std::io::Error| Error::Io {
-        path: path.to_path_buf(),
-        source,
+    Prepared::new(path)?.commit(bytes)
+}
+
+/// Refuses an output that would overwrite an input of the same run, or two outputs with
+/// the same path (exit status 2). Paths are compared as the file system resolves them: the
+/// directory canonicalised, the file name as given (an output that is a link is replaced,
+/// not followed, so only the link's own path counts).
+pub fn check_distinct(inputs: &[&Path], outputs: &[&Path]) -> Result<()> {
+    let resolved = |p: &Path| -> PathBuf {
+        let dir = std::fs::canonicalize(parent_dir(p)).unwrap_or_else(|_| parent_dir(p));
+        match p.file_name() {
+            Some(n) => dir.join(n),
+            None => dir,
+        }
     };
-    let name = path.file_name().ok_or_else(|| {
-        io_err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a file name",
-        ))
-    })?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp-{}", std::process::id()));
-    let tmp = parent_dir(path).join(tmp_name);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io_err(e));
+    let ins: Vec<PathBuf> = inputs
+        .iter()
+        .map(|p| std::fs::canonicalize(p).unwrap_or_else(|_| resolved(p)))
+        .collect();
+    let mut seen: Vec<(PathBuf, &Path)> = Vec::new();
+    for &o in outputs {
+        let r = resolved(o);
+        if let Some(k) = ins.iter().position(|i| *i == r) {
+            return Err(Error::Usage(format!(
+                "output {} is the input {}: refusing to overwrite an input",
+                o.display(),
+                inputs[k].display()
+            )));
+        }
+        if let Some((_, first)) = seen.iter().find(|(s, _)| *s == r) {
+            return Err(Error::Usage(format!(
+                "outputs {} and {} are the same file",
+                first.display(),
+                o.display()
+            )));
+        }
+        seen.push((r, o));
     }
     Ok(())
 }
@@ -111,10 +227,111 @@ mod tests {
             Err(Error::Usage(m)) => assert!(m.contains("does not exist"), "{m}"),
             other => panic!("{other:?}"),
         }
-        assert!(matches!(write_atomic(&p, b"x"), Err(Error::Io { .. })));
+        // write_atomic checks the path first: the same bad argument, not an I/O failure.
+        assert!(matches!(write_atomic(&p, b"x"), Err(Error::Usage(_))));
         assert!(matches!(check_output_path(&d), Err(Error::Usage(_))));
         assert!(check_output_path(&d.join("ok.csv")).is_ok());
         assert!(check_output_path(Path::new("bare-name.csv")).is_ok());
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    fn names_in(d: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn a_prepared_output_that_is_dropped_leaves_nothing() {
+        let d = scratch("dropped");
+        let p = d.join("out.png");
+        std::fs::write(&p, b"old").unwrap();
+        let a = Prepared::new(&p).unwrap();
+        let b = Prepared::new(&d.join("other.png")).unwrap();
+        // Two temporaries with random names exist while the work runs.
+        assert_eq!(names_in(&d).len(), 3, "{:?}", names_in(&d));
+        drop((a, b));
+        assert_eq!(names_in(&d), ["out.png"]);
+        assert_eq!(std::fs::read(&p).unwrap(), b"old");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_set_is_committed_whole() {
+        let d = scratch("set");
+        let outs = vec![
+            Prepared::new(&d.join("a.png")).unwrap(),
+            Prepared::new(&d.join("b.hdr")).unwrap(),
+        ];
+        commit_all(outs.into_iter().zip([&b"A"[..], &b"B"[..]]).collect()).unwrap();
+        assert_eq!(names_in(&d), ["a.png", "b.hdr"]);
+        assert_eq!(std::fs::read(d.join("b.hdr")).unwrap(), b"B");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn special_files_are_written_into_never_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        write_atomic(Path::new("/dev/null"), b"discarded").unwrap();
+        assert!(std::fs::metadata("/dev/null")
+            .unwrap()
+            .file_type()
+            .is_char_device());
+        let d = scratch("fifo");
+        let fifo = d.join("out.png");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.map(|s| s.success()).unwrap_or(false) {
+            let reader = {
+                let fifo = fifo.clone();
+                std::thread::spawn(move || std::fs::read(fifo).unwrap())
+            };
+            write_atomic(&fifo, b"through the pipe").unwrap();
+            assert_eq!(reader.join().unwrap(), b"through the pipe");
+            let t = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+            assert!(t.is_fifo(), "the FIFO was replaced");
+            assert_eq!(names_in(&d), ["out.png"]);
+        }
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_at_the_output_is_replaced_not_followed() {
+        let d = scratch("link");
+        let victim = d.join("victim.txt");
+        std::fs::write(&victim, b"keep me").unwrap();
+        let out = d.join("out.csv");
+        std::os::unix::fs::symlink(&victim, &out).unwrap();
+        write_atomic(&out, b"new").unwrap();
+        assert_eq!(std::fs::read(&victim).unwrap(), b"keep me");
+        assert!(std::fs::symlink_metadata(&out).unwrap().is_file());
+        assert_eq!(std::fs::read(&out).unwrap(), b"new");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn outputs_may_not_be_inputs_or_each_other() {
+        let d = scratch("distinct");
+        let scene = d.join("scene.toml");
+        std::fs::write(&scene, b"x").unwrap();
+        let sub = d.join("sub");
+        std::fs::create_dir_all(&sub).unwrap();
+        let same_scene = sub.join("..").join("scene.toml");
+        assert!(matches!(
+            check_distinct(&[&scene], &[&same_scene]),
+            Err(Error::Usage(_))
+        ));
+        let a = d.join("a.png");
+        let a2 = sub.join("../a.png");
+        match check_distinct(&[&scene], &[&a, &a2]) {
+            Err(Error::Usage(m)) => assert!(m.contains("same file"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+        assert!(check_distinct(&[&scene], &[&a, &d.join("a.hdr")]).is_ok());
         std::fs::remove_dir_all(&d).unwrap();
     }
 }

@@ -81,13 +81,18 @@ pub fn tonemap(frame: &Frame, exposure: Exposure) -> Vec<u8> {
     rgb
 }
 
-/// Encodes RGB8 as PNG and writes it atomically.
-pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
+/// Encodes RGB8 as PNG; `path` names the file in the message of a failure.
+pub fn png_bytes(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();
     image::codecs::png::PngEncoder::new(&mut bytes)
         .write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
         .map_err(|e| Error::Runtime(format!("{}: PNG encoding failed: {e}", path.display())))?;
-    write_atomic(path, &bytes)
+    Ok(bytes)
+}
+
+/// Encodes RGB8 as PNG and writes it atomically.
+pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
+    write_atomic(path, &png_bytes(path, width, height, rgb)?)
 }
 
 use image::ImageEncoder;
@@ -96,9 +101,10 @@ use image::ImageEncoder;
 /// `pvalue -o` multiply by it, so illuminance in lux is stored as E / 179.
 pub(crate) const RADIANCE_EFFICACY: f64 = 179.0;
 
-/// Writes per-pixel values (lux) as a Radiance RGBE picture (grey), atomically.
-/// Radiance's tools read it; multiply by 179 (as `falsecolor` does) to get lux back.
-pub(crate) fn write_hdr(path: &Path, width: u32, height: u32, lux: &[f64]) -> Result<()> {
+/// Encodes per-pixel values (lux) as a Radiance RGBE picture (grey). Radiance's tools
+/// read it; multiply by 179 (as `falsecolor` does) to get lux back. `path` names the file
+/// in the message of a failure.
+pub(crate) fn hdr_bytes(path: &Path, width: u32, height: u32, lux: &[f64]) -> Result<Vec<u8>> {
     let data: Vec<image::Rgb<f32>> = lux
         .iter()
         .map(|e| {
@@ -110,7 +116,7 @@ pub(crate) fn write_hdr(path: &Path, width: u32, height: u32, lux: &[f64]) -> Re
     image::codecs::hdr::HdrEncoder::new(&mut bytes)
         .encode(&data, width as usize, height as usize)
         .map_err(|e| Error::Runtime(format!("{}: RGBE encoding failed: {e}", path.display())))?;
-    write_atomic(path, &bytes)
+    Ok(bytes)
 }
 
 /// Illuminance (direct + indirect, lux) per pixel; 0 where the pixel shows no surface.
