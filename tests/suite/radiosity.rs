@@ -3,10 +3,10 @@
 //! against the exact gather, refinement on the scenes in `scenes/`, and the interpolated
 //! mode against the exact gather (measured).
 
-mod common;
-mod gpu_support;
+use crate::common;
+use crate::gpu_support;
 
-use common::*;
+use crate::common::*;
 use glam::DVec3;
 use skylight::radiosity::*;
 use skylight::scene::{Bounces, Interreflection, Scene};

@@ -1,7 +1,7 @@
 //! GPU (f32 WGSL kernel) against the CPU f64 reference on every scene in `scenes/` and on
 //! random points, with a self-check that the comparison can fail.
 
-mod gpu_support;
+use crate::gpu_support;
 
 use glam::DVec3;
 use skylight::direct::{direct_illuminance, DirectScene};

@@ -25,10 +25,10 @@
 //! named `known_defect_*`; the kernel was fixed and they pass (docs/numerics.md describes
 //! each defect and its fix).
 
-mod common;
-mod gpu_support;
+use crate::common;
+use crate::gpu_support;
 
-use common::*;
+use crate::common::*;
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use skylight::direct::{

@@ -14,10 +14,9 @@
 //! - f64 against the independent brute-force ray caster (`tests/common/brute.rs`) within
 //!   4 standard errors, on a few scenes.
 
-mod common;
-mod gpu_support;
+use crate::gpu_support;
 
-use common::*;
+use crate::common::*;
 use glam::DVec3;
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;

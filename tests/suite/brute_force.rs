@@ -11,9 +11,7 @@
 //! larger, the bound sqrt(E π L_max / N) that holds if the exact value is right: a source
 //! seen by a handful of the N rays (or none) has a useless sample error.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use glam::DVec3;
 use skylight::direct::{direct_illuminance, evaluate_sample, DirectScene};
 use std::time::Instant;

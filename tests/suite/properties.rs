@@ -4,9 +4,7 @@
 //! alone, (e) a point in a window's own plane gets nothing from it, (f) a point facing away
 //! from every window gets nothing.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use glam::DVec3;
 use skylight::direct::{direct_illuminance, Breakdown, DirectScene};
 use skylight::scene::Scene;

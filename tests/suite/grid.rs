@@ -1,7 +1,7 @@
 //! `skylight grid`: statistics on hand-computed cases, the lattice, excluded points, the
 //! plan PNG's colours against its legend, GPU against CPU, and bad arguments.
 
-mod gpu_support;
+use crate::gpu_support;
 
 use glam::DVec2;
 use skylight::backend::Resolved;

@@ -1,8 +1,8 @@
 //! Rendering: GPU frames against the CPU f64 frames pixel by pixel on every scene, and
 //! smoke tests of the images (size, finite values, shadows dark, sky brightest).
 
-mod common;
-mod gpu_support;
+use crate::common;
+use crate::gpu_support;
 
 use skylight::classify::classify;
 use skylight::render::{render_cpu, Frame, GpuRenderer, PixelKind};

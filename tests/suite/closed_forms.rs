@@ -3,9 +3,7 @@
 //! evaluation (`direct_illuminance(..).sky / (π L0 τ)`) in box rooms without ground.
 //! Off-corner positions use signed sums of corner-aligned rectangles.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use glam::DVec3;
 use skylight::direct::{direct_illuminance, DirectScene};
 use std::f64::consts::PI;

@@ -3,9 +3,7 @@
 //! luminances are known exactly from the scene (window pixels showing the uniform sky,
 //! the ground and two exterior buildings).
 
-mod common;
-
-use common::skylight_ok;
+use crate::common::skylight_ok;
 use skylight::render::tonemap::srgb_encode;
 use std::ffi::OsStr;
 use std::path::Path;

@@ -11,7 +11,7 @@
 //! (driver rounding): at least 99 % of the pixels within 2 levels in every channel, and a
 //! mean absolute difference under 0.5 levels.
 
-mod gpu_support;
+use crate::gpu_support;
 
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};

@@ -4,10 +4,9 @@
 //! accuracy contract (1e-4 relative where E > 1e-7 E_h, else 1e-7 E_h absolute) or flag the
 //! sample for the f64 fallback; nothing may be NaN or negative.
 
-mod common;
-mod gpu_support;
+use crate::gpu_support;
 
-use common::*;
+use crate::common::*;
 use glam::DVec3;
 use skylight::direct::{direct_illuminance, DirectScene};
 use skylight::gpu::GpuEvaluator;

@@ -3,11 +3,9 @@
 //! L(θ) = Lz (1 + 2 sin θ) / 3 — sharing no code with the contour integration. The f64
 //! reference must agree to 1e-9 relative, the GPU to 1e-4 (where E > 1 lx).
 
-mod gpu_support;
+use crate::gpu_support;
 
-mod common;
-
-use common::skylight_ok;
+use crate::common::skylight_ok;
 use glam::DVec3;
 use skylight::direct::{direct_illuminance, DirectScene};
 use std::ffi::OsStr;

@@ -5,9 +5,7 @@
 //! target a new inode and leaves the old inode's content alone; a write that fails
 //! part-way (a file-size limit, `ulimit -f`) must not touch the target.
 
-mod common;
-
-use common::skylight_ok;
+use crate::common::skylight_ok;
 use skylight::output::write_atomic;
 use std::ffi::OsStr;
 use std::io::Read;
