@@ -14,48 +14,11 @@
 //! ground), else the sky (uniform, or the CIE overcast L = Lz (1 + 2 sin θ) / 3) — times
 //! the window's transmittance. A wall gives 0.
 
+use super::{rng, Rng};
 use glam::DVec3;
 use rayon::prelude::*;
 use skylight::scene::Scene;
 use std::f64::consts::PI;
-
-/// SplitMix64: a small, fast, deterministic generator, good enough for Monte Carlo.
-#[derive(Clone, Debug)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A generator from a seed.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64(seed ^ 0x9E37_79B9_7F4A_7C15)
-    }
-
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Uniform in [lo, hi).
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-
-    /// A uniformly distributed unit vector.
-    pub fn unit_vector(&mut self) -> DVec3 {
-        let z = self.range(-1.0, 1.0);
-        let phi = self.range(0.0, 2.0 * PI);
-        let r = (1.0 - z * z).max(0.0).sqrt();
-        DVec3::new(r * phi.cos(), r * phi.sin(), z)
-    }
-}
 
 /// A plane `n · x = d` with unit normal.
 #[derive(Clone, Copy, Debug)]
@@ -322,8 +285,13 @@ impl BruteScene {
     }
 
     /// Monte Carlo estimate of the direct illuminance at `p` with normal `n` from `rays`
-    /// cosine-weighted rays.
+    /// cosine-weighted rays, drawn from [`rng`]`(seed)`.
     pub fn estimate(&self, p: DVec3, n: DVec3, rays: usize, seed: u64) -> Estimate {
+        self.estimate_with(p, n, rays, &mut rng(seed))
+    }
+
+    /// [`BruteScene::estimate`] with the rays drawn from `rng`.
+    pub fn estimate_with(&self, p: DVec3, n: DVec3, rays: usize, rng: &mut impl Rng) -> Estimate {
         let n = n.normalize();
         // Orthonormal basis (Duff et al. 2017).
         let s = if n.z >= 0.0 { 1.0 } else { -1.0 };
@@ -331,13 +299,12 @@ impl BruteScene {
         let b = n.x * n.y * a;
         let t1 = DVec3::new(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
         let t2 = DVec3::new(b, s + n.y * n.y * a, -n.y);
-        let mut rng = SplitMix64::new(seed);
         let mut sum = [0.0f64; 3];
         let mut sum2 = [0.0f64; 3];
         let mut tot2 = 0.0f64;
         for _ in 0..rays {
-            let r1 = rng.uniform();
-            let r2 = rng.uniform();
+            let r1 = rng.gen::<f64>();
+            let r2 = rng.gen::<f64>();
             let phi = 2.0 * PI * r1;
             let r = r2.sqrt();
             let z = (1.0 - r2).max(0.0).sqrt();
@@ -370,15 +337,23 @@ impl BruteScene {
     /// [`BruteScene::estimate`] over many points in parallel; seeds derive from `seed` and
     /// the point's index.
     pub fn estimate_all(&self, pts: &[(DVec3, DVec3)], rays: usize, seed: u64) -> Vec<Estimate> {
+        self.estimate_all_with(pts, rays, seed, rng)
+    }
+
+    /// [`BruteScene::estimate_all`] with each point's generator made by `new_rng` from its
+    /// seed.
+    pub fn estimate_all_with<R: Rng>(
+        &self,
+        pts: &[(DVec3, DVec3)],
+        rays: usize,
+        seed: u64,
+        new_rng: impl Fn(u64) -> R + Sync,
+    ) -> Vec<Estimate> {
         pts.par_iter()
             .enumerate()
             .map(|(i, (p, n))| {
-                self.estimate(
-                    *p,
-                    *n,
-                    rays,
-                    seed.wrapping_mul(0x1000_0000_01B3).wrapping_add(i as u64),
-                )
+                let seed = seed.wrapping_mul(0x1000_0000_01B3).wrapping_add(i as u64);
+                self.estimate_with(*p, *n, rays, &mut new_rng(seed))
             })
             .collect()
     }

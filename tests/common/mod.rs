@@ -1,5 +1,6 @@
 //! Shared helpers for the integration tests: scene building from TOML text, small
-//! formatting helpers for generated geometry, comparisons, and the brute-force oracle.
+//! formatting helpers for generated geometry, comparisons, the random number generator and
+//! the brute-force oracle.
 #![allow(dead_code)]
 
 mod brute;
@@ -7,9 +8,30 @@ mod brute;
 pub use brute::*;
 
 use glam::DVec3;
+pub use rand::Rng;
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
 use skylight::scene::Scene;
+use std::f64::consts::PI;
 use std::ffi::OsStr;
 use std::path::Path;
+
+/// The tests' random number generator: PCG-64 (`rand_pcg`), drawn from through
+/// [`rand::Rng`] (`gen::<f64>()` uniform in [0, 1), `gen_range(a..b)`, `gen::<u8>()`).
+pub type TestRng = Pcg64;
+
+/// The generator for `seed`: the same stream on every run and every machine.
+pub fn rng(seed: u64) -> TestRng {
+    Pcg64::seed_from_u64(seed)
+}
+
+/// A uniformly distributed unit vector (from two `gen::<f64>()` draws).
+pub fn unit_vector(rng: &mut impl Rng) -> DVec3 {
+    let z = -1.0 + 2.0 * rng.gen::<f64>();
+    let phi = 2.0 * PI * rng.gen::<f64>();
+    let r = (1.0f64 - z * z).max(0.0).sqrt();
+    DVec3::new(r * phi.cos(), r * phi.sin(), z)
+}
 
 /// Runs the `skylight` binary with `args` and asserts that it exits with status 0 (the
 /// message is its standard error); returns its output.
@@ -157,20 +179,20 @@ pub struct Counts {
 }
 
 /// A uniformly distributed point in a convex polygon, pulled 2 % towards its centroid.
-pub fn point_in_polygon(pts: &[DVec3], rng: &mut SplitMix64) -> DVec3 {
+pub fn point_in_polygon(pts: &[DVec3], rng: &mut impl Rng) -> DVec3 {
     let c = mean(pts);
     let n = pts.len();
     let areas: Vec<f64> = (1..n - 1)
         .map(|i| (pts[i] - pts[0]).cross(pts[i + 1] - pts[0]).length())
         .collect();
     let total: f64 = areas.iter().sum();
-    let mut r = rng.uniform() * total;
+    let mut r = rng.gen::<f64>() * total;
     let mut k = 0;
     while k + 1 < areas.len() && r > areas[k] {
         r -= areas[k];
         k += 1;
     }
-    let (mut u, mut v) = (rng.uniform(), rng.uniform());
+    let (mut u, mut v) = (rng.gen::<f64>(), rng.gen::<f64>());
     if u + v > 1.0 {
         u = 1.0 - u;
         v = 1.0 - v;
@@ -179,11 +201,23 @@ pub fn point_in_polygon(pts: &[DVec3], rng: &mut SplitMix64) -> DVec3 {
     c + (p - c) * 0.98
 }
 
-/// Draws sample points in a scene, deterministically from `seed`. Points on surfaces lie
-/// on them (not in windows, not inside or on any interior object other than the one they
-/// are on top of); interior points are 5 cm inside the room and 2 cm away from objects.
+/// Draws sample points in a scene, deterministically from [`rng`]`(seed)`. Points on
+/// surfaces lie on them (not in windows, not inside or on any interior object other than the
+/// one they are on top of); interior points are 5 cm inside the room and 2 cm away from
+/// objects.
 pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) -> Vec<Sample> {
-    let mut rng = SplitMix64::new(seed);
+    sample_points_with(scene, bs, &mut rng(seed), counts)
+}
+
+/// [`sample_points`] drawn from `rng`. (Its draws are `gen::<f64>()` and `next_u64() % n`
+/// only, so that a generator of the same 64-bit stream gives the same points:
+/// `brute_force::brute_force_detects_wrong_answers` keeps its former generator that way.)
+pub fn sample_points_with(
+    scene: &Scene,
+    bs: &BruteScene,
+    rng: &mut impl Rng,
+    counts: Counts,
+) -> Vec<Sample> {
     let mut out = Vec::new();
     let nobj = bs.object_count();
     let free = |p: DVec3, skip: Option<usize>| {
@@ -218,7 +252,7 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
             tries += 1;
             assert!(tries < 100_000, "cannot place {kind} points");
             let f = list[(rng.next_u64() % list.len() as u64) as usize];
-            let p = point_in_polygon(&faces[f].0, &mut rng);
+            let p = point_in_polygon(&faces[f].0, rng);
             if bs.in_window(p) || !free(p, None) {
                 continue;
             }
@@ -250,7 +284,7 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
         tries += 1;
         assert!(tries < 100_000, "cannot place points on object tops");
         let (k, pts, n) = &tops[(rng.next_u64() % tops.len() as u64) as usize];
-        let p = point_in_polygon(pts, &mut rng);
+        let p = point_in_polygon(pts, rng);
         if !free(p, Some(*k)) || !bs.in_room(p, 1e-6) {
             continue;
         }
@@ -273,16 +307,16 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
         tries += 1;
         assert!(tries < 100_000, "cannot place interior points");
         let p = DVec3::new(
-            rng.range(lo.x, hi.x),
-            rng.range(lo.y, hi.y),
-            rng.range(lo.z, hi.z),
+            lo.x + (hi.x - lo.x) * rng.gen::<f64>(),
+            lo.y + (hi.y - lo.y) * rng.gen::<f64>(),
+            lo.z + (hi.z - lo.z) * rng.gen::<f64>(),
         );
         if !bs.in_room(p, 0.05) || (0..nobj).any(|k| bs.in_object(k, p, 0.02)) {
             continue;
         }
         out.push(Sample {
             p,
-            n: rng.unit_vector(),
+            n: unit_vector(rng),
             kind: "interior",
         });
         got += 1;

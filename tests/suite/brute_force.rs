@@ -530,129 +530,137 @@ reflectance = 0.4
 /// tilted boxes inside, random eaves, fins and buildings in front of the south facade
 /// (disjoint from one another), sometimes ground.
 fn random_scene(seed: u64) -> String {
-    let mut r = SplitMix64::new(seed);
-    let (w, d, h) = (r.range(3.0, 9.0), r.range(3.0, 7.0), r.range(2.4, 4.0));
+    let mut r = rng(seed);
+    let (w, d, h) = (
+        r.gen_range(3.0..9.0),
+        r.gen_range(3.0..7.0),
+        r.gen_range(2.4..4.0),
+    );
     let mut s = format!(
         "[sky]\nmodel = \"{}\"\nluminance = {:?}\n\n[room]\nbox = {}\nreflectance = 0.5\n",
-        if r.uniform() < 0.3 {
+        if r.gen::<f64>() < 0.3 {
             "cie-overcast"
         } else {
             "uniform"
         },
-        r.range(500.0, 5000.0),
+        r.gen_range(500.0..5000.0),
         tbox(v3(0.0, 0.0, 0.0), v3(w, d, h))
     );
-    if r.uniform() < 0.7 {
-        s += &format!("\n[ground]\nreflectance = {:?}\n", r.range(0.05, 0.6));
+    if r.gen::<f64>() < 0.7 {
+        s += &format!("\n[ground]\nreflectance = {:?}\n", r.gen_range(0.05..0.6));
     }
     // South window (always), maybe east, maybe north, maybe a roof light.
-    let sx0 = r.range(0.1, w / 2.0);
-    let sx1 = r.range(sx0 + 0.5, w - 0.1);
-    let sz0 = if r.uniform() < 0.2 {
+    let sx0 = r.gen_range(0.1..w / 2.0);
+    let sx1 = r.gen_range(sx0 + 0.5..w - 0.1);
+    let sz0 = if r.gen::<f64>() < 0.2 {
         0.0
     } else {
-        r.range(0.1, h / 2.0)
+        r.gen_range(0.1..h / 2.0)
     };
-    let sz1 = r.range(sz0 + 0.4, h - 0.05);
-    let tau = if r.uniform() < 0.5 {
+    let sz1 = r.gen_range(sz0 + 0.4..h - 0.05);
+    let tau = if r.gen::<f64>() < 0.5 {
         1.0
     } else {
-        r.range(0.3, 1.0)
+        r.gen_range(0.3..1.0)
     };
     s += &format!(
         "\n[[window]]\npolygon = {}\ntransmittance = {tau:?}\n",
         tpoly(&rect(1, 0.0, (sx0, sx1), (sz0, sz1)))
     );
-    if r.uniform() < 0.5 {
-        let y0 = r.range(0.1, d / 2.0);
-        let y1 = r.range(y0 + 0.5, d - 0.1);
-        let z0 = r.range(0.3, h / 2.0);
-        let z1 = r.range(z0 + 0.4, h - 0.1);
+    if r.gen::<f64>() < 0.5 {
+        let y0 = r.gen_range(0.1..d / 2.0);
+        let y1 = r.gen_range(y0 + 0.5..d - 0.1);
+        let z0 = r.gen_range(0.3..h / 2.0);
+        let z1 = r.gen_range(z0 + 0.4..h - 0.1);
         s += &format!(
             "\n[[window]]\npolygon = {}\n",
             tpoly(&rect(0, w, (y0, y1), (z0, z1)))
         );
     }
-    if r.uniform() < 0.3 {
-        let x0 = r.range(0.1, w / 2.0);
-        let x1 = r.range(x0 + 0.5, w - 0.1);
+    if r.gen::<f64>() < 0.3 {
+        let x0 = r.gen_range(0.1..w / 2.0);
+        let x1 = r.gen_range(x0 + 0.5..w - 0.1);
         s += &format!(
             "\n[[window]]\npolygon = {}\n",
             tpoly(&rect(1, d, (x0, x1), (h * 0.4, h * 0.8)))
         );
     }
-    if r.uniform() < 0.4 {
-        let x0 = r.range(0.5, w / 2.0);
-        let y0 = r.range(0.5, d / 2.0);
+    if r.gen::<f64>() < 0.4 {
+        let x0 = r.gen_range(0.5..w / 2.0);
+        let y0 = r.gen_range(0.5..d / 2.0);
         s += &format!(
             "\n[[window]]\npolygon = {}\n",
             tpoly(&rect(
                 2,
                 h,
-                (x0, x0 + r.range(0.4, w / 2.0 - 0.2)),
-                (y0, y0 + r.range(0.4, d / 2.0 - 0.2))
+                (x0, x0 + r.gen_range(0.4..w / 2.0 - 0.2)),
+                (y0, y0 + r.gen_range(0.4..d / 2.0 - 0.2))
             ))
         );
     }
     // Interior: desks on the floor, floating tilted boxes, a polygon.
-    for _ in 0..(r.next_u64() % 4) {
-        let x0 = r.range(0.1, w - 1.5);
-        let y0 = r.range(0.3, d - 1.0);
-        let top = r.range(0.6, 1.1);
+    for _ in 0..r.gen_range(0..4) {
+        let x0 = r.gen_range(0.1..w - 1.5);
+        let y0 = r.gen_range(0.3..d - 1.0);
+        let top = r.gen_range(0.6..1.1);
         s += &format!(
             "\n[[object]]\nbox = {}\nreflectance = 0.4\n",
             tbox(
                 v3(x0, y0, 0.0),
-                v3(x0 + r.range(0.4, 1.4), y0 + r.range(0.3, 0.9), top)
+                v3(x0 + r.gen_range(0.4..1.4), y0 + r.gen_range(0.3..0.9), top)
             )
         );
     }
-    for _ in 0..(r.next_u64() % 3) {
+    for _ in 0..r.gen_range(0..3) {
         let c = v3(
-            r.range(1.0, w - 1.0),
-            r.range(1.0, d - 1.0),
-            r.range(0.8, h - 0.8),
+            r.gen_range(1.0..w - 1.0),
+            r.gen_range(1.0..d - 1.0),
+            r.gen_range(0.8..h - 0.8),
         );
-        let half = v3(r.range(0.1, 0.4), r.range(0.1, 0.4), r.range(0.05, 0.3));
-        let (vs, fs) = rotated_box(c, half, r.unit_vector(), r.range(0.0, 3.0));
+        let half = v3(
+            r.gen_range(0.1..0.4),
+            r.gen_range(0.1..0.4),
+            r.gen_range(0.05..0.3),
+        );
+        let (vs, fs) = rotated_box(c, half, unit_vector(&mut r), r.gen_range(0.0..3.0));
         s += &format!(
             "\n[[object]]\npolyhedron = {}\nreflectance = 0.4\n",
             tpolyhedron(&vs, &fs)
         );
     }
-    if r.uniform() < 0.5 {
+    if r.gen::<f64>() < 0.5 {
         let c = v3(
-            r.range(1.0, w - 1.0),
-            r.range(1.0, d - 1.0),
-            r.range(0.8, h - 0.8),
+            r.gen_range(1.0..w - 1.0),
+            r.gen_range(1.0..d - 1.0),
+            r.gen_range(0.8..h - 0.8),
         );
-        let k = r.unit_vector();
+        let k = unit_vector(&mut r);
         let a = if k.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
-        let e1 = k.cross(a).normalize() * r.range(0.2, 0.6);
-        let e2 = k.cross(e1).normalize() * r.range(0.2, 0.6);
+        let e1 = k.cross(a).normalize() * r.gen_range(0.2..0.6);
+        let e2 = k.cross(e1).normalize() * r.gen_range(0.2..0.6);
         s += &format!(
             "\n[[object]]\npolygon = {}\nreflectance = 0.4\n",
             tpoly(&[c - e1 - e2, c + e1 - e2, c + e1 + e2, c - e1 + e2])
         );
     }
     // Exterior, in disjoint bands south of the facade: an eave touching it, a fin, a building.
-    if r.uniform() < 0.6 {
-        let z0 = if r.uniform() < 0.4 {
+    if r.gen::<f64>() < 0.6 {
+        let z0 = if r.gen::<f64>() < 0.4 {
             sz1
         } else {
-            r.range(sz1, h)
+            r.gen_range(sz1..h)
         };
         s += &format!(
             "\n[[exterior]]\nbox = {}\nluminance = {:?}\n",
             tbox(
-                v3(sx0 - r.range(0.0, 0.5), -r.range(0.3, 1.5), z0),
-                v3(sx1 + r.range(0.0, 0.5), 0.0, z0 + 0.15)
+                v3(sx0 - r.gen_range(0.0..0.5), -r.gen_range(0.3..1.5), z0),
+                v3(sx1 + r.gen_range(0.0..0.5), 0.0, z0 + 0.15)
             ),
-            r.range(0.0, 100.0)
+            r.gen_range(0.0..100.0)
         );
     }
-    if r.uniform() < 0.5 {
-        let x = if r.uniform() < 0.5 {
+    if r.gen::<f64>() < 0.5 {
+        let x = if r.gen::<f64>() < 0.5 {
             sx0 - 0.2
         } else {
             sx1 + 0.2
@@ -660,19 +668,19 @@ fn random_scene(seed: u64) -> String {
         s += &format!(
             "\n[[exterior]]\npolygon = {}\nluminance = {:?}\n",
             tpoly(&rect(0, x, (-1.4, -0.1), (sz0.max(0.1), sz1))),
-            r.range(0.0, 500.0)
+            r.gen_range(0.0..500.0)
         );
     }
-    if r.uniform() < 0.8 {
-        let y1 = -r.range(2.0, 20.0);
-        let x0 = r.range(-20.0, w / 2.0);
+    if r.gen::<f64>() < 0.8 {
+        let y1 = -r.gen_range(2.0..20.0);
+        let x0 = r.gen_range(-20.0..w / 2.0);
         s += &format!(
             "\n[[exterior]]\nbox = {}\nluminance = {:?}\n",
             tbox(
-                v3(x0, y1 - r.range(1.0, 15.0), 0.0),
-                v3(x0 + r.range(2.0, 40.0), y1, r.range(2.0, 30.0))
+                v3(x0, y1 - r.gen_range(1.0..15.0), 0.0),
+                v3(x0 + r.gen_range(2.0..40.0), y1, r.gen_range(2.0..30.0))
             ),
-            r.range(0.0, 400.0)
+            r.gen_range(0.0..400.0)
         );
     }
     s
@@ -786,18 +794,57 @@ luminance = 300.0
     assert!(!bad, "interpenetrating exterior objects computed wrong");
 }
 
+/// SplitMix64, the generator the tests used before they all drew from [`rng`] (PCG-64),
+/// kept for [`brute_force_detects_wrong_answers`] alone: its thresholds ("caught at 10 or
+/// more of the 24 points") are counts over one particular sample of points, not
+/// statistical bounds, so that test keeps the sample and the rays it was written for.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn new(seed: u64) -> Self {
+        SplitMix64(seed ^ 0x9E37_79B9_7F4A_7C15)
+    }
+}
+
+impl rand::RngCore for SplitMix64 {
+    fn next_u32(&mut self) -> u32 {
+        (self.next_u64() >> 32) as u32
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn fill_bytes(&mut self, dest: &mut [u8]) {
+        for chunk in dest.chunks_mut(8) {
+            let bytes = self.next_u64().to_le_bytes();
+            chunk.copy_from_slice(&bytes[..chunk.len()]);
+        }
+    }
+
+    fn try_fill_bytes(&mut self, dest: &mut [u8]) -> Result<(), rand::Error> {
+        self.fill_bytes(dest);
+        Ok(())
+    }
+}
+
 /// The oracle has teeth: leaving out the interior occluders, or the exterior objects, or
-/// making the result 3 % too large, is caught at many points.
+/// making the result 3 % too large, is caught at many points. (Points and rays from
+/// [`SplitMix64`], see there.)
 #[test]
 fn brute_force_detects_wrong_answers() {
     let rays = RAYS / 2;
     let sc = scene("eave", &eave());
     let ds = DirectScene::new(&sc);
     let bs = BruteScene::new(&sc);
-    let samples = sample_points(
+    let samples = sample_points_with(
         &sc,
         &bs,
-        5,
+        &mut SplitMix64::new(5),
         Counts {
             floor: 10,
             walls: 0,
@@ -807,7 +854,7 @@ fn brute_force_detects_wrong_answers() {
         },
     );
     let pts: Vec<(DVec3, DVec3)> = samples.iter().map(|s| (s.p, s.n)).collect();
-    let mc = bs.estimate_all(&pts, rays, 6);
+    let mc = bs.estimate_all_with(&pts, rays, 6, SplitMix64::new);
     let caught = |f: &dyn Fn(DVec3, DVec3) -> f64| {
         pts.iter()
             .zip(&mc)

@@ -2,9 +2,8 @@
 //! conservative (evaluating with them equals evaluating with every solid), unlit pairs must
 //! receive nothing, and the lists must still be selective.
 
+use crate::common::{rng, Rng, TestRng};
 use glam::DVec3;
-use rand::{Rng, SeedableRng};
-use rand_pcg::Pcg64;
 use skylight::classify::{classify, Classification, ConvexSet, FaceClass, FaceOwner};
 use skylight::direct::{evaluate_window, Breakdown, DirectScene};
 use skylight::scene::{parse_str, Scene};
@@ -147,7 +146,7 @@ fn office(m: Motion) -> String {
 }
 
 /// A random point of a convex polygon (a random convex combination of its vertices).
-fn sample(rng: &mut Pcg64, poly: &[DVec3]) -> DVec3 {
+fn sample(rng: &mut TestRng, poly: &[DVec3]) -> DVec3 {
     let w: Vec<f64> = poly
         .iter()
         .map(|_| -(1.0 - rng.gen::<f64>()).ln())
@@ -176,7 +175,7 @@ fn check_conservative(
     let all_int = ds.all_interior();
     let all_ext = ds.all_exterior();
     let eh = scene.sky.horizontal_illuminance();
-    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut rng = rng(seed);
     let (mut lit_points, mut checked) = (0, 0);
     for (fi, face) in c.faces.iter().enumerate() {
         for w in 0..c.window_count {
@@ -261,7 +260,7 @@ fn lists_are_conservative_in_an_office() {
 #[test]
 fn lists_are_conservative_in_random_rooms() {
     for seed in 0..6u64 {
-        let mut rng = Pcg64::seed_from_u64(1000 + seed);
+        let mut rng = rng(1000 + seed);
         let m = Motion {
             angle: rng.gen_range(-3.0..3.0),
             offset: v3(rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0), 0.0),

@@ -1,6 +1,7 @@
 //! GPU (f32 WGSL kernel) against the CPU f64 reference on every scene in `scenes/` and on
 //! random points, with a self-check that the comparison can fail.
 
+use crate::common::{rng, Rng};
 use crate::gpu_support;
 
 use glam::DVec3;
@@ -9,24 +10,13 @@ use skylight::gpu::GpuEvaluator;
 use skylight::scene::{load, Scene};
 use std::path::Path;
 
-/// Deterministic xorshift generator (no shared code with the crate).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// Random points on the room's faces (normal into the room) and inside it (random normals).
 fn random_points(scene: &Scene, count: usize, seed: u64) -> Vec<(DVec3, DVec3)> {
-    let mut rng = Rng(seed);
+    let mut rng = rng(seed);
     let (lo, hi) = scene.room.solid.bounds();
     let mut out = Vec::new();
     while out.len() < count {
-        let p = lo + (hi - lo) * DVec3::new(rng.next(), rng.next(), rng.next());
+        let p = lo + (hi - lo) * DVec3::new(rng.gen::<f64>(), rng.gen::<f64>(), rng.gen::<f64>());
         if scene.room.solid.plane_distance(p) > -1e-3 {
             continue;
         }
@@ -41,7 +31,11 @@ fn random_points(scene: &Scene, count: usize, seed: u64) -> Vec<(DVec3, DVec3)> 
         let n = if k == 0 {
             DVec3::Z
         } else {
-            let v = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5);
+            let v = DVec3::new(
+                rng.gen::<f64>() - 0.5,
+                rng.gen::<f64>() - 0.5,
+                rng.gen::<f64>() - 0.5,
+            );
             if v.length() < 1e-3 {
                 DVec3::X
             } else {

@@ -128,21 +128,21 @@ fn b_an_occluder_covering_the_window_leaves_nothing() {
         );
         let ds = DirectScene::new(&sc);
         let bs = BruteScene::new(&sc);
-        let mut rng = SplitMix64::new(3);
+        let mut rng = rng(3);
         let mut count = 0;
         while count < 40 {
             // Points at least 1 m from the window wall: every ray to the window crosses the
             // box's back face inside it (shown by the geometry; checked by the brute force
             // below at a few points).
             let p = v3(
-                rng.range(0.05, 5.95),
-                rng.range(1.0, 3.95),
-                rng.range(0.05, 2.95),
+                rng.gen_range(0.05..5.95),
+                rng.gen_range(1.0..3.95),
+                rng.gen_range(0.05..2.95),
             );
             if (0..bs.object_count()).any(|k| bs.in_object(k, p, 0.01)) {
                 continue;
             }
-            let n = rng.unit_vector();
+            let n = unit_vector(&mut rng);
             let b = direct_illuminance(&ds, p, n);
             assert!(
                 b.sky.abs() <= 1e-15 && b.total().abs() <= 1e-15,
@@ -347,7 +347,7 @@ fn f_facing_away_from_every_window_gets_nothing() {
     let sc = scene("multi", &multi);
     let ds = DirectScene::new(&sc);
     let bs = BruteScene::new(&sc);
-    let mut rng = SplitMix64::new(9);
+    let mut rng = rng(9);
     let mut found = 0;
     let mut tries = 0;
     while found < 30 {
@@ -357,11 +357,11 @@ fn f_facing_away_from_every_window_gets_nothing() {
             "could not find points facing away from every window"
         );
         let p = v3(
-            rng.range(0.05, 5.95),
-            rng.range(0.05, 3.95),
-            rng.range(0.05, 2.95),
+            rng.gen_range(0.05..5.95),
+            rng.gen_range(0.05..3.95),
+            rng.gen_range(0.05..2.95),
         );
-        let n = rng.unit_vector();
+        let n = unit_vector(&mut rng);
         if (0..bs.object_count()).any(|k| bs.in_object(k, p, 0.0)) {
             continue;
         }

@@ -394,14 +394,14 @@ impl Tracer {
     }
 
     /// Monte Carlo E_ind(P) = π · mean(M/π) with cosine-weighted rays: (mean, std error).
-    fn estimate(&self, p: DVec3, n: DVec3, rays: usize, rng: &mut SplitMix64) -> (f64, f64) {
+    fn estimate(&self, p: DVec3, n: DVec3, rays: usize, rng: &mut impl Rng) -> (f64, f64) {
         let t = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
         let t = (t - n * n.dot(t)).normalize();
         let b = n.cross(t);
         let (mut s, mut s2) = (0.0, 0.0);
         for _ in 0..rays {
-            let phi = 2.0 * PI * rng.uniform();
-            let r2 = rng.uniform();
+            let phi = 2.0 * PI * rng.gen::<f64>();
+            let r2 = rng.gen::<f64>();
             let st = r2.sqrt();
             let ct = (1.0 - r2).max(0.0).sqrt();
             let d = t * (st * phi.cos()) + b * (st * phi.sin()) + n * ct;
@@ -416,18 +416,18 @@ impl Tracer {
 }
 
 /// A uniformly random point of a convex polygon (fan triangles weighted by area).
-fn random_point_in(poly: &[DVec3], rng: &mut SplitMix64) -> DVec3 {
+fn random_point_in(poly: &[DVec3], rng: &mut impl Rng) -> DVec3 {
     let areas: Vec<f64> = (1..poly.len() - 1)
         .map(|k| 0.5 * (poly[k] - poly[0]).cross(poly[k + 1] - poly[0]).length())
         .collect();
     let total: f64 = areas.iter().sum();
-    let mut x = rng.uniform() * total;
+    let mut x = rng.gen::<f64>() * total;
     let mut k = 0;
     while k + 1 < areas.len() && x > areas[k] {
         x -= areas[k];
         k += 1;
     }
-    let (mut u, mut v) = (rng.uniform(), rng.uniform());
+    let (mut u, mut v) = (rng.gen::<f64>(), rng.gen::<f64>());
     if u + v > 1.0 {
         u = 1.0 - u;
         v = 1.0 - v;
@@ -437,7 +437,7 @@ fn random_point_in(poly: &[DVec3], rng: &mut SplitMix64) -> DVec3 {
 
 #[test]
 fn path_tracer_agrees_with_the_exact_gather() {
-    let mut rng = SplitMix64::new(20240611);
+    let mut rng = rng(20240611);
     let rays = 40_000;
     let mut checked = 0;
     let mut worst: f64 = 0.0;
@@ -452,12 +452,13 @@ fn path_tracer_agrees_with_the_exact_gather() {
         let mut points = Vec::new();
         // Points on surfaces (room faces and objects), at random places in random patches.
         while points.len() < 14 {
-            let p = &patches.patches[(rng.uniform() * patches.len() as f64) as usize];
+            let p = &patches.patches[rng.gen_range(0..patches.len())];
             points.push((random_point_in(&p.polygon, &mut rng), p.normal, "surface"));
         }
         // Points in the air with random normals, outside the objects' bounding boxes.
         while points.len() < 20 {
-            let p = lo + (hi - lo) * DVec3::new(rng.uniform(), rng.uniform(), rng.uniform());
+            let p =
+                lo + (hi - lo) * DVec3::new(rng.gen::<f64>(), rng.gen::<f64>(), rng.gen::<f64>());
             let inside_obj = scene.objects.iter().any(|o| {
                 let (a, b) = o.solid.bounds();
                 (p - a).min_element() > -0.02 && (b - p).min_element() > -0.02
@@ -465,7 +466,7 @@ fn path_tracer_agrees_with_the_exact_gather() {
             if inside_obj || (p - lo).min_element() < 0.05 || (hi - p).min_element() < 0.05 {
                 continue;
             }
-            let n = rng.unit_vector();
+            let n = unit_vector(&mut rng);
             points.push((p, n, "air"));
         }
         for (p, n, kind) in points {
@@ -566,12 +567,12 @@ fn interpolated_mode_against_exact_gather() {
     let st = sol.stats();
     println!("{st}");
     let patches = sol.patches().unwrap();
-    let mut rng = SplitMix64::new(7);
+    let mut rng = rng(7);
     let (mut sum, mut worst, mut count) = (0.0, 0.0f64, 0);
     let mut sum_abs = 0.0;
     let mut sum_exact = 0.0;
     for _ in 0..400 {
-        let p = &patches.patches[(rng.uniform() * patches.len() as f64) as usize];
+        let p = &patches.patches[rng.gen_range(0..patches.len())];
         let x = random_point_in(&p.polygon, &mut rng);
         let exact = sol.indirect_exact(x, p.normal);
         let interp = sol.indirect_interpolated(p.face, x);
@@ -629,10 +630,10 @@ fn patch_factor_is_the_kernels_window_factor() {
     let scene = furnished_room();
     let enc = Enclosure::build(&scene, 0.5, &quiet).unwrap();
     let ds = &enc.scene.ds;
-    let mut rng = SplitMix64::new(3);
+    let mut rng = rng(3);
     for _ in 0..200 {
-        let i = (rng.uniform() * enc.patches.len() as f64) as usize;
-        let j = (rng.uniform() * enc.patches.len() as f64) as usize;
+        let i = rng.gen_range(0..enc.patches.len());
+        let j = rng.gen_range(0..enc.patches.len());
         let (pi, pj) = (&enc.patches.patches[i], &enc.patches.patches[j]);
         let occ = &enc.scene.face_occluders[pj.face as usize];
         let a = formfactor::polygon_factor(ds, j, pi.centroid, pi.normal, occ);
@@ -838,11 +839,11 @@ fn gpu_form_factors_and_gather_match_the_cpu() {
     assert!(rel < 1e-5);
     assert!(worst_patch < 1e-3);
     // The exact gather through the kernel.
-    let mut rng = SplitMix64::new(11);
+    let mut rng = rng(11);
     let patches = cpu.patches().unwrap();
     let mut points = Vec::new();
     for _ in 0..200 {
-        let p = &patches.patches[(rng.uniform() * patches.len() as f64) as usize];
+        let p = &patches.patches[rng.gen_range(0..patches.len())];
         points.push((random_point_in(&p.polygon, &mut rng), p.normal));
     }
     points.push((v3(2.0, 2.0, 0.85), DVec3::Z));
@@ -885,10 +886,10 @@ fn coarse_modes_against_a_fine_solution() {
     let fine_conv = Solution::from_enclosure(enc, direct, Bounces::Converge, false, &quiet);
     let t_fine = t.elapsed();
     let patches = coarse.patches().unwrap();
-    let mut rng = SplitMix64::new(99);
+    let mut rng = rng(99);
     let mut pts = Vec::new();
     while pts.len() < 150 {
-        let p = &patches.patches[(rng.uniform() * patches.len() as f64) as usize];
+        let p = &patches.patches[rng.gen_range(0..patches.len())];
         pts.push((random_point_in(&p.polygon, &mut rng), p.normal, p.face));
     }
     let t = std::time::Instant::now();
@@ -1037,7 +1038,7 @@ fn general_geometry_sloped_room_and_rotated_desk() {
     assert!(sol.flux().relative_residual() < 1e-9);
     // Path tracer at points on every face kind.
     let tracer = Tracer::new(&sol);
-    let mut rng = SplitMix64::new(5);
+    let mut rng = rng(5);
     let mut worst: f64 = 0.0;
     let (mut isum, mut icount) = (0.0, 0);
     for k in 0..16 {

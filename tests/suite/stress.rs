@@ -50,7 +50,7 @@ const U64: f64 = f64::EPSILON / 2.0;
 const L0: f64 = 1000.0;
 
 // ---------------------------------------------------------------------------------------
-// Closed forms (DESIGN.md §4), written from the formulas; checked in tests/closed_forms.rs.
+// Closed forms (DESIGN.md §4), written from the formulas; checked in tests/suite/closed_forms.rs.
 
 /// Differential element facing a parallel rectangle a × b at distance c, normal through a
 /// corner.
@@ -1048,7 +1048,7 @@ fn a_roof_light_filling_almost_the_hemisphere() {
 // ---------------------------------------------------------------------------------------
 // Far from the origin.
 
-/// The office of tests/properties.rs (`common::office`): desks, a computer, a tilted
+/// The office of tests/suite/properties.rs (`common::office`): desks, a computer, a tilted
 /// screen, an eave, a fin, a building opposite, and the wall window; ground 0.25 or none.
 fn office(ground: bool) -> String {
     common::office(
@@ -1417,9 +1417,9 @@ fn known_defect_two_hundred_occluders_on_one_face() {
 /// Floor points between the cubes (some 2 cm up) and points on cube tops.
 fn cube_floor_points() -> Vec<Pt> {
     let mut pts = Vec::new();
-    let mut rng = SplitMix64::new(5);
+    let mut rng = rng(5);
     while pts.len() < 60 {
-        let p = v3(rng.range(0.5, 5.5), rng.range(0.2, 3.9), 0.0);
+        let p = v3(rng.gen_range(0.5..5.5), rng.gen_range(0.2..3.9), 0.0);
         // Not inside a cube.
         let fx = (p.x - 0.6).rem_euclid(0.25);
         let fy = (p.y - 0.3).rem_euclid(0.25);

@@ -2,6 +2,7 @@
 //! rule has a bad scene under `tests/bad_scenes/` that is rejected with a message naming
 //! the file, the entry and the problem, and random mutations never panic.
 
+use crate::common::{rng, Rng};
 use glam::DVec3;
 use skylight::geometry::newell_normal;
 use skylight::scene::{load, parse_str, Bounces, FaceKind, SkyModel};
@@ -531,26 +532,10 @@ fn every_bad_scene_has_a_test() {
     }
 }
 
-/// A small deterministic LCG (Knuth's MMIX constants).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> u64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        self.0 >> 33
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
-
 #[test]
 fn mutations_never_panic() {
     const BYTES: &[u8] = b"0123456789.-+e[]{},=\"'#\n abcnaif_xyz";
-    let mut rng = Lcg(0x5eed_1234);
+    let mut rng = rng(0x5eed_1234);
     let good = GOOD.as_bytes();
     // SKYLIGHT_FUZZ_ROUNDS raises the count for a longer local run.
     let rounds: usize = std::env::var("SKYLIGHT_FUZZ_ROUNDS")
@@ -560,15 +545,15 @@ fn mutations_never_panic() {
     let mut accepted = 0;
     for round in 0..rounds {
         let mut b = good.to_vec();
-        for _ in 0..1 + rng.below(4) {
-            let at = rng.below(b.len());
-            match rng.below(4) {
-                0 => b[at] = BYTES[rng.below(BYTES.len())],
-                1 => b.insert(at, BYTES[rng.below(BYTES.len())]),
+        for _ in 0..1 + rng.gen_range(0..4) {
+            let at = rng.gen_range(0..b.len());
+            match rng.gen_range(0..4) {
+                0 => b[at] = BYTES[rng.gen_range(0..BYTES.len())],
+                1 => b.insert(at, BYTES[rng.gen_range(0..BYTES.len())]),
                 2 => {
                     b.remove(at);
                 }
-                _ => b[at] = rng.next() as u8,
+                _ => b[at] = rng.gen::<u8>(),
             }
             if b.is_empty() {
                 break;
