@@ -4,8 +4,10 @@
 #![allow(dead_code)]
 
 mod brute;
+mod room;
 
 pub use brute::*;
+pub use room::*;
 
 use glam::DVec3;
 pub use rand::Rng;
@@ -324,41 +326,19 @@ pub fn sample_points_with(
     out
 }
 
-/// A 6 × 4 × 3 office under a uniform sky of 1000 cd/m² with two desks, a computer, a tilted screen (polygon), an eave over
-/// the facade, a fin, a building opposite; windows and ground as given.
+/// The standard room ([`RoomToml::new`]: 6 × 4 × 3 m, uniform sky of 1000 cd/m²) as an office:
+/// two desks, a computer, a tilted screen (polygon) ([`OFFICE_FURNITURE`]), an eave over the
+/// facade, a fin, a building opposite; windows and ground as given.
 pub fn office(windows: &[Vec<DVec3>], ground: Option<f64>, extra_objects: &str) -> String {
-    let mut s = format!(
-        r#"
-[sky]
-luminance = 1000.0
-
-[room]
-box = {{ min = [0, 0, 0], max = [6, 4, 3] }}
-reflectance = {{ floor = 0.2, ceiling = 0.7, walls = 0.5 }}
-
-[[object]]
-name = "desk A"
-box = {{ min = [0.8, 1.0, 0], max = [2.3, 1.8, 0.75] }}
-reflectance = 0.4
-
-[[object]]
-name = "desk B"
-box = {{ min = [3.6, 1.2, 0], max = [5.2, 2.0, 0.75] }}
-reflectance = 0.4
-
-[[object]]
-name = "computer"
-box = {{ min = [1.2, 1.4, 0.75], max = [1.7, 1.7, 1.15] }}
-reflectance = 0.3
-
-[[object]]
-name = "screen"
-polygon = [[2.6, 1.5, 0.9], [3.4, 1.5, 0.9], [3.4, 1.3, 1.6], [2.6, 1.3, 1.6]]
-reflectance = 0.3
-
+    RoomToml::new()
+        .ground_opt(ground)
+        .windows(windows)
+        .extra(OFFICE_FURNITURE)
+        .extra(
+            r#"
 [[exterior]]
 name = "eave"
-box = {{ min = [0.5, -1.2, 2.5], max = [5.5, 0, 2.65] }}
+box = { min = [0.5, -1.2, 2.5], max = [5.5, 0, 2.65] }
 luminance = 40.0
 
 [[exterior]]
@@ -368,16 +348,10 @@ luminance = 300.0
 
 [[exterior]]
 name = "building"
-box = {{ min = [-10, -30, 0], max = [20, -20, 12] }}
+box = { min = [-10, -30, 0], max = [20, -20, 12] }
 luminance = 150.0
-{extra_objects}
-"#
-    );
-    if let Some(r) = ground {
-        s += &format!("\n[ground]\nreflectance = {r:?}\n");
-    }
-    for w in windows {
-        s += &format!("\n[[window]]\npolygon = {}\n", tpoly(w));
-    }
-    s
+"#,
+        )
+        .extra(extra_objects)
+        .toml()
 }

@@ -18,66 +18,33 @@ use std::time::Instant;
 
 const RAYS: usize = 1_000_000;
 
-/// Desks (boxes), a computer on a desk, a tilted screen and a shelf (polygons); one window.
+/// The standard room with desks (boxes), a computer on a desk, a tilted screen and a shelf
+/// (polygons); one window.
 fn office() -> String {
-    r#"
-name = "office"
-[sky]
-luminance = 1000.0
-
-[room]
-box = { min = [0, 0, 0], max = [6, 4, 3] }
-reflectance = { floor = 0.2, ceiling = 0.7, walls = 0.5 }
-
-[[window]]
-polygon = [[1.5, 0, 0.9], [4.5, 0, 0.9], [4.5, 0, 2.4], [1.5, 0, 2.4]]
-
-[[object]]
-name = "desk A"
-box = { min = [0.8, 1.0, 0], max = [2.3, 1.8, 0.75] }
-reflectance = 0.4
-
-[[object]]
-name = "desk B"
-box = { min = [3.6, 1.2, 0], max = [5.2, 2.0, 0.75] }
-reflectance = 0.4
-
-[[object]]
-name = "computer"
-box = { min = [1.2, 1.4, 0.75], max = [1.7, 1.7, 1.15] }
-reflectance = 0.3
-
-[[object]]
-name = "screen"
-polygon = [[2.6, 1.5, 0.9], [3.4, 1.5, 0.9], [3.4, 1.3, 1.6], [2.6, 1.3, 1.6]]
-reflectance = 0.3
-
+    RoomToml::new()
+        .name("office")
+        .window(&rect(1, 0.0, (1.5, 4.5), (0.9, 2.4)))
+        .extra(OFFICE_FURNITURE)
+        .extra(
+            r#"
 [[object]]
 name = "shelf"
 polygon = [[5.2, 0.5, 2.0], [5.9, 0.5, 2.0], [5.9, 3.0, 2.0]]
 reflectance = 0.5
-"#
-    .to_string()
+"#,
+        )
+        .toml()
 }
 
 /// The paper's fig. 5(b) kind of scene: an eave touching the facade and flush with the
 /// window head, a fin, a building opposite, ground reflectance 0.25, desks.
 fn eave() -> String {
-    r#"
-name = "eave"
-[sky]
-luminance = 1000.0
-
-[ground]
-reflectance = 0.25
-
-[room]
-box = { min = [0, 0, 0], max = [6, 4, 3] }
-reflectance = { floor = 0.2, ceiling = 0.7, walls = 0.5 }
-
-[[window]]
-polygon = [[1, 0, 0.8], [5, 0, 0.8], [5, 0, 2.2], [1, 0, 2.2]]
-
+    RoomToml::new()
+        .name("eave")
+        .ground(0.25)
+        .window(&rect(1, 0.0, (1.0, 5.0), (0.8, 2.2)))
+        .extra(
+            r#"
 [[object]]
 name = "desk A"
 box = { min = [1, 1, 0], max = [2.5, 2, 0.75] }
@@ -107,8 +74,9 @@ luminance = 300.0
 name = "building"
 box = { min = [-10, -30, 0], max = [20, -20, 12] }
 luminance = 150.0
-"#
-    .to_string()
+"#,
+        )
+        .toml()
 }
 
 /// Windows on three walls (one a pentagon, one with transmittance 0.8), a roof light, a
@@ -488,19 +456,12 @@ fn degenerate_points_match_brute_force() {
 #[test]
 
 fn point_on_object_surface_is_shadowed() {
-    let toml = r#"
-[sky]
-luminance = 1000.0
-[room]
-box = { min = [0, 0, 0], max = [6, 4, 3] }
-reflectance = 0.5
-[[window]]
-polygon = [[1.5, 0, 0.9], [4.5, 0, 0.9], [4.5, 0, 2.4], [1.5, 0, 2.4]]
-[[object]]
-box = { min = [1, 1, 0], max = [2.5, 2, 0.75] }
-reflectance = 0.4
-"#;
-    let sc = scene("under_desk", toml);
+    let toml = RoomToml::new()
+        .reflectance(0.5)
+        .window(&rect(1, 0.0, (1.5, 4.5), (0.9, 2.4)))
+        .extra("[[object]]\nbox = { min = [1, 1, 0], max = [2.5, 2, 0.75] }\nreflectance = 0.4\n")
+        .toml();
+    let sc = scene("under_desk", &toml);
     let ds = DirectScene::new(&sc);
     let bs = BruteScene::new(&sc);
     let mut bad = false;
@@ -753,14 +714,11 @@ fn random_scenes_match_brute_force() {
 #[test]
 
 fn interpenetrating_exteriors_are_rejected_or_right() {
-    let toml = r#"
-[sky]
-luminance = 1000.0
-[room]
-box = { min = [0, 0, 0], max = [6, 4, 3] }
-reflectance = 0.5
-[[window]]
-polygon = [[1, 0, 0.8], [5, 0, 0.8], [5, 0, 2.2], [1, 0, 2.2]]
+    let toml = RoomToml::new()
+        .reflectance(0.5)
+        .window(&rect(1, 0.0, (1.0, 5.0), (0.8, 2.2)))
+        .extra(
+            r#"
 [[exterior]]
 name = "wall"
 box = { min = [-3, -6, 0], max = [9, -5, 3] }
@@ -769,8 +727,10 @@ luminance = 100.0
 name = "ramp"
 polyhedron = { vertices = [[-3, -2, 0], [9, -2, 0], [9, -10, 6], [-3, -10, 6], [-3, -2, 0.2], [9, -2, 0.2], [9, -10, 6.2], [-3, -10, 6.2]], faces = [[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [3, 2, 6, 7], [0, 3, 7, 4], [1, 2, 6, 5]] }
 luminance = 300.0
-"#;
-    let Ok(sc) = skylight::scene::parse_str(toml, std::path::Path::new("overlap.toml")) else {
+"#,
+        )
+        .toml();
+    let Ok(sc) = skylight::scene::parse_str(&toml, std::path::Path::new("overlap.toml")) else {
         return;
     };
     let ds = DirectScene::new(&sc);

@@ -5,7 +5,7 @@
 
 use crate::gpu_support;
 
-use crate::common::skylight_ok;
+use crate::common::{rect, skylight_ok, tbox, RoomToml};
 use glam::DVec3;
 use skylight::direct::{direct_illuminance, DirectScene};
 use std::ffi::OsStr;
@@ -81,14 +81,12 @@ struct Case {
 }
 
 fn scene_text(window: &[[f64; 3]; 4]) -> String {
-    let w: Vec<String> = window
-        .iter()
-        .map(|v| format!("[{}, {}, {}]", v[0], v[1], v[2]))
-        .collect();
-    format!(
-        "[sky]\nmodel = \"cie-overcast\"\nluminance = 2500\n[room]\nbox = {{ min = [0, 0, 0], max = [6, 4, 3] }}\nreflectance = 0.5\n[[window]]\npolygon = [{}]\n",
-        w.join(", ")
-    )
+    let w: Vec<DVec3> = window.iter().map(|v| DVec3::from_array(*v)).collect();
+    RoomToml::new()
+        .cie_overcast(2500.0)
+        .reflectance(0.5)
+        .window(&w)
+        .toml()
 }
 
 fn cases() -> Vec<Case> {
@@ -264,27 +262,19 @@ const DF_ROOM: DfRoom = DfRoom {
 
 fn df_room_text(r: &DfRoom) -> String {
     let (s0, s1, t0, t1) = r.window;
-    let b = |a: &Aabb| {
-        format!(
-            "{{ min = [{:?}, {:?}, {:?}], max = [{:?}, {:?}, {:?}] }}",
-            a.lo.x, a.lo.y, a.lo.z, a.hi.x, a.hi.y, a.hi.z
-        )
-    };
-    format!(
-        "[sky]\nmodel = \"cie-overcast\"\nluminance = {:?}\n\
-         [ground]\nreflectance = {:?}\n\
-         [room]\nbox = {{ min = [0, 0, 0], max = [6, 4, 3] }}\nreflectance = 0.5\n\
-         [[window]]\npolygon = [[{s0:?}, 0, {t0:?}], [{s1:?}, 0, {t0:?}], [{s1:?}, 0, {t1:?}], [{s0:?}, 0, {t1:?}]]\n\
-         transmittance = {:?}\n\
-         [[object]]\nname = \"desk\"\nbox = {}\nreflectance = 0.4\n\
-         [[exterior]]\nname = \"building\"\nbox = {}\nluminance = {:?}\n",
-        r.lz,
-        r.ground_reflectance,
-        r.transmittance,
-        b(&r.desk),
-        b(&r.building),
-        r.building_luminance
-    )
+    RoomToml::new()
+        .cie_overcast(r.lz)
+        .ground(r.ground_reflectance)
+        .reflectance(0.5)
+        .window_transmittance(&rect(1, 0.0, (s0, s1), (t0, t1)), r.transmittance)
+        .extra(&format!(
+            "[[object]]\nname = \"desk\"\nbox = {}\nreflectance = 0.4\n\
+             [[exterior]]\nname = \"building\"\nbox = {}\nluminance = {:?}\n",
+            tbox(r.desk.lo, r.desk.hi),
+            tbox(r.building.lo, r.building.hi),
+            r.building_luminance
+        ))
+        .toml()
 }
 
 /// Points (position, unit normal) seeing the window with every kind of obstruction: the

@@ -2,7 +2,7 @@
 //! conservative (evaluating with them equals evaluating with every solid), unlit pairs must
 //! receive nothing, and the lists must still be selective.
 
-use crate::common::{rng, Rng, TestRng};
+use crate::common::{rect, rng, Rng, RoomToml, TestRng};
 use glam::DVec3;
 use skylight::classify::{classify, Classification, ConvexSet, FaceClass, FaceOwner};
 use skylight::direct::{evaluate_window, Breakdown, DirectScene};
@@ -363,30 +363,27 @@ fn find_face(c: &Classification, owner: FaceOwner, normal: DVec3) -> usize {
         .unwrap_or_else(|| panic!("no face of {owner:?} with normal {normal}"))
 }
 
-const PLAIN_ROOM: &str = "
-[sky]
-luminance = 1000.0
-[room]
-box = { min = [0, 0, 0], max = [6, 4, 3] }
-reflectance = { floor = 0.2, ceiling = 0.7, walls = 0.5 }
-[[window]]
-polygon = [[2, 0, 0.9], [4, 0, 0.9], [4, 0, 2.4], [2, 0, 2.4]]
-";
+/// The standard room with a window in the wall y = 0.
+fn plain_room() -> RoomToml {
+    RoomToml::new().window(&rect(1, 0.0, (2.0, 4.0), (0.9, 2.4)))
+}
 
 #[test]
 fn umbra_under_a_table_is_unlit() {
-    let toml = format!(
-        "{PLAIN_ROOM}
+    let toml = plain_room()
+        .extra(
+            r#"
 [[object]]
-name = \"table top\"
-box = {{ min = [1, 0.5, 0.7], max = [5, 3, 0.75] }}
+name = "table top"
+box = { min = [1, 0.5, 0.7], max = [5, 3, 0.75] }
 reflectance = 0.4
 [[object]]
-name = \"stool\"
-box = {{ min = [2.9, 2.0, 0.3], max = [3.1, 2.2, 0.5] }}
+name = "stool"
+box = { min = [2.9, 2.0, 0.3], max = [3.1, 2.2, 0.5] }
 reflectance = 0.4
-"
-    );
+"#,
+        )
+        .toml();
     let scene = parse("table", &toml);
     let c = classify(&scene);
     println!("table: {}", c.summary());
@@ -409,14 +406,16 @@ reflectance = 0.4
     check_conservative(&scene, &c, 30, 3);
 
     // Without the table top the stool's top is lit.
-    let toml = format!(
-        "{PLAIN_ROOM}
+    let toml = plain_room()
+        .extra(
+            r#"
 [[object]]
-name = \"stool\"
-box = {{ min = [2.9, 2.0, 0.3], max = [3.1, 2.2, 0.5] }}
+name = "stool"
+box = { min = [2.9, 2.0, 0.3], max = [3.1, 2.2, 0.5] }
 reflectance = 0.4
-"
-    );
+"#,
+        )
+        .toml();
     let scene = parse("stool", &toml);
     let c = classify(&scene);
     let f = find_face(&c, FaceOwner::Object(0), DVec3::Z);
@@ -425,7 +424,7 @@ reflectance = 0.4
 
 #[test]
 fn empty_room_ceiling_and_floor_are_lit() {
-    let scene = parse("plain", PLAIN_ROOM);
+    let scene = parse("plain", &plain_room().toml());
     let c = classify(&scene);
     println!("plain: {}", c.summary());
     for normal in [-DVec3::Z, DVec3::Z, DVec3::X, -DVec3::X, -DVec3::Y] {
@@ -443,18 +442,20 @@ fn empty_room_ceiling_and_floor_are_lit() {
 
 #[test]
 fn faces_turned_away_are_unlit() {
-    let toml = format!(
-        "{PLAIN_ROOM}
+    let toml = plain_room()
+        .extra(
+            r#"
 [[object]]
-name = \"desk\"
-box = {{ min = [2, 1, 0], max = [3.6, 1.8, 0.72] }}
+name = "desk"
+box = { min = [2, 1, 0], max = [3.6, 1.8, 0.72] }
 reflectance = 0.4
 [[object]]
-name = \"sign\"
+name = "sign"
 polygon = [[1, 2, 1], [1, 3, 1], [1, 3, 2], [1, 2, 2]]
 reflectance = 0.4
-"
-    );
+"#,
+        )
+        .toml();
     let scene = parse("away", &toml);
     let c = classify(&scene);
     // The window's own wall (receiving normal +y): the window lies in its plane.
@@ -482,32 +483,33 @@ reflectance = 0.4
 
 #[test]
 fn lists_keep_what_is_between_and_drop_what_is_far() {
-    let toml = format!(
-        "{PLAIN_ROOM}
-[ground]
-reflectance = 0.2
+    let toml = plain_room()
+        .ground(0.2)
+        .extra(
+            r#"
 [[object]]
-name = \"low box at the back\"
-box = {{ min = [4.5, 3.0, 0], max = [5.5, 3.8, 0.8] }}
+name = "low box at the back"
+box = { min = [4.5, 3.0, 0], max = [5.5, 3.8, 0.8] }
 reflectance = 0.4
 [[object]]
-name = \"tall cabinet between\"
-box = {{ min = [2.5, 1.0, 0], max = [3.5, 1.5, 2.8] }}
+name = "tall cabinet between"
+box = { min = [2.5, 1.0, 0], max = [3.5, 1.5, 2.8] }
 reflectance = 0.4
 [[exterior]]
-name = \"across the street\"
-box = {{ min = [-10, -25, 0], max = [20, -15, 12] }}
+name = "across the street"
+box = { min = [-10, -25, 0], max = [20, -15, 12] }
 luminance = 150
 [[exterior]]
-name = \"behind the room\"
-box = {{ min = [-5, 10, 0], max = [12, 20, 15] }}
+name = "behind the room"
+box = { min = [-5, 10, 0], max = [12, 20, 15] }
 luminance = 150
 [[exterior]]
-name = \"far to the side\"
-box = {{ min = [-60, -6, 0], max = [-50, -1, 3] }}
+name = "far to the side"
+box = { min = [-60, -6, 0], max = [-50, -1, 3] }
 luminance = 150
-"
-    );
+"#,
+        )
+        .toml();
     let scene = parse("far", &toml);
     let c = classify(&scene);
     println!("far: {}", c.summary());

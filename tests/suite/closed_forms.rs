@@ -92,18 +92,14 @@ fn check(name: &str, toml: &str, p: DVec3, n: DVec3, tau: f64, want: f64) -> f64
     r
 }
 
+/// A box room with the usual reflectances under a uniform sky of L0, and the windows
+/// (polygon, transmittance).
 fn room_toml(min: DVec3, max: DVec3, windows: &[(Vec<DVec3>, f64)]) -> String {
-    let mut s = format!(
-        "[sky]\nmodel = \"uniform\"\nluminance = {L0:?}\n\n[room]\nbox = {}\nreflectance = {{ floor = 0.2, ceiling = 0.7, walls = 0.5 }}\n",
-        tbox(min, max)
-    );
+    let mut room = RoomToml::new().sky(L0).bounds(min, max);
     for (poly, tau) in windows {
-        s += &format!(
-            "\n[[window]]\npolygon = {}\ntransmittance = {tau:?}\n",
-            tpoly(poly)
-        );
+        room = room.window_transmittance(poly, *tau);
     }
-    s
+    room.toml()
 }
 
 /// A ceiling window [x1, x2] × [y1, y2] at height c over a point on the floor at (px, py).

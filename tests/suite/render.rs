@@ -2,6 +2,7 @@
 //! smoke tests of the images (size, finite values, shadows dark, sky brightest).
 
 use crate::common;
+use crate::common::{rect, RoomToml};
 use crate::gpu_support;
 
 use skylight::classify::classify;
@@ -322,14 +323,11 @@ fn cpu_render_smoke() {
 /// exactly zero direct light.
 #[test]
 fn umbra_under_a_desk_is_dark() {
-    let text = r#"
-[sky]
-luminance = 1000
-[room]
-box = { min = [0, 0, 0], max = [6, 4, 3] }
-reflectance = 0.5
-[[window]]
-polygon = [[2, 0, 0.9], [4, 0, 0.9], [4, 0, 2.4], [2, 0, 2.4]]
+    let text = RoomToml::new()
+        .reflectance(0.5)
+        .window(&rect(1, 0.0, (2.0, 4.0), (0.9, 2.4)))
+        .extra(
+            r#"
 [[object]]
 name = "desk"
 box = { min = [1, 0, 0.7], max = [5, 3.5, 0.75] }
@@ -341,8 +339,10 @@ up = [0, 1, 0]
 fov_deg = 40
 width = 64
 height = 48
-"#;
-    let scene = skylight::scene::parse_str(text, Path::new("umbra.toml")).unwrap();
+"#,
+        )
+        .toml();
+    let scene = skylight::scene::parse_str(&text, Path::new("umbra.toml")).unwrap();
     let f = render_cpu(&scene, &classify(&scene), || {}).unwrap();
     let centre = &f.pixels[(24 * 64 + 32) as usize];
     assert_eq!(centre.kind, PixelKind::Room);

@@ -100,14 +100,13 @@ fn perpendicular_rect(u1: f64, u2: f64, b: f64, z1: f64, z2: f64) -> f64 {
 
 /// A box room with a uniform sky, the given windows and extra TOML (objects, ground).
 fn room_toml(min: DVec3, max: DVec3, windows: &[Vec<DVec3>], extra: &str) -> String {
-    let mut s = format!(
-        "[sky]\nluminance = {L0:?}\n\n[room]\nbox = {}\nreflectance = 0.5\n{extra}\n",
-        tbox(min, max)
-    );
-    for w in windows {
-        s += &format!("\n[[window]]\npolygon = {}\n", tpoly(w));
-    }
-    s
+    RoomToml::new()
+        .sky(L0)
+        .bounds(min, max)
+        .reflectance(0.5)
+        .windows(windows)
+        .extra(extra)
+        .toml()
 }
 
 fn object_box(name: &str, min: DVec3, max: DVec3) -> String {

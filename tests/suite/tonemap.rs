@@ -3,7 +3,7 @@
 //! luminances are known exactly from the scene (window pixels showing the uniform sky,
 //! the ground and two exterior buildings).
 
-use crate::common::skylight_ok;
+use crate::common::{rect, skylight_ok, RoomToml};
 use skylight::render::tonemap::srgb_encode;
 use std::ffi::OsStr;
 use std::path::Path;
@@ -79,20 +79,13 @@ fn srgb_encoding_matches_the_standard_everywhere() {
 /// A room whose camera sees nothing but the window (a wide opening in the wall y = 0):
 /// the uniform sky (1000 cd/m²), the ground (reflectance 0.16: 160 cd/m²), a tall
 /// building (400 cd/m²) and a low one (2.4 cd/m²).
-const WINDOW_VIEW: &str = r#"
-[sky]
-luminance = 1000.0
-
-[ground]
-reflectance = 0.16
-
-[room]
-box = { min = [0, 0, 0], max = [6, 4, 3] }
-reflectance = 0.5
-
-[[window]]
-polygon = [[0.1, 0, 0.1], [5.9, 0, 0.1], [5.9, 0, 2.9], [0.1, 0, 2.9]]
-
+fn window_view() -> String {
+    RoomToml::new()
+        .ground(0.16)
+        .reflectance(0.5)
+        .window(&rect(1, 0.0, (0.1, 5.9), (0.1, 2.9)))
+        .extra(
+            r#"
 [[exterior]]
 name = "tall"
 box = { min = [-40, -30, 0], max = [-0.4, -20, 40] }
@@ -110,7 +103,10 @@ up = [0, 0, 1]
 fov_deg = 40
 width = 64
 height = 48
-"#;
+"#,
+        )
+        .toml()
+}
 
 /// Slab test: entry distance of the ray o + t d (t > 0) into the box, if any.
 fn box_entry(o: [f64; 3], d: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> Option<f64> {
@@ -129,7 +125,7 @@ fn box_entry(o: [f64; 3], d: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> Option<f64
     (t0 < t1).then_some(t0)
 }
 
-/// The luminance pixel (x, y) of the WINDOW_VIEW camera shows, found here: the camera
+/// The luminance pixel (x, y) of the `window_view()` camera shows, found here: the camera
 /// of `docs/SCENE_FORMAT.md` (vertical field of view, rays through pixel centres, row 0
 /// at the top), the window wall at y = 0, then the nearest building, else the ground
 /// below the horizon, else the sky.
@@ -178,7 +174,7 @@ fn rendered_png_pixels_are_srgb_of_luminance_over_white() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("window-view.toml");
-    std::fs::write(&scene, WINDOW_VIEW).unwrap();
+    std::fs::write(&scene, window_view()).unwrap();
     let png = dir.join("out.png");
     skylight_ok(&[
         OsStr::new("render"),
