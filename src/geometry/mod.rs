@@ -75,6 +75,9 @@ pub enum PolygonProblem {
     NotPlanar(usize, f64),
     /// The polygon turns the other way (or goes straight) at this vertex.
     NotConvex(usize),
+    /// Every corner turns the same way but the boundary winds around this many times (a
+    /// pentagram winds twice, a square listed twice too): it crosses itself.
+    SelfIntersecting(u32),
 }
 
 impl std::fmt::Display for PolygonProblem {
@@ -86,7 +89,11 @@ impl std::fmt::Display for PolygonProblem {
             PolygonProblem::RepeatedVertex(i) => {
                 write!(f, "vertex {i} repeats the vertex before it")
             }
-            PolygonProblem::Degenerate => write!(f, "the vertices are collinear (zero area)"),
+            PolygonProblem::Degenerate => write!(
+                f,
+                "the polygon has zero area: its vertices are collinear, or its outline crosses \
+                 itself so that its parts cancel (a bow-tie)"
+            ),
             PolygonProblem::NotPlanar(i, d) => {
                 write!(
                     f,
@@ -96,6 +103,11 @@ impl std::fmt::Display for PolygonProblem {
             PolygonProblem::NotConvex(i) => write!(
                 f,
                 "not convex: the boundary turns the wrong way or goes straight at vertex {i}"
+            ),
+            PolygonProblem::SelfIntersecting(k) => write!(
+                f,
+                "the outline crosses itself: it winds {k} times around its centre (list each \
+                 vertex once, in order around the polygon)"
             ),
         }
     }
@@ -140,6 +152,21 @@ pub(crate) fn check_convex_polygon(vertices: &[DVec3]) -> Result<Plane, PolygonP
         if turn <= 1e-9 * (b - a).length() * (c - b).length() {
             return Err(PolygonProblem::NotConvex(i));
         }
+    }
+    // Locally convex everywhere: the exterior angles sum to 2π times the winding number,
+    // which is 1 exactly when the outline is simple.
+    let total: f64 = (0..n)
+        .map(|i| {
+            let a = vertices[(i + n - 1) % n];
+            let b = vertices[i];
+            let c = vertices[(i + 1) % n];
+            let (u, v) = (b - a, c - b);
+            u.cross(v).dot(normal).atan2(u.dot(v))
+        })
+        .sum();
+    let winding = (total / std::f64::consts::TAU).round();
+    if winding > 1.0 {
+        return Err(PolygonProblem::SelfIntersecting(winding as u32));
     }
     Ok(plane)
 }

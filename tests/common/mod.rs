@@ -1,15 +1,39 @@
 //! Shared helpers for the integration tests: scene building from TOML text, small
-//! formatting helpers for generated geometry, comparisons, and the brute-force oracle.
+//! formatting helpers for generated geometry, comparisons, the random number generator and
+//! the brute-force oracle.
 #![allow(dead_code)]
 
 mod brute;
+mod room;
 
 pub use brute::*;
+pub use room::*;
 
 use glam::DVec3;
+pub use rand::Rng;
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
 use skylight::scene::Scene;
+use std::f64::consts::PI;
 use std::ffi::OsStr;
 use std::path::Path;
+
+/// The tests' random number generator: PCG-64 (`rand_pcg`), drawn from through
+/// [`rand::Rng`] (`gen::<f64>()` uniform in [0, 1), `gen_range(a..b)`, `gen::<u8>()`).
+pub type TestRng = Pcg64;
+
+/// The generator for `seed`: the same stream on every run and every machine.
+pub fn rng(seed: u64) -> TestRng {
+    Pcg64::seed_from_u64(seed)
+}
+
+/// A uniformly distributed unit vector (from two `gen::<f64>()` draws).
+pub fn unit_vector(rng: &mut impl Rng) -> DVec3 {
+    let z = -1.0 + 2.0 * rng.gen::<f64>();
+    let phi = 2.0 * PI * rng.gen::<f64>();
+    let r = (1.0f64 - z * z).max(0.0).sqrt();
+    DVec3::new(r * phi.cos(), r * phi.sin(), z)
+}
 
 /// Runs the `skylight` binary with `args` and asserts that it exits with status 0 (the
 /// message is its standard error); returns its output.
@@ -157,20 +181,20 @@ pub struct Counts {
 }
 
 /// A uniformly distributed point in a convex polygon, pulled 2 % towards its centroid.
-pub fn point_in_polygon(pts: &[DVec3], rng: &mut SplitMix64) -> DVec3 {
+pub fn point_in_polygon(pts: &[DVec3], rng: &mut impl Rng) -> DVec3 {
     let c = mean(pts);
     let n = pts.len();
     let areas: Vec<f64> = (1..n - 1)
         .map(|i| (pts[i] - pts[0]).cross(pts[i + 1] - pts[0]).length())
         .collect();
     let total: f64 = areas.iter().sum();
-    let mut r = rng.uniform() * total;
+    let mut r = rng.gen::<f64>() * total;
     let mut k = 0;
     while k + 1 < areas.len() && r > areas[k] {
         r -= areas[k];
         k += 1;
     }
-    let (mut u, mut v) = (rng.uniform(), rng.uniform());
+    let (mut u, mut v) = (rng.gen::<f64>(), rng.gen::<f64>());
     if u + v > 1.0 {
         u = 1.0 - u;
         v = 1.0 - v;
@@ -179,11 +203,23 @@ pub fn point_in_polygon(pts: &[DVec3], rng: &mut SplitMix64) -> DVec3 {
     c + (p - c) * 0.98
 }
 
-/// Draws sample points in a scene, deterministically from `seed`. Points on surfaces lie
-/// on them (not in windows, not inside or on any interior object other than the one they
-/// are on top of); interior points are 5 cm inside the room and 2 cm away from objects.
+/// Draws sample points in a scene, deterministically from [`rng`]`(seed)`. Points on
+/// surfaces lie on them (not in windows, not inside or on any interior object other than the
+/// one they are on top of); interior points are 5 cm inside the room and 2 cm away from
+/// objects.
 pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) -> Vec<Sample> {
-    let mut rng = SplitMix64::new(seed);
+    sample_points_with(scene, bs, &mut rng(seed), counts)
+}
+
+/// [`sample_points`] drawn from `rng`. (Its draws are `gen::<f64>()` and `next_u64() % n`
+/// only, so that a generator of the same 64-bit stream gives the same points:
+/// `brute_force::brute_force_detects_wrong_answers` keeps its former generator that way.)
+pub fn sample_points_with(
+    scene: &Scene,
+    bs: &BruteScene,
+    rng: &mut impl Rng,
+    counts: Counts,
+) -> Vec<Sample> {
     let mut out = Vec::new();
     let nobj = bs.object_count();
     let free = |p: DVec3, skip: Option<usize>| {
@@ -218,7 +254,7 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
             tries += 1;
             assert!(tries < 100_000, "cannot place {kind} points");
             let f = list[(rng.next_u64() % list.len() as u64) as usize];
-            let p = point_in_polygon(&faces[f].0, &mut rng);
+            let p = point_in_polygon(&faces[f].0, rng);
             if bs.in_window(p) || !free(p, None) {
                 continue;
             }
@@ -250,7 +286,7 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
         tries += 1;
         assert!(tries < 100_000, "cannot place points on object tops");
         let (k, pts, n) = &tops[(rng.next_u64() % tops.len() as u64) as usize];
-        let p = point_in_polygon(pts, &mut rng);
+        let p = point_in_polygon(pts, rng);
         if !free(p, Some(*k)) || !bs.in_room(p, 1e-6) {
             continue;
         }
@@ -273,16 +309,16 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
         tries += 1;
         assert!(tries < 100_000, "cannot place interior points");
         let p = DVec3::new(
-            rng.range(lo.x, hi.x),
-            rng.range(lo.y, hi.y),
-            rng.range(lo.z, hi.z),
+            lo.x + (hi.x - lo.x) * rng.gen::<f64>(),
+            lo.y + (hi.y - lo.y) * rng.gen::<f64>(),
+            lo.z + (hi.z - lo.z) * rng.gen::<f64>(),
         );
         if !bs.in_room(p, 0.05) || (0..nobj).any(|k| bs.in_object(k, p, 0.02)) {
             continue;
         }
         out.push(Sample {
             p,
-            n: rng.unit_vector(),
+            n: unit_vector(rng),
             kind: "interior",
         });
         got += 1;
@@ -290,41 +326,19 @@ pub fn sample_points(scene: &Scene, bs: &BruteScene, seed: u64, counts: Counts) 
     out
 }
 
-/// A 6 × 4 × 3 office under a uniform sky of 1000 cd/m² with two desks, a computer, a tilted screen (polygon), an eave over
-/// the facade, a fin, a building opposite; windows and ground as given.
+/// The standard room ([`RoomToml::new`]: 6 × 4 × 3 m, uniform sky of 1000 cd/m²) as an office:
+/// two desks, a computer, a tilted screen (polygon) ([`OFFICE_FURNITURE`]), an eave over the
+/// facade, a fin, a building opposite; windows and ground as given.
 pub fn office(windows: &[Vec<DVec3>], ground: Option<f64>, extra_objects: &str) -> String {
-    let mut s = format!(
-        r#"
-[sky]
-luminance = 1000.0
-
-[room]
-box = {{ min = [0, 0, 0], max = [6, 4, 3] }}
-reflectance = {{ floor = 0.2, ceiling = 0.7, walls = 0.5 }}
-
-[[object]]
-name = "desk A"
-box = {{ min = [0.8, 1.0, 0], max = [2.3, 1.8, 0.75] }}
-reflectance = 0.4
-
-[[object]]
-name = "desk B"
-box = {{ min = [3.6, 1.2, 0], max = [5.2, 2.0, 0.75] }}
-reflectance = 0.4
-
-[[object]]
-name = "computer"
-box = {{ min = [1.2, 1.4, 0.75], max = [1.7, 1.7, 1.15] }}
-reflectance = 0.3
-
-[[object]]
-name = "screen"
-polygon = [[2.6, 1.5, 0.9], [3.4, 1.5, 0.9], [3.4, 1.3, 1.6], [2.6, 1.3, 1.6]]
-reflectance = 0.3
-
+    RoomToml::new()
+        .ground_opt(ground)
+        .windows(windows)
+        .extra(OFFICE_FURNITURE)
+        .extra(
+            r#"
 [[exterior]]
 name = "eave"
-box = {{ min = [0.5, -1.2, 2.5], max = [5.5, 0, 2.65] }}
+box = { min = [0.5, -1.2, 2.5], max = [5.5, 0, 2.65] }
 luminance = 40.0
 
 [[exterior]]
@@ -334,16 +348,10 @@ luminance = 300.0
 
 [[exterior]]
 name = "building"
-box = {{ min = [-10, -30, 0], max = [20, -20, 12] }}
+box = { min = [-10, -30, 0], max = [20, -20, 12] }
 luminance = 150.0
-{extra_objects}
-"#
-    );
-    if let Some(r) = ground {
-        s += &format!("\n[ground]\nreflectance = {r:?}\n");
-    }
-    for w in windows {
-        s += &format!("\n[[window]]\npolygon = {}\n", tpoly(w));
-    }
-    s
+"#,
+        )
+        .extra(extra_objects)
+        .toml()
 }
