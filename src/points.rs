@@ -179,19 +179,35 @@ pub(crate) fn parse_points(text: &str, file: &str) -> Result<PointsFile> {
     Ok(out)
 }
 
-/// Checks that every point lies inside the room or on its boundary (tolerance
-/// 1e-6 · max(1, scene scale)); the first one outside is an [`Error::Input`] naming its line.
+/// Checks that every point lies inside the room or on its boundary, and not inside an
+/// interior object (on its surface is fine: a desk top), with the tolerance
+/// 1e-6 · max(1, scene scale); the first one that does not is an [`Error::Input`] naming
+/// its line (and the object).
 pub(crate) fn check_inside_room(scene: &Scene, pts: &PointsFile) -> Result<()> {
     let tol = 1e-6 * scene.scale().max(1.0);
     for (pt, &line) in pts.points.iter().zip(&pts.lines) {
         let d = scene.room.solid.plane_distance(pt.p);
+        let at = format!("({}, {}, {})", pt.p.x, pt.p.y, pt.p.z);
         if d > tol {
             return Err(input_error(
                 &pts.file,
                 line,
+                format!("point lies outside the room: {at} is {d:.6e} m beyond a room face"),
+            ));
+        }
+        // Inside a solid object no light arrives: a value there would be a wrong number.
+        let inside = scene
+            .objects
+            .iter()
+            .find(|o| !o.solid.flat && o.solid.plane_distance(pt.p) < -tol);
+        if let Some(o) = inside {
+            return Err(input_error(
+                &pts.file,
+                line,
                 format!(
-                    "point lies outside the room: ({}, {}, {}) is {:.6e} m beyond a room face",
-                    pt.p.x, pt.p.y, pt.p.z, d
+                    "point lies inside object \"{}\": {at} is {:.6e} m below its surface",
+                    o.name,
+                    -o.solid.plane_distance(pt.p)
                 ),
             ));
         }

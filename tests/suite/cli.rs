@@ -103,6 +103,90 @@ fn points_to_file_with_default_backend() {
     assert_eq!(std::fs::read_dir(&d).unwrap().count(), 2);
 }
 
+/// A point inside a solid object receives no light; it is refused like a point outside
+/// the room (a value there would be a wrong number), while a point on the desk top is
+/// fine (issue 11).
+#[test]
+fn points_inside_an_object_exit_2_naming_the_object() {
+    let d = scratch("inside-object");
+    let scene = repo("scenes/desks.toml");
+    let f = d.join("inside.csv");
+    std::fs::write(
+        &f,
+        "x,y,z,nx,ny,nz\n1.8,1.2,0.72,0,0,1\n1.8,1.2,0.5,0,0,1\n",
+    )
+    .unwrap();
+    let out = d.join("out.csv");
+    let o = points(
+        &scene,
+        &f,
+        &["--backend", "cpu", "-o", out.to_str().unwrap()],
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("line 3") && e.contains("inside object \"desk 1\""),
+        "{e}"
+    );
+    assert!(!out.exists());
+    assert_eq!(
+        std::fs::read_dir(&d).unwrap().count(),
+        1,
+        "a temporary was left"
+    );
+    std::fs::write(&f, "x,y,z,nx,ny,nz\n1.8,1.2,0.72,0,0,1\n").unwrap();
+    let o = points(
+        &scene,
+        &f,
+        &["--backend", "cpu", "-o", out.to_str().unwrap()],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+/// Outputs never clobber an input or each other, and a special file (here /dev/null) is
+/// written into, not replaced (issue 11).
+#[test]
+fn outputs_that_are_inputs_or_devices() {
+    let d = scratch("outputs-inputs");
+    let scene = d.join("scene.toml");
+    std::fs::copy(repo("scenes/simple-room.toml"), &scene).unwrap();
+    let before = std::fs::read(&scene).unwrap();
+    let bin = env!("CARGO_BIN_EXE_skylight");
+    let run = |args: &[&str]| Command::new(bin).args(args).output().unwrap();
+    let s = scene.to_str().unwrap();
+    let o = run(&["render", s, "-o", s, "--backend", "cpu"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("refusing to overwrite an input"),
+        "{}",
+        stderr(&o)
+    );
+    let png = d.join("a.png");
+    let again = d.join(".").join("a.png");
+    let o = run(&[
+        "render",
+        s,
+        "-o",
+        png.to_str().unwrap(),
+        "--hdr",
+        again.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the same file"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&scene).unwrap(), before);
+    assert!(!png.exists());
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let o = run(&["render", s, "-o", "/dev/null", "--backend", "cpu"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let t = std::fs::metadata("/dev/null").unwrap().file_type();
+        assert!(t.is_char_device(), "/dev/null was replaced");
+    }
+    let names: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+    assert_eq!(names.len(), 1, "only the scene is left: {names:?}");
+}
+
 #[test]
 fn bad_points_rows_exit_2_naming_file_and_line() {
     let d = scratch("bad-rows");

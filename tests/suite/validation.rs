@@ -413,6 +413,14 @@ bad_scene!(
 );
 bad_scene!(window_outside_face, "window[0]", "is not inside room face");
 bad_scene!(windows_overlap, "window[1]", "overlaps window[0]");
+// A window must be a simple polygon: locally convex corners are not enough (issue 11).
+bad_scene!(window_pentagram, "window[0]", "winds 2 times");
+bad_scene!(window_listed_twice, "window[0]", "winds 2 times");
+bad_scene!(
+    window_bow_tie,
+    "window[0]",
+    "crosses itself so that its parts cancel"
+);
 
 // Rule 5: interior objects inside the room.
 bad_scene!(
