@@ -55,7 +55,7 @@ use std::time::{Duration, Instant};
 
 /// Most patches a solution may have (the factors are stored dense: N² f64, twice during
 /// the balancing; 20 000 patches are 3.2 GB each).
-pub(crate) const MAX_PATCHES: usize = 20_000;
+pub(crate) const MAX_PATCHES: usize = crate::scene::MAX_PATCHES;
 
 /// Progress callback: (stage, done, total); total 0 when unknown.
 pub(crate) type Progress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
@@ -202,8 +202,8 @@ impl Enclosure {
 
 fn too_many(n: usize, size: f64) -> Error {
     Error::Runtime(format!(
-        "interreflection: patch_size {size} m makes about {n} patches, more than the limit of \
-         {MAX_PATCHES}; use a larger patch_size"
+        "interreflection: patch_size {size:.3e} m makes about {n} patches, more than the limit \
+         of {MAX_PATCHES}; use a larger patch_size"
     ))
 }
 

@@ -114,6 +114,13 @@ impl CameraFrame {
     }
 }
 
+/// The most fixed bounces a scene may ask for (`"converge"` iterates until the light is
+/// spent, up to 10 000 orders, stopping early).
+pub const MAX_BOUNCES: u32 = 1000;
+
+/// The most patches an interreflection solve may cut (the form factors are N × N).
+pub const MAX_PATCHES: usize = 20_000;
+
 /// Number of interreflection bounces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Bounces {

@@ -140,6 +140,11 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
         Some(r) => convert_interreflection(r).map_err(|m| err("interreflection", m))?,
     };
 
+    if interreflection.bounces != Bounces::Fixed(0) {
+        validate::patch_budget(&room, &objects, interreflection.patch_size)
+            .map_err(|m| err("interreflection", m))?;
+    }
+
     Ok(Scene {
         source: source.to_path_buf(),
         name: raw.name,
@@ -895,8 +900,14 @@ fn convert_camera(c: RawCamera, room: &Room, objects: &[Object], tol: f64) -> Ms
 fn convert_interreflection(r: RawInterreflection) -> Msg<Interreflection> {
     let bounces = match r.bounces {
         None => Bounces::Fixed(0),
-        Some(toml::Value::Integer(n)) if (0..=u32::MAX as i64).contains(&n) => {
+        Some(toml::Value::Integer(n)) if (0..=MAX_BOUNCES as i64).contains(&n) => {
             Bounces::Fixed(n as u32)
+        }
+        Some(toml::Value::Integer(n)) if n > MAX_BOUNCES as i64 => {
+            return Err(format!(
+                "`bounces` = {n} is more than the limit of {MAX_BOUNCES}; use \"converge\" to \
+                 iterate until the light is spent"
+            ))
         }
         Some(toml::Value::String(s)) if s == "converge" => Bounces::Converge,
         Some(other) => {

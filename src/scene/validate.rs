@@ -7,7 +7,7 @@
 //! the tolerance is not. Each check returns the message for the entry it is called for;
 //! the caller adds file and entry.
 
-use super::model::{Object, Window};
+use super::model::{Object, Room, Window, MAX_PATCHES};
 use super::parse::{fmt_num, fmt_point};
 use crate::geometry::{diameter, newell_normal, polygon_area, ConvexSolid, Plane};
 use glam::DVec3;
@@ -313,4 +313,41 @@ pub(super) fn camera_eye(room: &ConvexSolid, objects: &[Object], eye: DVec3, tol
         }
     }
     Ok(())
+}
+
+/// Bounded work: the surfaces that receive light, cut into patches of `patch_size`, must
+/// stay within [`MAX_PATCHES`] (a lower bound on the count, from their area, is checked
+/// here so that a tiny size is a short scene error and not an hour of work). A room wider
+/// than a kilometre is probably modelled in millimetres, and the message says so.
+pub(super) fn patch_budget(room: &Room, objects: &[Object], patch_size: f64) -> Msg<()> {
+    let solids = std::iter::once(&room.solid).chain(objects.iter().map(|o| &o.solid));
+    let area: f64 = solids
+        .flat_map(|s| (0..s.faces.len()).map(move |f| polygon_area(&s.face_points(f))))
+        .sum();
+    let patches = area / (patch_size * patch_size);
+    if patches <= MAX_PATCHES as f64 {
+        return Ok(());
+    }
+    let smallest = (area / MAX_PATCHES as f64).sqrt();
+    let width = room.solid.bounds().1 - room.solid.bounds().0;
+    let hint = if width.max_element() > 1000.0 {
+        format!(
+            " (the room is {} m wide — is the scene in millimetres?)",
+            fmt_num(width.max_element())
+        )
+    } else {
+        String::new()
+    };
+    Err(format!(
+        "`patch_size` = {} m cuts the {} m² of surfaces into about {} patches, more than the \
+         limit of {MAX_PATCHES}; use a patch_size of at least {} m{hint}",
+        fmt_num(patch_size),
+        fmt_num(area),
+        if patches.is_finite() {
+            fmt_num(patches.round())
+        } else {
+            "1e308 or more".to_string()
+        },
+        fmt_num(smallest)
+    ))
 }

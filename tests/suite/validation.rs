@@ -500,6 +500,25 @@ bad_scene!(
     "interreflection",
     "`patch_size` must be > 0"
 );
+// Bounded work (issue 11): counts the format allows are limited, with short messages.
+bad_scene!(
+    bounces_too_many,
+    "interreflection",
+    "limit of 1000",
+    "converge"
+);
+bad_scene!(
+    patch_size_tiny,
+    "interreflection",
+    "1.000e-300 m",
+    "at least 0.075746 m"
+);
+bad_scene!(
+    scene_in_millimetres,
+    "interreflection",
+    "6000 m wide",
+    "millimetres"
+);
 
 // Sky.
 bad_scene!(sky_model_unknown, "sky", "`model`", "cie-overcast");
