@@ -149,7 +149,11 @@ pub(crate) fn parse_points(text: &str, file: &str) -> Result<PointsFile> {
                 input_error(
                     file,
                     line,
-                    format!("column {}: `{}` is not a number", INPUT_COLUMNS[k], f),
+                    format!(
+                        "column {}: `{}` is not a number",
+                        INPUT_COLUMNS[k],
+                        crate::output::number::printable(f, crate::output::number::ECHO_CHARS)
+                    ),
                 )
             })?;
             if !x.is_finite() {

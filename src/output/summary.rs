@@ -6,6 +6,12 @@ use crate::scene::{Bounces, FaceKind, Scene, SkyModel};
 use glam::DVec3;
 use std::fmt::Write;
 
+/// A name from the scene file, safe to print: control characters escaped, cut to
+/// [`super::number::ECHO_CHARS`] characters.
+fn printable(name: &str) -> String {
+    super::number::printable(name, super::number::ECHO_CHARS)
+}
+
 /// A number for people: at most 3 decimals, trailing zeros dropped.
 fn num(x: f64) -> String {
     super::number::trimmed(x, 3)
@@ -104,7 +110,7 @@ pub fn scene_summary(scene: &Scene) -> String {
     let _ = writeln!(
         w,
         "scene: {} ({})",
-        scene.name.as_deref().unwrap_or("(unnamed)"),
+        printable(scene.name.as_deref().unwrap_or("(unnamed)")),
         scene.source.display()
     );
     write_room(w, scene);
@@ -210,7 +216,12 @@ fn write_solid_list<'a>(
 ) {
     let _ = writeln!(w, "{title}: {count}");
     for (name, solid, what) in solids {
-        let _ = writeln!(w, "  \"{name}\": {}, {what}", solid_shape(solid));
+        let _ = writeln!(
+            w,
+            "  \"{}\": {}, {what}",
+            printable(name),
+            solid_shape(solid)
+        );
     }
 }
 
@@ -372,7 +383,11 @@ fn write_classification(w: &mut String, scene: &Scene) {
         let who = match face.owner {
             crate::classify::FaceOwner::Room => format!("room face {}", face.face),
             crate::classify::FaceOwner::Object(k) => {
-                format!("\"{}\" face {}", scene.objects[k as usize].name, face.face)
+                format!(
+                    "\"{}\" face {}",
+                    printable(&scene.objects[k as usize].name),
+                    face.face
+                )
             }
         };
         let mut parts = Vec::new();

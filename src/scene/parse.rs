@@ -663,7 +663,10 @@ fn value_number(key: &str, v: &toml::Value) -> Msg<f64> {
 /// The entry used in messages and the model name of the `i`-th object or exterior.
 fn entry_and_name(kind: &str, i: usize, name: Option<&str>) -> (String, String) {
     match name {
-        Some(n) => (format!("{kind} {n:?}"), n.to_string()),
+        Some(n) => {
+            let shown = crate::output::number::printable(n, crate::output::number::ECHO_CHARS);
+            (format!("{kind} \"{shown}\""), n.to_string())
+        }
         None => (format!("{kind}[{i}]"), format!("{kind}[{i}]")),
     }
 }

@@ -187,6 +187,44 @@ fn outputs_that_are_inputs_or_devices() {
     assert_eq!(names.len(), 1, "only the scene is left: {names:?}");
 }
 
+/// Names and values from input files are echoed with control characters escaped and cut
+/// to about 80 characters (issue 11): a name cannot clear the terminal, a 10 kB field is
+/// not printed whole.
+#[test]
+fn echoed_input_is_escaped_and_cut() {
+    let d = scratch("escape");
+    let text = std::fs::read_to_string(repo("scenes/desks.toml")).unwrap();
+    let scene = d.join("esc.toml");
+    let hostile = text.replacen(r#"name = "desk 1""#, r#"name = "desk\u001b[2J\u0000""#, 1);
+    assert_ne!(hostile, text);
+    std::fs::write(&scene, hostile).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_skylight"))
+        .args(["check", scene.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        !o.stdout.contains(&0x1b) && !o.stdout.contains(&0),
+        "raw control bytes"
+    );
+    assert!(out.contains(r"desk\u{1b}[2J\0"), "{out}");
+    let f = d.join("long.csv");
+    std::fs::write(
+        &f,
+        format!("x,y,z,nx,ny,nz\n1,2,{},0,0,1\n", "7".repeat(10_000) + "x"),
+    )
+    .unwrap();
+    let o = points(&repo("scenes/simple-room.toml"), &f, &["--backend", "cpu"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("not a number") && e.len() < 400,
+        "{} bytes: {e}",
+        e.len()
+    );
+}
+
 #[test]
 fn bad_points_rows_exit_2_naming_file_and_line() {
     let d = scratch("bad-rows");
