@@ -251,18 +251,14 @@ pub(crate) fn bench_interreflection(
         .iter()
         .filter(|p| matches!(p.kind, PixelKind::Room | PixelKind::Object))
         .collect();
-    let t = Instant::now();
-    let interp: Vec<f64> = pts
-        .iter()
-        .map(|p| sol.indirect_interpolated(p.face, p.position))
-        .collect();
-    let interpolated_time = t.elapsed() / pts.len().max(1) as u32;
-    let t = Instant::now();
-    let exact: Vec<f64> = pts
-        .iter()
-        .map(|p| sol.indirect_exact(p.position, p.normal))
-        .collect();
-    let exact_time = t.elapsed() / pts.len().max(1) as u32;
+    // One value per point, and the mean time per point.
+    let per_point = |f: &dyn Fn(&crate::render::Pixel) -> f64| {
+        let t = Instant::now();
+        let v: Vec<f64> = pts.iter().map(|p| f(p)).collect();
+        (v, t.elapsed() / pts.len().max(1) as u32)
+    };
+    let (interp, interpolated_time) = per_point(&|p| sol.indirect_interpolated(p.face, p.position));
+    let (exact, exact_time) = per_point(&|p| sol.indirect_exact(p.position, p.normal));
     let refv: Vec<f64> = {
         use rayon::prelude::*;
         pts.par_iter()
