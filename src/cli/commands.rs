@@ -27,20 +27,15 @@ fn solve(scene: &crate::scene::Scene) -> Result<std::sync::Arc<crate::radiosity:
     s
 }
 
-/// Writes `bytes` to `path` atomically, or to standard output when `path` is None.
-fn write_output(path: Option<&Path>, bytes: &[u8]) -> Result<()> {
-    match path {
-        Some(p) => output::write_atomic(p, bytes),
-        None => {
-            let mut out = std::io::stdout().lock();
-            out.write_all(bytes)
-                .and_then(|()| out.flush())
-                .map_err(|source| Error::Io {
-                    path: PathBuf::from("<stdout>"),
-                    source,
-                })
-        }
-    }
+/// Writes `bytes` to standard output; a closed pipe is an [`Error::Io`] on `<stdout>`.
+fn write_stdout(bytes: &[u8]) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(bytes)
+        .and_then(|()| out.flush())
+        .map_err(|source| Error::Io {
+            path: PathBuf::from("<stdout>"),
+            source,
+        })
 }
 
 /// `skylight points`.
@@ -76,7 +71,7 @@ pub(crate) fn points(args: PointsArgs) -> Result<()> {
     let text = points::format_results(&pts.points, &values.results, values.single);
     match out {
         Some(o) => o.commit(text.as_bytes()),
-        None => write_output(None, text.as_bytes()),
+        None => write_stdout(text.as_bytes()),
     }
 }
 
@@ -117,7 +112,7 @@ pub(crate) fn check(scene_path: &Path) -> Result<()> {
             solution.mean_indirect()
         ));
     }
-    write_output(None, text.as_bytes())
+    write_stdout(text.as_bytes())
 }
 
 /// A command that renders a scene's camera refuses a scene without one.
