@@ -4,7 +4,7 @@
 //! [`Error::Usage`] (exit status 2).
 
 use crate::backend::Backend;
-use crate::output::{check_distinct, check_output_path, Prepared};
+use crate::output::{check_outputs, Prepared};
 use crate::render::{df, tonemap::Exposure, IndirectMode};
 use crate::{Error, Result};
 use clap::{Args, Parser, Subcommand};
@@ -62,8 +62,7 @@ impl PointsArgs {
     /// Checks the output path: a possible file, neither the scene nor the points file.
     pub(crate) fn validated(self) -> Result<Self> {
         if let Some(o) = &self.output {
-            check_output_path(o)?;
-            check_distinct(&[&self.scene, &self.points], &[o])?;
+            check_outputs(&[&self.scene, &self.points], &[o])?;
         }
         Ok(self)
     }
@@ -139,10 +138,7 @@ impl RenderArgs {
             .flatten()
             .map(|p| p.as_path())
             .collect();
-        for p in &outputs {
-            check_output_path(p)?;
-        }
-        check_distinct(&[&self.scene], &outputs)?;
+        check_outputs(&[&self.scene], &outputs)?;
         let prepare = |p: &Option<PathBuf>| p.as_deref().map(Prepared::new).transpose();
         Ok(RenderJob {
             png: Prepared::new(&self.output)?,
@@ -183,11 +179,8 @@ impl Figure5Args {
     /// Checks the four output paths (none may be one of the scenes).
     pub(crate) fn validated(self) -> Result<Self> {
         let outputs = self.outputs();
-        for p in &outputs {
-            check_output_path(p)?;
-        }
         let refs: Vec<&Path> = outputs.iter().map(|p| p.as_path()).collect();
-        check_distinct(&[&self.a, &self.b], &refs)?;
+        check_outputs(&[&self.a, &self.b], &refs)?;
         Ok(self)
     }
 
@@ -230,12 +223,8 @@ impl BenchArgs {
 
     /// Checks the output paths and the image size; fills in the default scene list.
     pub(crate) fn validated(mut self) -> Result<Self> {
-        if let Some(c) = &self.csv {
-            check_output_path(c)?;
-        }
-        if let Some(d) = &self.montecarlo {
-            check_output_path(&d.join(Self::MONTECARLO_CSV))?;
-            check_output_path(&d.join(Self::MONTECARLO_PNG))?;
+        if self.scenes.is_empty() {
+            self.scenes = scenes_in(Path::new("scenes"))?;
         }
         let mut outputs: Vec<PathBuf> = self.csv.iter().cloned().collect();
         if let Some(d) = &self.montecarlo {
@@ -244,15 +233,12 @@ impl BenchArgs {
         }
         let outs: Vec<&Path> = outputs.iter().map(|p| p.as_path()).collect();
         let ins: Vec<&Path> = self.scenes.iter().map(|p| p.as_path()).collect();
-        check_distinct(&ins, &outs)?;
+        check_outputs(&ins, &outs)?;
         if !(1..=16384).contains(&self.size) {
             return Err(Error::Usage(format!(
                 "--size must be 1 to 16384, found {}",
                 self.size
             )));
-        }
-        if self.scenes.is_empty() {
-            self.scenes = scenes_in(Path::new("scenes"))?;
         }
         Ok(self)
     }

@@ -4,7 +4,7 @@
 
 use super::lattice::{PlaneSpec, DEFAULT_HEIGHT, DEFAULT_MARGIN, DEFAULT_SPACING};
 use crate::backend::Backend;
-use crate::output::check_output_path;
+use crate::output::check_outputs;
 use crate::render::df::DEFAULT_BANDS;
 use crate::{Error, Result};
 use std::path::PathBuf;
@@ -123,16 +123,10 @@ impl Options {
                 "-o - and --json - cannot both use standard output".into(),
             ));
         }
-        for sink in [&csv, &json] {
-            if let Sink::File(p) = sink {
-                check_output_path(p)?;
-            }
-        }
         if let Some(p) = &args.png {
             if p.as_os_str() == "-" {
                 return Err(Error::Usage("--png needs a file name".into()));
             }
-            check_output_path(p)?;
         }
         let files: Vec<&std::path::Path> = [&csv, &json]
             .into_iter()
@@ -142,7 +136,7 @@ impl Options {
             })
             .chain(args.png.as_deref())
             .collect();
-        crate::output::check_distinct(&[&args.scene], &files)?;
+        check_outputs(&[&args.scene], &files)?;
         Ok(Options {
             plane,
             csv,

@@ -154,11 +154,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Prepared::new(path)?.commit(bytes)
 }
 
-/// Refuses an output that would overwrite an input of the same run, or two outputs with
-/// the same path (exit status 2). Paths are compared as the file system resolves them: the
+/// Checks every output path of a run ([`check_output_path`]) and refuses an output that
+/// would overwrite an input of the same run, or two outputs with the same path (exit
+/// status 2). Paths are compared as the file system resolves them: the
 /// directory canonicalised, the file name as given (an output that is a link is replaced,
 /// not followed, so only the link's own path counts).
-pub fn check_distinct(inputs: &[&Path], outputs: &[&Path]) -> Result<()> {
+pub fn check_outputs(inputs: &[&Path], outputs: &[&Path]) -> Result<()> {
+    for o in outputs {
+        check_output_path(o)?;
+    }
     let resolved = |p: &Path| -> PathBuf {
         let dir = std::fs::canonicalize(parent_dir(p)).unwrap_or_else(|_| parent_dir(p));
         match p.file_name() {
@@ -322,16 +326,16 @@ mod tests {
         std::fs::create_dir_all(&sub).unwrap();
         let same_scene = sub.join("..").join("scene.toml");
         assert!(matches!(
-            check_distinct(&[&scene], &[&same_scene]),
+            check_outputs(&[&scene], &[&same_scene]),
             Err(Error::Usage(_))
         ));
         let a = d.join("a.png");
         let a2 = sub.join("../a.png");
-        match check_distinct(&[&scene], &[&a, &a2]) {
+        match check_outputs(&[&scene], &[&a, &a2]) {
             Err(Error::Usage(m)) => assert!(m.contains("same file"), "{m}"),
             other => panic!("{other:?}"),
         }
-        assert!(check_distinct(&[&scene], &[&a, &d.join("a.hdr")]).is_ok());
+        assert!(check_outputs(&[&scene], &[&a, &d.join("a.hdr")]).is_ok());
         std::fs::remove_dir_all(&d).unwrap();
     }
 }
