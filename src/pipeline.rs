@@ -142,32 +142,75 @@ pub(crate) fn evaluate_points(
     points: &[(glam::DVec3, glam::DVec3)],
     tick: impl Fn() + Sync,
 ) -> Result<PointValues> {
-    let e_h = scene.sky.horizontal_illuminance();
-    match engine {
-        Engine::Cpu => {
-            let samples: Vec<crate::points::SamplePoint> = points
-                .iter()
-                .map(|&(p, n)| crate::points::SamplePoint { p, n })
-                .collect();
-            Ok(PointValues {
-                results: crate::points::compute_points_with(scene, &samples, tick),
-                single: false,
-                flagged: 0,
-                flags: Default::default(),
-            })
+    PointEvaluator::new(scene, engine).evaluate(points, tick)
+}
+
+/// A scene packed once for stage 4 at points, evaluated batch after batch (the `points`
+/// command streams its file).
+pub(crate) enum PointEvaluator<'a> {
+    /// The f64 reference.
+    Cpu {
+        /// The packed scene.
+        packed: crate::direct::DirectScene,
+        /// The daylight factor's denominator.
+        e_h: f64,
+    },
+    /// The WGSL kernel with its f64 fallback.
+    Gpu {
+        /// The uploaded scene.
+        eval: Box<crate::gpu::GpuEvaluator<'a>>,
+        /// The daylight factor's denominator.
+        e_h: f64,
+    },
+}
+
+impl<'a> PointEvaluator<'a> {
+    /// Packs `scene` for `engine`.
+    pub(crate) fn new(scene: &Scene, engine: &Engine<'a>) -> Self {
+        let e_h = scene.sky.horizontal_illuminance();
+        match engine {
+            Engine::Cpu => PointEvaluator::Cpu {
+                packed: crate::direct::DirectScene::new(scene),
+                e_h,
+            },
+            Engine::Gpu(ctx) => PointEvaluator::Gpu {
+                eval: Box::new(crate::gpu::GpuEvaluator::new(ctx, scene)),
+                e_h,
+            },
         }
-        Engine::Gpu(ctx) => {
-            let eval = crate::gpu::GpuEvaluator::new(ctx, scene);
-            let (direct, stats) = eval.evaluate_points(points)?;
-            Ok(PointValues {
-                results: direct
-                    .into_iter()
-                    .map(|d| crate::points::PointResult::new(d, 0.0, e_h))
-                    .collect(),
-                single: true,
-                flagged: stats.overflowed,
-                flags: stats.flags,
-            })
+    }
+
+    /// The direct light at each (point, normal).
+    pub(crate) fn evaluate(
+        &self,
+        points: &[(glam::DVec3, glam::DVec3)],
+        tick: impl Fn() + Sync,
+    ) -> Result<PointValues> {
+        match self {
+            PointEvaluator::Cpu { packed, e_h } => {
+                let samples: Vec<crate::points::SamplePoint> = points
+                    .iter()
+                    .map(|&(p, n)| crate::points::SamplePoint { p, n })
+                    .collect();
+                Ok(PointValues {
+                    results: crate::points::compute_packed(packed, *e_h, &samples, tick),
+                    single: false,
+                    flagged: 0,
+                    flags: Default::default(),
+                })
+            }
+            PointEvaluator::Gpu { eval, e_h } => {
+                let (direct, stats) = eval.evaluate_points(points)?;
+                Ok(PointValues {
+                    results: direct
+                        .into_iter()
+                        .map(|d| crate::points::PointResult::new(d, 0.0, *e_h))
+                        .collect(),
+                    single: true,
+                    flagged: stats.overflowed,
+                    flags: stats.flags,
+                })
+            }
         }
     }
 }

@@ -91,96 +91,231 @@ fn input_error(file: &str, line: usize, message: impl Into<String>) -> Error {
     }
 }
 
-/// Reads a points CSV file. A file that cannot be read is an [`Error::Input`] too (exit
-/// status 2: the argument names no readable file).
-pub(crate) fn read_points(path: &Path) -> Result<PointsFile> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
-        file: file.clone(),
-        location: "file".into(),
-        message: format!("cannot read points file: {e}"),
-    })?;
-    parse_points(&text, &file)
+/// The longest line a points file may have, in bytes (newline excluded): a row of six
+/// numbers needs under 200; the cap keeps a file without newlines (`/dev/zero`) from
+/// growing a line without bound.
+pub(crate) const LINE_BYTES_MAX: usize = 65_536;
+
+/// The most points one file may hold (`points` streams them, so memory does not grow with
+/// the count; the cap bounds the run time and the output's size, ~16 GB of CSV).
+pub(crate) const POINTS_MAX: usize = 100_000_000;
+
+/// Points computed and written per batch: bounds the memory of `points` whatever the
+/// file's length (about 100 bytes a point while it is computed, 2.5 kB for the text).
+pub(crate) const BATCH_POINTS: usize = 65_536;
+
+/// Reads a points file row by row, checking each as it comes (the rules of
+/// [`parse_points`]); memory stays bounded by one line.
+pub(crate) struct PointsReader<R> {
+    file: String,
+    input: R,
+    /// 1-based number of the last line read.
+    line: usize,
+    header_seen: bool,
+    /// Points read so far.
+    count: usize,
+    buf: Vec<u8>,
 }
 
-/// Parses points CSV text; `file` names it in messages.
-pub(crate) fn parse_points(text: &str, file: &str) -> Result<PointsFile> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut out = PointsFile {
-        file: file.to_string(),
-        ..Default::default()
-    };
-    let mut header_seen = false;
-    for (i, raw) in text.lines().enumerate() {
-        let line = i + 1;
-        if raw.trim().is_empty() {
-            continue;
+impl PointsReader<std::io::BufReader<std::fs::File>> {
+    /// Opens a points file. A file that cannot be opened is an [`Error::Input`] (exit
+    /// status 2: the argument names no readable file), and so is a directory.
+    pub(crate) fn open(path: &Path) -> Result<Self> {
+        let file = path.display().to_string();
+        let cannot = |e: String| Error::Input {
+            file: file.clone(),
+            location: "file".into(),
+            message: format!("cannot read points file: {e}"),
+        };
+        if path.is_dir() {
+            return Err(cannot("it is a directory".into()));
         }
-        let fields: Vec<&str> = raw.split(',').map(str::trim).collect();
-        if !header_seen {
-            if fields != INPUT_COLUMNS {
+        let f = std::fs::File::open(path).map_err(|e| cannot(e.to_string()))?;
+        Ok(PointsReader::new(std::io::BufReader::new(f), &file))
+    }
+}
+
+impl<R: std::io::BufRead> PointsReader<R> {
+    /// A reader of `input`; `file` names it in messages.
+    pub(crate) fn new(input: R, file: &str) -> Self {
+        PointsReader {
+            file: file.to_string(),
+            input,
+            line: 0,
+            header_seen: false,
+            count: 0,
+            buf: Vec::new(),
+        }
+    }
+
+    /// The next line's text without its line ending, or `None` at the end of the file.
+    fn next_line(&mut self) -> Result<Option<String>> {
+        use std::io::{BufRead, Read};
+        self.buf.clear();
+        self.line += 1;
+        let limit = LINE_BYTES_MAX as u64 + 2; // the text, "\r\n"
+        let n = (&mut self.input)
+            .take(limit)
+            .read_until(b'\n', &mut self.buf)
+            .map_err(|e| input_error(&self.file, self.line, format!("cannot read: {e}")))?;
+        if n == 0 {
+            return Ok(None);
+        }
+        if self.buf.last() == Some(&b'\n') {
+            self.buf.pop();
+        }
+        if self.buf.last() == Some(&b'\r') {
+            self.buf.pop();
+        }
+        if self.buf.len() > LINE_BYTES_MAX {
+            return Err(input_error(
+                &self.file,
+                self.line,
+                format!(
+                    "the line is longer than {LINE_BYTES_MAX} bytes: is this a points CSV file?"
+                ),
+            ));
+        }
+        let bytes = std::mem::take(&mut self.buf);
+        match String::from_utf8(bytes) {
+            Ok(mut text) => {
+                if self.line == 1 && text.starts_with('\u{feff}') {
+                    text.remove(0);
+                }
+                Ok(Some(text))
+            }
+            Err(e) => Err(input_error(
+                &self.file,
+                self.line,
+                format!(
+                    "the line is not valid UTF-8 text (byte {})",
+                    e.utf8_error().valid_up_to() + 1
+                ),
+            )),
+        }
+    }
+
+    /// The next point and its line number, or `None` at the end of the file (an error if
+    /// the header never came).
+    pub(crate) fn next_point(&mut self) -> Result<Option<(SamplePoint, usize)>> {
+        while let Some(raw) = self.next_line()? {
+            if raw.trim().is_empty() {
+                continue;
+            }
+            let fields: Vec<&str> = raw.split(',').map(str::trim).collect();
+            if !self.header_seen {
+                if fields != INPUT_COLUMNS {
+                    return Err(input_error(
+                        &self.file,
+                        self.line,
+                        format!(
+                            "expected the header `{}`, found `{}`",
+                            INPUT_COLUMNS.join(","),
+                            crate::output::number::printable(
+                                raw.trim(),
+                                crate::output::number::ECHO_CHARS
+                            )
+                        ),
+                    ));
+                }
+                self.header_seen = true;
+                continue;
+            }
+            if self.count == POINTS_MAX {
                 return Err(input_error(
-                    file,
-                    line,
-                    format!(
-                        "expected the header `{}`, found `{}`",
-                        INPUT_COLUMNS.join(","),
-                        raw.trim()
-                    ),
+                    &self.file,
+                    self.line,
+                    format!("more than {POINTS_MAX} points: split the file"),
                 ));
             }
-            header_seen = true;
-            continue;
+            let point = parse_row(&fields, &self.file, self.line)?;
+            self.count += 1;
+            return Ok(Some((point, self.line)));
         }
-        if fields.len() != INPUT_COLUMNS.len() {
+        if !self.header_seen {
+            return Err(input_error(
+                &self.file,
+                1,
+                format!("missing header `{}`", INPUT_COLUMNS.join(",")),
+            ));
+        }
+        Ok(None)
+    }
+
+    /// Up to `n` more points (empty at the end of the file).
+    pub(crate) fn next_batch(&mut self, n: usize) -> Result<PointsFile> {
+        let mut out = PointsFile {
+            file: self.file.clone(),
+            ..Default::default()
+        };
+        while out.points.len() < n {
+            match self.next_point()? {
+                Some((p, line)) => {
+                    out.points.push(p);
+                    out.lines.push(line);
+                }
+                None => break,
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// One data row's six fields → a point, or the problem with the row.
+fn parse_row(fields: &[&str], file: &str, line: usize) -> Result<SamplePoint> {
+    use crate::output::number::{printable, ECHO_CHARS};
+    if fields.len() != INPUT_COLUMNS.len() {
+        return Err(input_error(
+            file,
+            line,
+            format!(
+                "expected {} columns (x,y,z,nx,ny,nz), found {}",
+                INPUT_COLUMNS.len(),
+                fields.len()
+            ),
+        ));
+    }
+    let mut v = [0.0f64; 6];
+    for (k, f) in fields.iter().enumerate() {
+        let x: f64 = f.parse().map_err(|_| {
+            input_error(
+                file,
+                line,
+                format!(
+                    "column {}: `{}` is not a number",
+                    INPUT_COLUMNS[k],
+                    printable(f, ECHO_CHARS)
+                ),
+            )
+        })?;
+        if !x.is_finite() {
             return Err(input_error(
                 file,
                 line,
                 format!(
-                    "expected {} columns (x,y,z,nx,ny,nz), found {}",
-                    INPUT_COLUMNS.len(),
-                    fields.len()
+                    "column {}: `{}` is not finite",
+                    INPUT_COLUMNS[k],
+                    printable(f, ECHO_CHARS)
                 ),
             ));
         }
-        let mut v = [0.0f64; 6];
-        for (k, f) in fields.iter().enumerate() {
-            let x: f64 = f.parse().map_err(|_| {
-                input_error(
-                    file,
-                    line,
-                    format!(
-                        "column {}: `{}` is not a number",
-                        INPUT_COLUMNS[k],
-                        crate::output::number::printable(f, crate::output::number::ECHO_CHARS)
-                    ),
-                )
-            })?;
-            if !x.is_finite() {
-                return Err(input_error(
-                    file,
-                    line,
-                    format!("column {}: `{}` is not finite", INPUT_COLUMNS[k], f),
-                ));
-            }
-            v[k] = x;
-        }
-        let p = DVec3::new(v[0], v[1], v[2]);
-        let n = DVec3::new(v[3], v[4], v[5]);
-        if n.try_normalize().is_none() {
-            return Err(input_error(file, line, "the normal (nx, ny, nz) is zero"));
-        }
-        out.points.push(SamplePoint { p, n });
-        out.lines.push(line);
+        v[k] = x;
     }
-    if !header_seen {
-        return Err(input_error(
-            file,
-            1,
-            format!("missing header `{}`", INPUT_COLUMNS.join(",")),
-        ));
+    let p = DVec3::new(v[0], v[1], v[2]);
+    let n = DVec3::new(v[3], v[4], v[5]);
+    // Any magnitude is a direction (1e300 and 1e-300 too): only all zeros is refused.
+    if crate::geometry::unit_direction(n).is_none() {
+        return Err(input_error(file, line, "the normal (nx, ny, nz) is zero"));
     }
-    Ok(out)
+    Ok(SamplePoint { p, n })
+}
+
+/// Parses a whole points CSV text; `file` names it in messages. The header is a line
+/// `x,y,z,nx,ny,nz`, blank lines are skipped, every row is checked (see the module
+/// documentation). The commands stream ([`PointsReader`]); this is the whole-text form.
+#[cfg(test)]
+pub(crate) fn parse_points(text: &str, file: &str) -> Result<PointsFile> {
+    PointsReader::new(text.as_bytes(), file).next_batch(usize::MAX)
 }
 
 /// Checks that every point lies inside the room or on its boundary, and not inside an
@@ -230,11 +365,25 @@ pub(crate) fn compute_points_with<F: Fn() + Sync>(
     pts: &[SamplePoint],
     done: F,
 ) -> Vec<PointResult> {
-    let packed = DirectScene::new(scene);
-    let e_h = scene.sky.horizontal_illuminance();
+    compute_packed(
+        &DirectScene::new(scene),
+        scene.sky.horizontal_illuminance(),
+        pts,
+        done,
+    )
+}
+
+/// As [`compute_points_with`] with the scene already packed (a stream of batches packs it
+/// once) and E_h given.
+pub(crate) fn compute_packed<F: Fn() + Sync>(
+    packed: &DirectScene,
+    e_h: f64,
+    pts: &[SamplePoint],
+    done: F,
+) -> Vec<PointResult> {
     pts.par_iter()
         .map(|pt| {
-            let r = PointResult::new(direct_illuminance(&packed, pt.p, pt.n), 0.0, e_h);
+            let r = PointResult::new(direct_illuminance(packed, pt.p, pt.n), 0.0, e_h);
             done();
             r
         })
@@ -263,13 +412,25 @@ pub(crate) fn add_indirect(
 
 /// The output CSV: header, then one line per point (`pts` and `results` in the same order).
 /// Results print with enough digits to round-trip an f64 (CPU), or an f32 when `single`
-/// (GPU results carry f32 precision; more digits would pretend otherwise).
+/// (GPU results carry f32 precision; more digits would pretend otherwise). The command
+/// streams the header and [`format_rows`]; this is the whole-table form.
+#[cfg(test)]
 pub(crate) fn format_results(pts: &[SamplePoint], results: &[PointResult], single: bool) -> String {
+    let mut s = format!("{OUTPUT_HEADER}\n");
+    format_rows(pts, results, single, &mut s);
+    s
+}
+
+/// Appends one output line per point to `s` (the rows of [`format_results`]).
+pub(crate) fn format_rows(
+    pts: &[SamplePoint],
+    results: &[PointResult],
+    single: bool,
+    s: &mut String,
+) {
     use std::fmt::Write;
     assert_eq!(pts.len(), results.len(), "one result per point");
-    let mut s = String::with_capacity(64 + 160 * pts.len());
-    s.push_str(OUTPUT_HEADER);
-    s.push('\n');
+    s.reserve(160 * pts.len());
     for (pt, r) in pts.iter().zip(results) {
         let _ = writeln!(
             s,
@@ -286,7 +447,6 @@ pub(crate) fn format_results(pts: &[SamplePoint], results: &[PointResult], singl
             Num(r.df_percent, single)
         );
     }
-    s
 }
 
 /// A number printed with the shortest digits that round-trip at its precision.
@@ -368,10 +528,72 @@ mod tests {
         assert!(m.contains("not finite"), "{m}");
         let (_, m) = err_of(&format!("{h}1,2,3,0,0,0\n"));
         assert!(m.contains("normal"), "{m}");
-        let (_, m) = err_of(&format!("{h}1,2,3,0,0,1e-300\n"));
-        assert!(m.contains("normal"), "{m}");
+        let (_, m) = err_of(&format!("{h}1,2,3,0,0,-0\n"));
+        assert!(m.contains("normal") && m.contains("zero"), "{m}");
         let (_, m) = err_of(&format!("{h}1,2,3,0,0,\n"));
         assert!(m.contains("not a number"), "{m}");
+    }
+
+    #[test]
+    fn normals_of_any_magnitude_are_directions() {
+        let f = parse_points(
+            "x,y,z,nx,ny,nz\n1,2,3,0,0,1e-300\n1,2,3,1e300,1e300,0\n1,2,3,0,0,5e-324\n",
+            "p.csv",
+        )
+        .unwrap();
+        let units: Vec<DVec3> = f
+            .points
+            .iter()
+            .map(|p| crate::geometry::unit_direction(p.n).unwrap())
+            .collect();
+        assert_eq!(units[0], DVec3::Z);
+        assert!((units[1] - DVec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-15);
+        assert_eq!(units[2], DVec3::Z);
+    }
+
+    #[test]
+    fn long_lines_and_binary_input_are_refused_by_line() {
+        // /dev/zero: no newline ever comes; the reader stops at the cap.
+        let zeros = std::io::Read::take(std::io::repeat(0), 10 * LINE_BYTES_MAX as u64);
+        let e = PointsReader::new(std::io::BufReader::new(zeros), "zero")
+            .next_point()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 1") && e.contains("longer than"), "{e}");
+        let (l, m) = err_of(&format!(
+            "x,y,z,nx,ny,nz\n1,2,3,0,0,1\n{}\n",
+            "9".repeat(LINE_BYTES_MAX + 1)
+        ));
+        assert_eq!(l, "line 3");
+        assert!(m.contains("longer than"), "{m}");
+        // Exactly at the cap is a line (a bad number, not a long line).
+        let (_, m) = err_of(&format!("x,y,z,nx,ny,nz\n{}\n", "9".repeat(LINE_BYTES_MAX)));
+        assert!(m.contains("columns"), "{m}");
+        let bad_utf8 = b"x,y,z,nx,ny,nz\n1,2,\xff,0,0,1\n";
+        let e = PointsReader::new(&bad_utf8[..], "p.csv")
+            .next_point()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 2") && e.contains("UTF-8"), "{e}");
+    }
+
+    #[test]
+    fn batches_keep_order_and_line_numbers() {
+        let mut text = String::from("x,y,z,nx,ny,nz\n");
+        for i in 0..10 {
+            text.push_str(&format!("{i},0,0,0,0,1\n\n"));
+        }
+        let mut r = PointsReader::new(text.as_bytes(), "p.csv");
+        let sizes: Vec<usize> = std::iter::from_fn(|| {
+            let b = r.next_batch(4).unwrap();
+            (!b.points.is_empty()).then_some(b)
+        })
+        .map(|b| {
+            assert_eq!(b.lines[0], 2 + 2 * b.points[0].p.x as usize);
+            b.points.len()
+        })
+        .collect();
+        assert_eq!(sizes, [4, 4, 2]);
     }
 
     #[test]

@@ -9,6 +9,8 @@ mod gpu_support;
 
 #[path = "suite/atomic.rs"]
 mod atomic;
+#[path = "suite/bounded.rs"]
+mod bounded;
 #[path = "suite/brute_force.rs"]
 mod brute_force;
 #[path = "suite/cie_overcast.rs"]

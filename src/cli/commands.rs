@@ -38,7 +38,11 @@ fn write_stdout(bytes: &[u8]) -> Result<()> {
         })
 }
 
-/// `skylight points`.
+/// `skylight points`: the file is streamed in batches of [`points::BATCH_POINTS`], so
+/// memory stays bounded whatever its length. A regular file is read twice: first every row
+/// is checked (a bad row fails before any work, and the count sizes the progress bar),
+/// then the batches are computed and written. A pipe is read once, each batch checked as
+/// it comes; a bad row then fails the run with no output file written.
 pub(crate) fn points(args: PointsArgs) -> Result<()> {
     let args = args.validated()?;
     // The output file exists (as a temporary) before the work: a directory that cannot
@@ -49,29 +53,75 @@ pub(crate) fn points(args: PointsArgs) -> Result<()> {
         .map(output::Prepared::new)
         .transpose()?;
     let scene = pipeline::load(&args.scene)?;
-    let pts = points::read_points(&args.points)?;
-    points::check_inside_room(&scene, &pts)?;
+    let regular = std::fs::metadata(&args.points)
+        .map(|m| m.is_file())
+        .unwrap_or(false);
+    let total = if regular {
+        Some(check_points_file(&scene, &args.points)?)
+    } else {
+        None
+    };
     let selection = select_backend(args.backend)?;
     let solution = solve(&scene)?;
-    let pairs: Vec<_> = pts.points.iter().map(|p| (p.p, p.n)).collect();
     let e_h = scene.sky.horizontal_illuminance();
-    let bar = Bar::new(pairs.len() as u64, "points");
-    let mut values =
-        pipeline::evaluate_points(&scene, &Engine::of(&selection), &pairs, || bar.inc())?;
+    let evaluator = pipeline::PointEvaluator::new(&scene, &Engine::of(&selection));
+    let mut reader = points::PointsReader::open(&args.points)?;
+    let mut sink = match out {
+        Some(o) => o.stream()?,
+        None => output::Streamed::stdout(),
+    };
+    sink.write(format!("{}\n", points::OUTPUT_HEADER).as_bytes())?;
+    let bar = Bar::new(total.unwrap_or(0) as u64, "points");
+    let (mut count, mut flagged) = (0usize, 0usize);
+    let mut flags = crate::gpu::pack::FlagCounts::default();
+    loop {
+        let batch = reader.next_batch(points::BATCH_POINTS)?;
+        if batch.points.is_empty() {
+            break;
+        }
+        points::check_inside_room(&scene, &batch)?;
+        // The computation takes unit normals (any magnitude is a direction); the output
+        // echoes them as given.
+        let pairs: Vec<_> = batch
+            .points
+            .iter()
+            .map(|p| (p.p, crate::geometry::unit_direction(p.n).unwrap_or(p.n)))
+            .collect();
+        let mut values = evaluator.evaluate(&pairs, || bar.inc())?;
+        points::add_indirect(&solution, e_h, &pairs, &mut values.results);
+        let mut text = String::new();
+        points::format_rows(&batch.points, &values.results, values.single, &mut text);
+        sink.write(text.as_bytes())?;
+        count += pairs.len();
+        // A pipe's length is unknown: the bar then shows the points done so far.
+        bar.report("points", count as u64, total.unwrap_or(count) as u64);
+        flagged += values.flagged;
+        for (a, b) in flags.0.iter_mut().zip(values.flags.0) {
+            *a += b;
+        }
+    }
     bar.finish();
-    if values.flagged > 0 {
+    sink.finish()?;
+    if flagged > 0 {
         eprintln!(
-            "skylight: {} of {} points were flagged by the GPU kernel and computed on the CPU in f64 ({})",
-            values.flagged,
-            pairs.len(),
-            values.flags
+            "skylight: {flagged} of {count} points were flagged by the GPU kernel and computed on the CPU in f64 ({flags})"
         );
     }
-    points::add_indirect(&solution, e_h, &pairs, &mut values.results);
-    let text = points::format_results(&pts.points, &values.results, values.single);
-    match out {
-        Some(o) => o.commit(text.as_bytes()),
-        None => write_stdout(text.as_bytes()),
+    Ok(())
+}
+
+/// Checks every row of a points file (numbers, inside the room, not inside an object)
+/// without computing anything; returns the number of points.
+fn check_points_file(scene: &crate::scene::Scene, path: &Path) -> Result<usize> {
+    let mut reader = points::PointsReader::open(path)?;
+    let mut count = 0;
+    loop {
+        let batch = reader.next_batch(points::BATCH_POINTS)?;
+        if batch.points.is_empty() {
+            return Ok(count);
+        }
+        points::check_inside_room(scene, &batch)?;
+        count += batch.points.len();
     }
 }
 

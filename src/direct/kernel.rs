@@ -732,7 +732,8 @@ pub fn evaluate_sample(
     occluders: &[u32],
     exteriors: &[u32],
 ) -> Breakdown {
-    let n = n.normalize();
+    // Any magnitude is a direction (a normal of 1e300 too); a zero normal gives NaN, loudly.
+    let n = crate::geometry::unit_direction(n).unwrap_or(DVec3::NAN);
     let mut total = Breakdown::default();
     for w in 0..scene.windows.len() {
         total += evaluate_window(scene, w, p, n, occluders, exteriors);

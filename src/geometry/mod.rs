@@ -24,6 +24,17 @@ impl Plane {
     }
 }
 
+/// The unit vector along `v`, for any finite nonzero `v` whatever its magnitude: `v` is
+/// first divided by its largest component, so that a length whose square overflows (1e300)
+/// or underflows (1e-300) still gives the direction. `None` for zero or non-finite `v`.
+pub fn unit_direction(v: DVec3) -> Option<DVec3> {
+    let largest = v.abs().max_element();
+    if !(largest > 0.0 && largest.is_finite()) {
+        return None;
+    }
+    (v / largest).try_normalize()
+}
+
 /// Newell's normal of a polygon (not normalised): robust for any planar polygon,
 /// its length is twice the polygon's area.
 pub fn newell_normal(vertices: &[DVec3]) -> DVec3 {

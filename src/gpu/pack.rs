@@ -488,7 +488,10 @@ impl GpuScene {
     pub fn sample(&self, p: DVec3, n: DVec3, list_base: u32) -> GpuSample {
         GpuSample {
             p: v4((p - self.origin) / self.unit, 0.0),
-            n: v4(n.normalize(), 0.0),
+            n: v4(
+                crate::geometry::unit_direction(n).unwrap_or(DVec3::NAN),
+                0.0,
+            ),
             list_base,
             skip: 0,
             _pad: [0; 2],

@@ -110,6 +110,95 @@ impl Prepared {
     }
 }
 
+impl Prepared {
+    /// Turns the prepared output into a stream written piece by piece (a long table that
+    /// should not be held in memory whole). A special file is opened for writing now (a
+    /// FIFO waits here for its reader); a regular output stays a temporary file until
+    /// [`Streamed::finish`].
+    pub fn stream(self) -> Result<Streamed> {
+        let sink = match self.target {
+            Target::Temporary(tmp) => Sink::Temporary(std::io::BufWriter::new(tmp)),
+            Target::InPlace => Sink::InPlace(std::io::BufWriter::new(
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&self.path)
+                    .map_err(|source| Error::Io {
+                        path: self.path.clone(),
+                        source,
+                    })?,
+            )),
+        };
+        Ok(Streamed {
+            path: self.path,
+            sink,
+        })
+    }
+}
+
+/// An output written in pieces ([`Prepared::stream`], or standard output): a regular file
+/// appears at its path only when [`Streamed::finish`] renames the complete temporary file
+/// over it; dropped unfinished, it leaves the path as it was.
+pub struct Streamed {
+    path: PathBuf,
+    sink: Sink,
+}
+
+/// Where a streamed output's bytes go.
+enum Sink {
+    /// The prepared temporary file, renamed at the end.
+    Temporary(std::io::BufWriter<tempfile::NamedTempFile>),
+    /// A special file (FIFO, device), written into.
+    InPlace(std::io::BufWriter<std::fs::File>),
+    /// Standard output.
+    Stdout(std::io::BufWriter<std::io::Stdout>),
+}
+
+impl Streamed {
+    /// Standard output as a stream (named `<stdout>` in messages).
+    pub fn stdout() -> Streamed {
+        Streamed {
+            path: PathBuf::from("<stdout>"),
+            sink: Sink::Stdout(std::io::BufWriter::new(std::io::stdout())),
+        }
+    }
+
+    fn io_error(&self, source: std::io::Error) -> Error {
+        Error::Io {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    /// Appends `bytes`. Errors are [`Error::Io`] naming the output.
+    pub fn write(&mut self, bytes: &[u8]) -> Result<()> {
+        let r = match &mut self.sink {
+            Sink::Temporary(w) => w.write_all(bytes),
+            Sink::InPlace(w) => w.write_all(bytes),
+            Sink::Stdout(w) => w.write_all(bytes),
+        };
+        r.map_err(|e| self.io_error(e))
+    }
+
+    /// Flushes everything and, for a regular output, syncs the temporary file and renames
+    /// it over the path.
+    pub fn finish(self) -> Result<()> {
+        let path = self.path;
+        let io_err = |source: std::io::Error| Error::Io {
+            path: path.clone(),
+            source,
+        };
+        match self.sink {
+            Sink::Temporary(w) => {
+                let tmp = w.into_inner().map_err(|e| io_err(e.into_error()))?;
+                tmp.as_file().sync_all().map_err(io_err)?;
+                tmp.persist(&path).map(drop).map_err(|e| io_err(e.error))
+            }
+            Sink::InPlace(mut w) => w.flush().map_err(io_err),
+            Sink::Stdout(mut w) => w.flush().map_err(io_err),
+        }
+    }
+}
+
 /// Writes several outputs of one run as a set: every temporary file is written and
 /// flushed first, and only when all are complete are they renamed over their paths (then
 /// the special files are written in place), so a failure leaves no output changed. Errors
@@ -314,6 +403,27 @@ mod tests {
         assert_eq!(std::fs::read(&victim).unwrap(), b"keep me");
         assert!(std::fs::symlink_metadata(&out).unwrap().is_file());
         assert_eq!(std::fs::read(&out).unwrap(), b"new");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_stream_appears_only_when_finished() {
+        let d = scratch("stream");
+        let p = d.join("out.csv");
+        std::fs::write(&p, b"old").unwrap();
+        let mut s = Prepared::new(&p).unwrap().stream().unwrap();
+        s.write(b"a,b\n").unwrap();
+        s.write(b"1,2\n").unwrap();
+        // Half-written: the old file is still whole at the path.
+        assert_eq!(std::fs::read(&p).unwrap(), b"old");
+        s.finish().unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"a,b\n1,2\n");
+        assert_eq!(names_in(&d), ["out.csv"]);
+        let mut s = Prepared::new(&p).unwrap().stream().unwrap();
+        s.write(b"partial").unwrap();
+        drop(s);
+        assert_eq!(std::fs::read(&p).unwrap(), b"a,b\n1,2\n");
+        assert_eq!(names_in(&d), ["out.csv"]);
         std::fs::remove_dir_all(&d).unwrap();
     }
 

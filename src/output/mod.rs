@@ -7,5 +7,5 @@ pub mod plot;
 pub mod summary;
 pub mod text;
 
-pub use atomic::{check_output_path, check_outputs, commit_all, write_atomic, Prepared};
+pub use atomic::{check_output_path, check_outputs, commit_all, write_atomic, Prepared, Streamed};
 pub use summary::scene_summary;

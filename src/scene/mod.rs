@@ -5,4 +5,4 @@ mod parse;
 mod validate;
 
 pub use model::*;
-pub use parse::{load, parse_str};
+pub use parse::{load, parse_str, SCENE_BYTES_MAX};

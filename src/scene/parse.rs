@@ -37,13 +37,33 @@ use serde::Deserialize;
 use std::collections::HashMap;
 use std::path::Path;
 
+/// The largest scene file read, in bytes: a scene of 10 000 objects is under 2 MiB; the
+/// cap keeps `/dev/zero` or a wrong file from growing without bound.
+pub const SCENE_BYTES_MAX: u64 = 16 << 20;
+
 /// Reads and validates a scene file. A file that cannot be read is an [`Error::Io`];
-/// anything wrong with its contents (including invalid UTF-8) is an [`Error::Scene`].
+/// anything wrong with its contents (including invalid UTF-8, or more than
+/// [`SCENE_BYTES_MAX`] bytes) is an [`Error::Scene`].
 pub fn load(path: &Path) -> Result<Scene> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+    use std::io::Read;
+    let io_err = |source| Error::Io {
         path: path.to_path_buf(),
         source,
-    })?;
+    };
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(SCENE_BYTES_MAX + 1).read_to_end(&mut bytes))
+        .map_err(io_err)?;
+    if bytes.len() as u64 > SCENE_BYTES_MAX {
+        return Err(Error::scene(
+            path.display(),
+            "toml",
+            format!(
+                "the file is larger than {} MiB: is it a scene file?",
+                SCENE_BYTES_MAX >> 20
+            ),
+        ));
+    }
     match String::from_utf8(bytes) {
         Ok(text) => parse_str(&text, path),
         Err(e) => Err(Error::scene(
