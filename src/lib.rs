@@ -13,6 +13,7 @@ pub mod error;
 pub mod geometry;
 pub mod gpu;
 pub mod grid;
+pub mod memory;
 pub mod montecarlo;
 pub mod output;
 pub mod pipeline;

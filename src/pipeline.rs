@@ -232,6 +232,12 @@ pub(crate) fn render_scene(
     indirect: IndirectMode,
     progress: &(dyn Fn(&str, u64, u64) + Sync),
 ) -> Result<Rendered> {
+    // Refused before anything is allocated: the image must fit the memory this process
+    // may use (a 16384² frame needs ~64 GiB).
+    if let Some(cam) = &scene.camera {
+        crate::memory::check_image(cam.width, cam.height, crate::memory::available().as_ref())
+            .map_err(|m| Error::scene(scene.source.display(), "camera", m))?;
+    }
     let classified = classify(scene);
     let solution = solve(scene, progress)?;
     let mut frame = evaluate_frame(scene, &classified, engine, progress)?;

@@ -246,3 +246,94 @@ fn endless_inputs_are_cut_with_a_clear_message() {
     let o = Command::new(BIN).arg("check").arg(&big).output().unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// The simple room's scene with its camera at `size` × `size`, written into `d`.
+fn simple_room_at(d: &Path, size: u32) -> PathBuf {
+    let text = std::fs::read_to_string(repo("scenes/simple-room.toml"))
+        .unwrap()
+        .replace("width = 512", &format!("width = {size}"))
+        .replace("height = 512", &format!("height = {size}"));
+    assert!(text.contains(&format!("width = {size}")));
+    let p = d.join(format!("room-{size}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn an_image_too_large_for_the_memory_limit_is_refused_before_work() {
+    use std::os::unix::process::CommandExt;
+    let d = scratch("too-large");
+    let scene = simple_room_at(&d, 16384);
+    let png = d.join("out.png");
+    let mut cmd = Command::new(BIN);
+    cmd.arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&png)
+        .args(["--backend", "cpu"]);
+    // SAFETY: setrlimit is async-signal-safe; the closure touches nothing else.
+    unsafe {
+        cmd.pre_exec(|| {
+            let lim = libc::rlimit {
+                rlim_cur: 4 << 30,
+                rlim_max: 4 << 30,
+            };
+            if libc::setrlimit(libc::RLIMIT_AS, &lim) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let o = cmd.output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("room-16384.toml")
+            && err.contains("camera")
+            && err.contains("16384 × 16384")
+            && err.contains("ulimit -v"),
+        "{err}"
+    );
+    assert!(!png.exists());
+}
+
+#[test]
+fn the_memory_estimate_bounds_what_a_render_uses() {
+    let d = scratch("estimate");
+    let mut backends = vec!["cpu"];
+    if crate::gpu_support::gpu_or_skip("the_memory_estimate_bounds_what_a_render_uses").is_some() {
+        backends.push("gpu");
+    }
+    let (small, large) = (256u32, 1024u32);
+    for backend in backends {
+        let mut peak = Vec::new();
+        for size in [small, large] {
+            let scene = simple_room_at(&d, size);
+            let out = |ext: &str| d.join(format!("{backend}-{size}.{ext}"));
+            // Every output at once: the peak the estimate must cover.
+            let (o, kib) = run_measured(&[
+                "render".as_ref(),
+                scene.as_os_str(),
+                "-o".as_ref(),
+                out("png").as_os_str(),
+                "--hdr".as_ref(),
+                out("hdr").as_os_str(),
+                "--hdr-df".as_ref(),
+                out("df.hdr").as_os_str(),
+                "--df".as_ref(),
+                "--backend".as_ref(),
+                backend.as_ref(),
+            ]);
+            assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+            peak.push(kib as f64 * 1024.0);
+        }
+        let pixels = (large * large - small * small) as f64;
+        let per_pixel = (peak[1] - peak[0]) / pixels;
+        let estimate = skylight::memory::IMAGE_BYTES_PER_PIXEL as f64;
+        eprintln!("{backend}: {per_pixel:.0} bytes a pixel measured, {estimate} estimated");
+        assert!(
+            per_pixel <= estimate && per_pixel >= estimate / 4.0,
+            "{backend}: {per_pixel:.0} bytes a pixel measured, {estimate} estimated"
+        );
+    }
+}
