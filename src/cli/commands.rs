@@ -129,6 +129,8 @@ fn check_points_file(scene: &crate::scene::Scene, path: &Path) -> Result<usize> 
 pub(crate) fn grid(args: &crate::grid::GridArgs) -> Result<()> {
     use crate::grid;
     let opts = grid::Options::from_args(args)?;
+    // The output files exist (as temporaries) before the work.
+    let files = grid::PreparedOutputs::new(&opts)?;
     let scene = pipeline::load(&args.scene)?;
     let g = grid::Grid::new(&scene, &opts.plane)?;
     let selection = select_backend(args.backend)?;
@@ -146,7 +148,7 @@ pub(crate) fn grid(args: &crate::grid::GridArgs) -> Result<()> {
             g.used()
         );
     }
-    grid::write_outputs(&scene, &g, &values, &opts)
+    grid::write_outputs(&scene, &g, &values, &opts, files)
 }
 
 /// `skylight check`.
@@ -232,6 +234,17 @@ pub(crate) fn render(job: RenderJob) -> Result<()> {
 pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     use crate::bench;
     let args = args.validated()?;
+    // Every output file exists (as a temporary) before the work, and all are renamed
+    // together at the end.
+    let csv_out = args.csv.as_deref().map(output::Prepared::new).transpose()?;
+    let mc_out = match &args.montecarlo {
+        Some(dir) => Some((
+            output::Prepared::new(&dir.join(BenchArgs::MONTECARLO_CSV))?,
+            output::Prepared::new(&dir.join(BenchArgs::MONTECARLO_PNG))?,
+        )),
+        None => None,
+    };
+    let mut set: Vec<(output::Prepared, Vec<u8>)> = Vec::new();
     let loaded: Vec<(String, crate::scene::Scene)> = args
         .scenes
         .iter()
@@ -254,8 +267,8 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     }
     bar.finish();
     print!("{}", bench::format_table(&adapter, &rows));
-    if let Some(c) = &args.csv {
-        output::write_atomic(c, bench::format_csv(&adapter, &rows).as_bytes())?;
+    if let Some(c) = csv_out {
+        set.push((c, bench::format_csv(&adapter, &rows).into_bytes()));
     }
     if !args.no_interreflection {
         let mut ir = Vec::new();
@@ -267,7 +280,7 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         println!();
         print!("{}", bench::format_interreflection_table(&ir));
     }
-    if let Some(dir) = &args.montecarlo {
+    if let Some((mc_csv, mc_png)) = mc_out {
         let mut rows = Vec::new();
         for (name, s) in &loaded {
             rows.extend(bench::bench_montecarlo(
@@ -280,15 +293,19 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         }
         println!();
         print!("{}", bench::format_montecarlo(&rows));
-        output::write_atomic(
-            &dir.join(BenchArgs::MONTECARLO_CSV),
-            bench::format_montecarlo_csv(&rows).as_bytes(),
-        )?;
+        set.push((mc_csv, bench::format_montecarlo_csv(&rows).into_bytes()));
         let plot = bench::montecarlo_plot(&rows);
         let h = (plot.len() / (800 * 3)) as u32;
-        tonemap::write_png(&dir.join(BenchArgs::MONTECARLO_PNG), 800, h, &plot)?;
+        let png = tonemap::png_bytes(mc_png.path(), 800, h, &plot)?;
+        set.push((mc_png, png));
     }
-    Ok(())
+    let (prepared, bytes): (Vec<output::Prepared>, Vec<Vec<u8>>) = set.into_iter().unzip();
+    output::commit_all(
+        prepared
+            .into_iter()
+            .zip(bytes.iter().map(|b| &b[..]))
+            .collect(),
+    )
 }
 
 /// `skylight figure5`.

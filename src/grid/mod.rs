@@ -56,7 +56,7 @@ pub use plan::{
 pub use stats::{statistics, Stats};
 
 use crate::backend::Resolved;
-use crate::output::write_atomic;
+use crate::output::{commit_all, Prepared};
 use crate::points::PointResult;
 use crate::scene::Scene;
 use crate::{Error, Result};
@@ -135,44 +135,80 @@ pub fn evaluate(
     })
 }
 
-/// Writes every requested output (CSV, JSON, PNG) and the text summary: on standard
-/// output, or on standard error when standard output carries the CSV or the JSON.
+/// The grid's output files, each created (as a temporary file) before the computation so
+/// that a directory that cannot take it fails at once.
+pub(crate) struct PreparedOutputs {
+    csv: Option<Prepared>,
+    json: Option<Prepared>,
+    png: Option<Prepared>,
+}
+
+impl PreparedOutputs {
+    /// Prepares every file output of `opts` (standard output needs nothing).
+    pub(crate) fn new(opts: &Options) -> Result<Self> {
+        let file = |s: &Sink| match s {
+            Sink::File(p) => Prepared::new(p).map(Some),
+            _ => Ok(None),
+        };
+        Ok(PreparedOutputs {
+            csv: file(&opts.csv)?,
+            json: file(&opts.json)?,
+            png: opts.png.as_deref().map(Prepared::new).transpose()?,
+        })
+    }
+}
+
+/// Writes the grid's outputs: the files as one set (all renamed only when all are written,
+/// [`crate::output::commit_all`]), then what goes to standard output, then the summary (on
+/// standard error when standard output carries a table).
 pub(crate) fn write_outputs(
     scene: &Scene,
     grid: &Grid,
     values: &GridValues,
     opts: &Options,
+    files: PreparedOutputs,
 ) -> Result<()> {
     let stats = statistics(&values.used_df(), &opts.thresholds);
     let summary = format_summary(scene, grid, values, stats.as_ref());
-    let mut stdout_taken = false;
-    let emit = |sink: &Sink, text: String, taken: &mut bool| -> Result<()> {
-        match sink {
-            Sink::None => Ok(()),
-            Sink::File(p) => write_atomic(p, text.as_bytes()),
-            Sink::Stdout => {
-                *taken = true;
-                print_stdout(&text)
-            }
-        }
+    let mut set: Vec<(Prepared, Vec<u8>)> = Vec::new();
+    let mut stdout_text: Option<String> = None;
+    let mut emit = |sink: &Sink, file: Option<Prepared>, text: String| match (sink, file) {
+        (Sink::File(_), Some(f)) => set.push((f, text.into_bytes())),
+        (Sink::Stdout, _) => stdout_text = Some(text),
+        _ => {}
     };
-    emit(&opts.csv, format_csv(grid, values), &mut stdout_taken)?;
+    emit(&opts.csv, files.csv, format_csv(grid, values));
     if opts.json != Sink::None {
         emit(
             &opts.json,
+            files.json,
             format_json(scene, grid, values, stats.as_ref()),
-            &mut stdout_taken,
-        )?;
+        );
     }
-    if let Some(p) = &opts.png {
+    if let Some(f) = files.png {
         let plan = plan_image(scene, grid, values, &opts.bands);
-        write_png(p, &plan)?;
+        let png = crate::render::tonemap::png_bytes(
+            f.path(),
+            plan.layout.width,
+            plan.layout.height,
+            &plan.rgb,
+        )?;
+        set.push((f, png));
     }
-    if stdout_taken {
-        eprint!("{summary}");
-        Ok(())
-    } else {
-        print_stdout(&summary)
+    let (prepared, bytes): (Vec<Prepared>, Vec<Vec<u8>>) = set.into_iter().unzip();
+    commit_all(
+        prepared
+            .into_iter()
+            .zip(bytes.iter().map(|b| &b[..]))
+            .collect(),
+    )?;
+    match stdout_text {
+        Some(text) => {
+            print_stdout(&text)?;
+            eprint!("{summary}");
+            Ok(())
+        }
+        None => print_stdout(&summary),
     }
 }
 

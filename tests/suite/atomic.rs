@@ -139,3 +139,75 @@ fn failed_write_leaves_the_old_file_and_no_temporary() {
     assert!(text.len() > 8192);
     assert_eq!(names(&d), before);
 }
+
+/// `grid` and `bench` prepare every output before the work and rename them as one set: a
+/// PNG name too long for its temporary fails at once with nothing written, and a PNG
+/// that cannot be written in full (a file-size limit) leaves the CSV and JSON of the
+/// previous run as they were.
+#[test]
+fn grid_and_bench_outputs_are_prepared_first_and_committed_as_a_set() {
+    let d = scratch("grid-set");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/simple-room.toml");
+    let csv = d.join("grid.csv");
+    let json = d.join("grid.json");
+    std::fs::write(&csv, b"old csv\n").unwrap();
+    std::fs::write(&json, b"old json\n").unwrap();
+    let before = names(&d);
+    let long_png = d.join(format!("{}.png", "p".repeat(246)));
+    let grid = |png: &Path, limit: &str| {
+        std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!("trap '' XFSZ; {limit} exec \"$0\" \"$@\""))
+            .arg(env!("CARGO_BIN_EXE_skylight"))
+            .arg("grid")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&csv)
+            .arg("--json")
+            .arg(&json)
+            .arg("--png")
+            .arg(png)
+            .args(["--backend", "cpu", "--spacing", "0.05"])
+            .output()
+            .unwrap()
+    };
+    let o = grid(&long_png, "");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("ppp"), "the message names the PNG: {err}");
+    // Failed before the work: no summary was printed.
+    assert!(
+        o.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert_eq!(names(&d), before);
+    assert_eq!(std::fs::read(&csv).unwrap(), b"old csv\n");
+
+    // The CSV at 0.05 m spacing is ~1 MB, the PNG smaller: a 64-block limit fails
+    // whichever is written first, and the set must then leave both old files.
+    let o = grid(&d.join("plan.png"), "ulimit -f 64 &&");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(std::fs::read(&csv).unwrap(), b"old csv\n", "{err}");
+    assert_eq!(std::fs::read(&json).unwrap(), b"old json\n", "{err}");
+    assert_eq!(names(&d), before, "{err}");
+
+    // bench: a CSV name too long for its temporary fails before any work (nothing
+    // printed, nothing written).
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_skylight"))
+        .arg("bench")
+        .arg(&scene)
+        .arg("--csv")
+        .arg(d.join(format!("{}.csv", "c".repeat(246))))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        o.stdout.is_empty(),
+        "bench ran before failing: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert_eq!(names(&d), before);
+}
