@@ -643,7 +643,24 @@ fn non_negative(key: &str, v: f64) -> Msg<f64> {
     }
 }
 
+/// A position: three finite numbers within ±[`MAX_LENGTH`] m (beyond it the squares of
+/// lengths leave f64's range and every geometric test would fail with a misleading
+/// message, such as "vertex repeats" for a box reaching 1e300).
 fn point(key: &str, v: &[f64]) -> Msg<DVec3> {
+    let p = vector(key, v)?;
+    for (c, x) in ["x", "y", "z"].iter().zip(v) {
+        if x.abs() > MAX_LENGTH {
+            return Err(format!(
+                "`{key}` {c} = {} m is beyond ±{MAX_LENGTH:e} m, the largest coordinate skylight resolves: check the units",
+                fmt_num(*x)
+            ));
+        }
+    }
+    Ok(p)
+}
+
+/// Three finite numbers (a direction or a position).
+fn vector(key: &str, v: &[f64]) -> Msg<DVec3> {
     if v.len() != 3 {
         return Err(format!(
             "`{key}` must be a point [x, y, z] with 3 numbers, found {}",
@@ -884,7 +901,7 @@ fn convert_camera(c: RawCamera, room: &Room, objects: &[Object], tol: f64) -> Ms
     let eye = point("eye", &required("eye", c.eye)?)?;
     let look_at = point("look_at", &required("look_at", c.look_at)?)?;
     let up = match c.up {
-        Some(u) => point("up", &u)?,
+        Some(u) => vector("up", &u)?,
         None => DVec3::Z,
     };
     let fov_deg = finite("fov_deg", c.fov_deg.unwrap_or(60.0))?;
@@ -901,11 +918,14 @@ fn convert_camera(c: RawCamera, room: &Room, objects: &[Object], tol: f64) -> Ms
     if view_len.is_nan() || view_len <= tol {
         return Err("`look_at` must differ from `eye`".into());
     }
-    let up_len = up.length();
-    let sine = view.normalize().cross(up / up_len).length();
-    if up_len == 0.0 || sine.is_nan() || sine < 1e-6 {
+    // `up` is a direction: any magnitude (1e300, 1e-300) is one; only zero is not.
+    let Some(up_dir) = crate::geometry::unit_direction(up) else {
+        return Err(format!("`up` {} is zero: give a direction", fmt_point(up)));
+    };
+    let sine = view.normalize().cross(up_dir).length();
+    if sine.is_nan() || sine < 1e-6 {
         return Err(format!(
-            "`up` {} is zero or parallel to the view direction look_at − eye",
+            "`up` {} is parallel to the view direction look_at − eye",
             fmt_point(up)
         ));
     }
@@ -913,7 +933,7 @@ fn convert_camera(c: RawCamera, room: &Room, objects: &[Object], tol: f64) -> Ms
     Ok(Camera {
         eye,
         look_at,
-        up,
+        up: up_dir,
         fov_deg,
         width,
         height,

@@ -542,6 +542,33 @@ bad_scene!(
     "invalid type"
 );
 
+// Messages that say what is actually wrong (issue 11).
+bad_scene!(
+    object_box_huge,
+    r#"object "desk""#,
+    "`box.max` x = 1.000e300 m",
+    "beyond ±1e100 m",
+    "check the units"
+);
+bad_scene!(camera_up_zero, "camera", "`up` (0, 0, 0) is zero");
+
+/// `up` is a direction: 1e300 and 1e-300 along z are the same camera as (0, 0, 1).
+#[test]
+fn camera_up_of_any_magnitude_is_a_direction() {
+    let with_up = |up: &str| {
+        let text = GOOD.replace("up = [0, 0, 1]", &format!("up = {up}"));
+        parse_str(&text, Path::new("up.toml"))
+            .unwrap_or_else(|e| panic!("up = {up}: {e}"))
+            .camera
+            .unwrap()
+            .up
+    };
+    let unit = with_up("[0, 0, 1]");
+    assert_eq!(with_up("[0, 0, 1e300]"), unit);
+    assert_eq!(with_up("[0, 0, 1e-300]"), unit);
+    assert_eq!(with_up("[0, 0, 5e-324]"), unit);
+}
+
 #[test]
 fn every_bad_scene_has_a_test() {
     // This file without whitespace, so that rustfmt's line breaks do not matter.
