@@ -273,6 +273,36 @@ impl ConvexSolid {
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
+    /// True when `p` lies on the solid's surface within `tol`: for a polyhedron within
+    /// `tol` of its boundary, for a flat polygon within `tol` of its plane and of its
+    /// outline or inside it. (A camera there sees the surface edge-on, and which side of
+    /// it each ray starts on is decided by rounding.)
+    pub fn on_surface(&self, p: DVec3, tol: f64) -> bool {
+        if !self.flat {
+            return self.plane_distance(p).abs() <= tol;
+        }
+        let Some(face) = self.faces.first() else {
+            return false;
+        };
+        if face.plane.distance(p).abs() > tol {
+            return false;
+        }
+        let pts = self.face_points(0);
+        let n = face.plane.normal;
+        let c = self.inner_point;
+        (0..pts.len()).all(|i| {
+            let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+            let Some(mut out) = (b - a).cross(n).try_normalize() else {
+                return true;
+            };
+            // Outward: away from the centroid, whatever the face's winding.
+            if out.dot(c - a) > 0.0 {
+                out = -out;
+            }
+            out.dot(p - a) <= tol
+        })
+    }
+
     /// Axis-aligned bounds.
     pub fn bounds(&self) -> (DVec3, DVec3) {
         let mut lo = DVec3::splat(f64::INFINITY);

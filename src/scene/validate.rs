@@ -289,7 +289,9 @@ pub(super) fn above_ground(solid: &ConvexSolid, tol: f64) -> Msg<()> {
     Ok(())
 }
 
-/// Camera rule: the eye strictly inside the room and not inside an interior object.
+/// Camera rule: the eye strictly inside the room, not inside an interior object and not on
+/// one's surface (a flat polygon included): from a surface the view of it is edge-on and
+/// rounding alone would decide what each ray sees, differently in f64 and f32.
 pub(super) fn camera_eye(room: &ConvexSolid, objects: &[Object], eye: DVec3, tol: f64) -> Msg<()> {
     let d = room.plane_distance(eye);
     if d.is_nan() || d >= -tol {
@@ -309,6 +311,14 @@ pub(super) fn camera_eye(room: &ConvexSolid, objects: &[Object], eye: DVec3, tol
                 "`eye` {} is inside object {:?}",
                 fmt_point(eye),
                 o.name
+            ));
+        }
+        if o.solid.on_surface(eye, tol) {
+            return Err(format!(
+                "`eye` {} lies on the surface of object {:?} (within {} m): move it off the surface",
+                fmt_point(eye),
+                o.name,
+                fmt_num(tol)
             ));
         }
     }

@@ -255,6 +255,63 @@ fn gpu_frames_match_cpu_frames() {
     );
 }
 
+/// An eye near a flat polygon object (an eye on one is refused, `camera_on_flat_object`):
+/// in its plane beside its outline the polygon is seen edge-on, i.e. not at all, and just
+/// above it the polygon fills the lower half of the view; the GPU and the CPU frames agree
+/// pixel for pixel on what is seen in both.
+#[test]
+fn eye_near_a_flat_polygon_cpu_and_gpu_agree() {
+    let Some(ctx) = gpu_support::gpu_or_skip("eye_near_a_flat_polygon_cpu_and_gpu_agree") else {
+        return;
+    };
+    let renderer = GpuRenderer::new(&ctx);
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_scenes/camera_on_flat_object.toml"),
+    )
+    .unwrap();
+    for (eye, sheet_seen) in [("[5.5, 3, 1.6]", false), ("[4, 3, 1.6001]", true)] {
+        let text = base
+            .replace("eye = [4, 3, 1.6]", &format!("eye = {eye}"))
+            .replace(
+                "look_at = [3, 0, 1.2]",
+                "look_at = [3, 0, 1.6]\nwidth = 96\nheight = 96",
+            );
+        let scene = common::scene("sheet", &text);
+        let c = classify(&scene);
+        let gpu = renderer.render(&scene, &c, None).unwrap();
+        let cpu = render_cpu(&scene, &c, || {}).unwrap();
+        let r = compare_frames(&gpu, &cpu);
+        let sheet = scene
+            .objects
+            .iter()
+            .position(|o| o.name == "sheet")
+            .unwrap();
+        let on_sheet = |f: &Frame| {
+            f.pixels
+                .iter()
+                .filter(|p| {
+                    p.kind == PixelKind::Object
+                        && c.faces[p.face as usize].owner
+                            == skylight::classify::FaceOwner::Object(sheet as u32)
+                })
+                .count()
+        };
+        let (seen_gpu, seen_cpu) = (on_sheet(&gpu), on_sheet(&cpu));
+        eprintln!(
+            "eye {eye}: sheet pixels gpu {seen_gpu}, cpu {seen_cpu}, {} mismatched, max rel {:.2e}",
+            r.kind_mismatch, r.max_rel
+        );
+        assert_eq!(r.kind_mismatch, 0, "eye {eye}");
+        assert!(r.max_rel <= PIXEL_TOLERANCE, "eye {eye}: {:.3e}", r.max_rel);
+        assert_eq!(seen_gpu, seen_cpu, "eye {eye}");
+        if sheet_seen {
+            assert!(seen_cpu > 96 * 96 / 4, "eye {eye}: {seen_cpu}");
+        } else {
+            assert_eq!(seen_cpu, 0, "eye {eye}");
+        }
+    }
+}
+
 /// The frame comparison can fail: a GPU frame rendered with 1 % more sky luminance must
 /// be reported.
 #[test]

@@ -551,6 +551,17 @@ bad_scene!(
     "check the units"
 );
 bad_scene!(camera_up_zero, "camera", "`up` (0, 0, 0) is zero");
+bad_scene!(
+    camera_on_flat_object,
+    "camera",
+    r#"lies on the surface of object "sheet""#,
+    "move it off"
+);
+bad_scene!(
+    camera_on_object,
+    "camera",
+    r#"lies on the surface of object "desk""#
+);
 
 /// `up` is a direction: 1e300 and 1e-300 along z are the same camera as (0, 0, 1).
 #[test]
