@@ -87,6 +87,16 @@ pub(crate) fn solve(scene: &Scene, progress: Progress) -> Result<Arc<Solution>> 
     Solution::cached(scene, progress)
 }
 
+/// Stage 3 for the preview's reloads, which a newer edit or closing the window may make
+/// useless: [`solve`], stopped with an error as soon as `cancel` is requested.
+pub(crate) fn solve_cancellable(
+    scene: &Scene,
+    progress: Progress,
+    cancel: crate::radiosity::Cancel,
+) -> Result<Arc<Solution>> {
+    Solution::cached_cancellable(scene, progress, cancel)
+}
+
 /// Stage 4 for a camera: the direct light of every pixel of the scene's camera on
 /// `engine` (`progress` reports the rows of a CPU render).
 pub(crate) fn evaluate_frame(

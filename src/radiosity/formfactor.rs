@@ -27,6 +27,7 @@
 //! friends) is the measured quadrature error of the centroid factors; see
 //! `docs/interreflection.md`.
 
+use super::cancel::Cancel;
 use super::pack::PatchScene;
 use super::patches::Patches;
 use crate::direct::{
@@ -187,6 +188,18 @@ pub fn raw_factors(
     windows: &DirectScene,
     progress: &(dyn Fn(&str, u64, u64) + Sync),
 ) -> RawFactors {
+    raw_factors_with(patches, ps, windows, progress, Cancel::NEVER)
+}
+
+/// [`raw_factors`], stopping early when `cancel` is requested: the result is then empty
+/// (no rows), so the caller must check `cancel` and drop it.
+pub(crate) fn raw_factors_with(
+    patches: &Patches,
+    ps: &PatchScene,
+    windows: &DirectScene,
+    progress: &(dyn Fn(&str, u64, u64) + Sync),
+    cancel: Cancel,
+) -> RawFactors {
     let start = Instant::now();
     let n = patches.len();
     let vis = face_visibility(patches);
@@ -195,6 +208,9 @@ pub fn raw_factors(
     let rows: Vec<(Vec<f64>, f64, u64, u64)> = (0..n)
         .into_par_iter()
         .map(|i| {
+            if cancel.requested() {
+                return (Vec::new(), 0.0, 0, 0);
+            }
             let pi = &patches.patches[i];
             let (c, nrm) = (pi.centroid, pi.normal);
             let (cands, culled) = row_candidates(patches, &vis, scale, i);
@@ -212,6 +228,10 @@ pub fn raw_factors(
             (row, fw, culled, cands.len() as u64)
         })
         .collect();
+    if cancel.requested() {
+        // Some rows are missing: assembling the matrix would only waste memory.
+        return RawFactors::new(Vec::new(), Vec::new(), 0, 0, start);
+    }
     let mut f = Vec::with_capacity(n * n);
     let mut to_windows = Vec::with_capacity(n);
     let (mut culled, mut evaluated) = (0, 0);
@@ -308,10 +328,13 @@ impl FormFactors {
 }
 
 /// Balances raw centroid factors (see the module notes) and measures the change.
+/// A requested `cancel` stops the iteration where it is (the factors are then not
+/// balanced: the caller drops them).
 pub(crate) fn balance(
     raw: RawFactors,
     area: &[f64],
     progress: &(dyn Fn(&str, u64, u64) + Sync),
+    cancel: Cancel,
 ) -> FormFactors {
     let start = Instant::now();
     let n = area.len();
@@ -321,7 +344,7 @@ pub(crate) fn balance(
     let target: Vec<f64> = (0..n)
         .map(|i| area[i] * (1.0 - raw.to_windows[i]).max(0.0))
         .collect();
-    let sk = sinkhorn(&g, &target, progress);
+    let sk = sinkhorn(&g, &target, progress, cancel);
     // F'_ij = d_i d_j G_ij / A_i, in place of G.
     let d = &sk.d;
     g.par_chunks_mut(n).enumerate().for_each(|(i, row)| {
@@ -441,7 +464,12 @@ fn row_sums(g: &[f64], d: &[f64]) -> Vec<f64> {
 /// Rows with no target or no exchange are left out (d_i = 0). It stops at a residual
 /// below 1e-14, or when rounding stops the progress (no 0.1 % gain in 50 iterations once
 /// below 1e-11, or in 1000), or after 20 000 iterations.
-fn sinkhorn(g: &[f64], target: &[f64], progress: &(dyn Fn(&str, u64, u64) + Sync)) -> Sinkhorn {
+fn sinkhorn(
+    g: &[f64],
+    target: &[f64],
+    progress: &(dyn Fn(&str, u64, u64) + Sync),
+    cancel: Cancel,
+) -> Sinkhorn {
     let n = target.len();
     let mut d = vec![1.0; n];
     let s0 = row_sums(g, &d);
@@ -459,7 +487,7 @@ fn sinkhorn(g: &[f64], target: &[f64], progress: &(dyn Fn(&str, u64, u64) + Sync
     let mut best = f64::INFINITY;
     let mut stall = 0;
     const MAX_ITER: u32 = 20_000;
-    while iterations < MAX_ITER {
+    while iterations < MAX_ITER && !cancel.requested() {
         let s = row_sums(g, &d);
         residual = 0.0;
         for i in 0..n {

@@ -18,6 +18,7 @@
 //! the grid) gets a private value, evaluated at the nearest point of the patch, nudged
 //! inwards.
 
+use super::cancel::Cancel;
 use super::formfactor::{behind_tangent, polygon_factor};
 use super::pack::PatchScene;
 use super::patches::Patches;
@@ -127,12 +128,14 @@ pub struct Corners {
 /// below the jumps at footprint corners (tens of percent).
 pub(crate) const NODE_MERGE: f64 = 1e-3;
 
-/// Evaluates the corner values (see the module notes).
+/// Evaluates the corner values (see the module notes). Once `cancel` is requested the
+/// remaining points are left at zero (the caller drops the result).
 pub(crate) fn corner_values(
     patches: &Patches,
     ps: &PatchScene,
     exitance: &[f64],
     progress: &(dyn Fn(&str, u64, u64) + Sync),
+    cancel: Cancel,
 ) -> Corners {
     let start = Instant::now();
     let eps = NUDGE * (patches.tolerance / 1e-6);
@@ -175,6 +178,9 @@ pub(crate) fn corner_values(
     let mut values: Vec<f64> = points
         .par_iter()
         .map(|(x, n)| {
+            if cancel.requested() {
+                return 0.0;
+            }
             let v = gather_exact(patches, ps, exitance, *x, *n);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if d.is_multiple_of(64) || d == total {

@@ -18,6 +18,9 @@
 //! The solution does not depend on the camera; [`Solution::cached`] keeps solutions per
 //! scene content ([`cache_key`]) for the whole process.
 //!
+//! **Cancellation.** The preview's solves can be stopped between rows, iterations and
+//! bounces ([`cancel`]); every other caller's solve runs to the end as before.
+//!
 //! **GPU.** [`gpu`] runs the form factors ([`Enclosure::build_gpu`]) and the exact gather
 //! ([`gpu::gather_gpu`]) through the WGSL direct kernel unchanged: the patches are packed
 //! as its windows, per-window occluder lists select each patch's occluders, and `unlit`
@@ -29,6 +32,7 @@
 //! factors (GPU)"), "balancing", "direct at patches", "bounces" (total 0 in converge
 //! mode), "interpolation nodes".
 
+pub(crate) mod cancel;
 pub mod formfactor;
 pub mod gather;
 pub mod gpu;
@@ -41,6 +45,8 @@ pub use gather::Corners;
 pub use pack::PatchScene;
 pub use patches::{FaceGrid, Patch, Patches};
 pub use solve::{Bounced, FluxBalance};
+
+pub(crate) use cancel::Cancel;
 
 use crate::classify::receiving_faces;
 use crate::direct::{direct_illuminance, DirectScene};
@@ -110,9 +116,21 @@ impl Enclosure {
     /// Cuts the scene's faces into patches and computes the balanced form factors (f64,
     /// CPU).
     pub fn build(scene: &Scene, patch_size: f64, progress: Progress) -> Result<Enclosure> {
-        Self::build_inner(scene, patch_size, progress, |patches, ps| {
+        Self::build_cancellable(scene, patch_size, progress, Cancel::NEVER)
+    }
+
+    /// [`Enclosure::build`], stopped with an error when `cancel` is requested.
+    pub(crate) fn build_cancellable(
+        scene: &Scene,
+        patch_size: f64,
+        progress: Progress,
+        cancel: Cancel,
+    ) -> Result<Enclosure> {
+        Self::build_inner(scene, patch_size, progress, cancel, |patches, ps| {
             let windows = pack::window_scene(scene);
-            Ok(formfactor::raw_factors(patches, ps, &windows, progress))
+            Ok(formfactor::raw_factors_with(
+                patches, ps, &windows, progress, cancel,
+            ))
         })
     }
 
@@ -125,7 +143,7 @@ impl Enclosure {
         progress: Progress,
     ) -> Result<(Enclosure, gpu::GpuRunStats)> {
         let mut stats = gpu::GpuRunStats::default();
-        let e = Self::build_inner(scene, patch_size, progress, |patches, ps| {
+        let e = Self::build_inner(scene, patch_size, progress, Cancel::NEVER, |patches, ps| {
             let (raw, st) = gpu::raw_factors_gpu(ctx, scene, patches, ps, progress)?;
             stats = st;
             Ok(raw)
@@ -137,6 +155,7 @@ impl Enclosure {
         scene: &Scene,
         patch_size: f64,
         progress: Progress,
+        cancel: Cancel,
         mut raw_factors: impl FnMut(&Patches, &PatchScene) -> Result<formfactor::RawFactors>,
     ) -> Result<Enclosure> {
         if !(patch_size > 0.0 && patch_size.is_finite()) {
@@ -157,9 +176,12 @@ impl Enclosure {
         let ps = pack::patch_scene(scene, &patches);
         let patch_time = start.elapsed();
         progress("patches", patches.len() as u64, patches.len() as u64);
+        cancel.check()?;
         let raw = raw_factors(&patches, &ps)?;
+        cancel.check()?;
         let area: Vec<f64> = patches.patches.iter().map(|p| p.area).collect();
-        let mut ff = formfactor::balance(raw, &area, progress);
+        let mut ff = formfactor::balance(raw, &area, progress, cancel);
+        cancel.check()?;
         ff.stats.clipped_occluders = ps.clipped;
         Ok(Enclosure {
             patches,
@@ -327,11 +349,30 @@ impl Solution {
     /// Solves with explicit options (trivial when [`is_off`] for the scene's windows and
     /// reflectances, or `opts.bounces` is 0).
     pub fn solve_with(scene: &Scene, opts: &Options, progress: Progress) -> Result<Solution> {
+        Self::solve_cancellable(scene, opts, progress, Cancel::NEVER)
+    }
+
+    /// [`Solution::solve_with`], stopped with an error ([`cancel::CANCELLED`]) when
+    /// `cancel` is requested before it is done.
+    pub(crate) fn solve_cancellable(
+        scene: &Scene,
+        opts: &Options,
+        progress: Progress,
+        cancel: Cancel,
+    ) -> Result<Solution> {
         if let Some(s) = Self::nothing_to_solve(scene, opts) {
             return Ok(s);
         }
-        let enc = Arc::new(Enclosure::build(scene, opts.patch_size, progress)?);
-        Ok(Self::from_scene_enclosure(scene, enc, opts, progress))
+        let enc = Arc::new(Enclosure::build_cancellable(
+            scene,
+            opts.patch_size,
+            progress,
+            cancel,
+        )?);
+        let s = Self::from_scene_enclosure(scene, enc, opts, progress, cancel);
+        // The stages after the form factors leave zeros where they stopped.
+        cancel.check()?;
+        Ok(s)
     }
 
     /// As [`Solution::solve_with`] with the form factors from the GPU kernel (the direct
@@ -352,6 +393,7 @@ impl Solution {
             Arc::new(enc),
             opts,
             progress,
+            Cancel::NEVER,
         ))
     }
 
@@ -372,12 +414,19 @@ impl Solution {
         enc: Arc<Enclosure>,
         opts: &Options,
         progress: Progress,
+        cancel: Cancel,
     ) -> Solution {
         let t = Instant::now();
         let direct = enc.direct(scene, progress);
         let direct_time = t.elapsed();
-        let mut s =
-            Solution::from_enclosure(enc, direct, opts.bounces, opts.interpolation, progress);
+        let mut s = Solution::from_enclosure_with(
+            enc,
+            direct,
+            opts.bounces,
+            opts.interpolation,
+            progress,
+            cancel,
+        );
         s.stats.direct_time = direct_time;
         s.key = cache_key(scene);
         s
@@ -391,6 +440,26 @@ impl Solution {
         bounces: Bounces,
         interpolation: bool,
         progress: Progress,
+    ) -> Solution {
+        Self::from_enclosure_with(
+            enclosure,
+            direct,
+            bounces,
+            interpolation,
+            progress,
+            Cancel::NEVER,
+        )
+    }
+
+    /// [`Solution::from_enclosure`], cut short when `cancel` is requested (the values are
+    /// then incomplete: the caller checks `cancel` and drops them).
+    fn from_enclosure_with(
+        enclosure: Arc<Enclosure>,
+        direct: Vec<f64>,
+        bounces: Bounces,
+        interpolation: bool,
+        progress: Progress,
+        cancel: Cancel,
     ) -> Solution {
         assert_eq!(
             direct.len(),
@@ -406,6 +475,7 @@ impl Solution {
             &direct,
             bounces,
             progress,
+            cancel,
         );
         let corners = if interpolation {
             gather::corner_values(
@@ -413,6 +483,7 @@ impl Solution {
                 &enclosure.scene,
                 &bounced.exitance,
                 progress,
+                cancel,
             )
         } else {
             Corners::default()
@@ -450,6 +521,16 @@ impl Solution {
         scene: &Scene,
         progress: impl Fn(&str, u64, u64) + Sync,
     ) -> Result<Arc<Solution>> {
+        Self::cached_cancellable(scene, &progress, Cancel::NEVER)
+    }
+
+    /// [`Solution::cached`], stopped with an error when `cancel` is requested before the
+    /// solve is done (a cancelled solve is not cached).
+    pub(crate) fn cached_cancellable(
+        scene: &Scene,
+        progress: Progress,
+        cancel: Cancel,
+    ) -> Result<Arc<Solution>> {
         let key = cache_key(scene);
         let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
         {
@@ -461,7 +542,12 @@ impl Solution {
                 return Ok(s);
             }
         }
-        let s = Arc::new(Solution::solve(scene, progress)?);
+        let s = Arc::new(Solution::solve_cancellable(
+            scene,
+            &Options::of(scene),
+            progress,
+            cancel,
+        )?);
         let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
         if let Some((_, existing)) = c.iter().find(|(k, _)| *k == key) {
             return Ok(existing.clone());

@@ -18,6 +18,7 @@
 //! entered = absorbed + escaped + remainder holds to round-off because the balanced
 //! factors are reciprocal and closed: Σ_i A_i (F' x)_i = Σ_j A_j x_j (1 − F_j→win).
 
+use super::cancel::Cancel;
 use super::formfactor::FormFactors;
 use crate::scene::Bounces;
 use std::time::{Duration, Instant};
@@ -94,7 +95,8 @@ pub struct Bounced {
     pub time: Duration,
 }
 
-/// Runs the bounces over the balanced factors.
+/// Runs the bounces over the balanced factors; a requested `cancel` stops them after the
+/// order in progress (the result is then incomplete: the caller drops it).
 pub(crate) fn bounce(
     ff: &FormFactors,
     area: &[f64],
@@ -102,6 +104,7 @@ pub(crate) fn bounce(
     e_dir: &[f64],
     bounces: Bounces,
     progress: &(dyn Fn(&str, u64, u64) + Sync),
+    cancel: Cancel,
 ) -> Bounced {
     let start = Instant::now();
     let n = area.len();
@@ -118,7 +121,7 @@ pub(crate) fn bounce(
     };
     let mut converged = matches!(bounces, Bounces::Fixed(_));
     let mut orders = 0;
-    while orders < max_orders {
+    while orders < max_orders && !cancel.requested() {
         // Emission of order `orders` (its light reflected once more).
         let x: Vec<f64> = e_k.iter().zip(rho).map(|(e, r)| e * r).collect();
         for i in 0..n {
