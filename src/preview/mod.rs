@@ -8,17 +8,22 @@
 //! on-screen text ([`crate::output::text`]) and drawn to the window's surface
 //! ([`present`]). While the camera moves the frame is rendered at reduced resolution (the
 //! divisor adapts to keep a moving frame near [`session::MOVING_TARGET`]); when it rests,
-//! at full resolution, once. The scene file is polled ([`watch`]) and reloaded on change.
+//! at full resolution, once. The scene file is polled ([`watch`]) and reloaded on change,
+//! on a worker thread ([`loader`]): the window keeps drawing the previous scene and
+//! answering input until the new one is ready, and a newer edit or closing the window
+//! cancels a reload in progress.
 //!
 //! Automation (`--frames`, `--screenshot`, `--camera-path`, `--bench`) drives the same
 //! [`session::Session`] through the same window and event loop.
 //!
 //! Modules: [`camera`] (moves, `[camera]` TOML), [`input`] (key map, mouse gestures),
 //! [`overlay`] (composition), [`pick`] (the clicked point, exact f64), [`path`] (camera
-//! paths), [`present`] (surface and blit), [`session`] (state and frame step), [`watch`].
+//! paths), [`present`] (surface and blit), [`session`] (state and frame step), [`watch`]
+//! (the file, read without blocking), [`loader`] (reloads off the event loop).
 
 pub mod camera;
 pub mod input;
+pub(crate) mod loader;
 pub mod overlay;
 pub mod path;
 pub mod pick;
@@ -32,7 +37,7 @@ use crate::render::GpuRenderer;
 use crate::{Error, Result};
 use input::{Button, Gesture, Held, Mouse, MoveKey};
 use path::Player;
-use session::{FrameInfo, Session, Settings};
+use session::{FrameInfo, ScenePoll, Session, Settings};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -516,11 +521,16 @@ impl ApplicationHandler for App {
             return;
         }
         let now = Instant::now();
-        if self.session.poll_scene(now) {
-            if let Some(p) = &mut self.player {
-                p.scene_changed();
+        match self.session.poll_scene(now) {
+            ScenePoll::Unchanged => {}
+            // Shows "loading" on screen; a camera path's wait goes on until it is done.
+            ScenePoll::Loading => self.request_redraw(),
+            ScenePoll::Changed => {
+                if let Some(p) = &mut self.player {
+                    p.scene_changed();
+                }
+                self.request_redraw();
             }
-            self.request_redraw();
         }
         // Held movement keys: fly by speed × elapsed time (capped, so one slow frame does
         // not throw the camera across the room).

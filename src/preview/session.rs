@@ -80,6 +80,17 @@ struct Cached {
     indirect: bool,
 }
 
+/// What a poll of the scene file found, for the window.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ScenePoll {
+    /// Nothing new.
+    Unchanged,
+    /// A changed file is being loaded (the overlay says so; the scene stays).
+    Loading,
+    /// A reload was installed, or a change failed (and is reported).
+    Changed,
+}
+
 /// What one frame step did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct FrameInfo {
@@ -272,10 +283,10 @@ impl Session {
     /// Replaces parts of the camera (camera paths); the result must be a valid camera.
     pub(crate) fn set_camera(&mut self, cam: Camera) -> std::result::Result<(), String> {
         let dir = cam.look_at - cam.eye;
-        if dir.length().is_nan()
-            || dir.length() <= 1e-9
-            || dir.normalize().cross(cam.up.normalize()).length() < 1e-6
-        {
+        // Written so that NaN (from infinite lengths: a huge look_at or up) fails too.
+        let len = dir.length();
+        let across = (dir / len).cross(cam.up.normalize()).length();
+        if !(len > 1e-9 && len.is_finite() && across >= 1e-6) {
             return Err(
                 "look_at must differ from eye and up must not be parallel to the view".into(),
             );
@@ -376,18 +387,19 @@ impl Session {
         self.pick.insert(p)
     }
 
-    /// Polls the scene file (when due); true when something changed (a reload or a new
-    /// error), which the caller shows.
-    pub(crate) fn poll_scene(&mut self, now: Instant) -> bool {
+    /// Polls the scene file (when due) and installs a finished reload; what changed is
+    /// for the caller to show.
+    pub(crate) fn poll_scene(&mut self, now: Instant) -> ScenePoll {
         match self.watcher.poll(now) {
-            WatchEvent::Unchanged => false,
+            WatchEvent::Unchanged => ScenePoll::Unchanged,
+            WatchEvent::Loading => ScenePoll::Loading,
             WatchEvent::Reloaded(l) => {
                 self.install(*l);
-                true
+                ScenePoll::Changed
             }
             WatchEvent::Failed(msg) => {
                 eprintln!("skylight: preview: {msg}; keeping the last good scene");
-                true
+                ScenePoll::Changed
             }
         }
     }
@@ -581,6 +593,12 @@ impl Session {
             .clone()
             .unwrap_or_else(|| self.watcher.path().display().to_string());
         lines.push((name, overlay::TEXT));
+        if self.watcher.loading() {
+            lines.push((
+                "loading the edited scene... (showing the previous one)".into(),
+                overlay::DIM,
+            ));
+        }
         let exposure = match self.exposure {
             Exposure::Auto => format!("white {} cd/m² (auto)", sig(self.last_white)),
             Exposure::White(w) => format!("white {} cd/m²", sig(w)),
@@ -717,6 +735,60 @@ mod tests {
     }
 
     #[test]
+    fn a_reload_in_progress_keeps_the_previous_scene_until_a_newer_one_is_ready() {
+        let (mut s, path) = session("loading", SCENE, true);
+        s.frame(&mut CpuSource, false);
+        std::fs::write(&path, super::super::loader::tests::slow_scene()).unwrap();
+        let mut later = Instant::now() + 2 * super::super::watch::POLL_INTERVAL;
+        assert_eq!(s.poll_scene(later), ScenePoll::Loading);
+        assert!(s.watcher().loading());
+        assert!(s
+            .hud_lines()
+            .iter()
+            .any(|(l, _)| l.starts_with("loading the edited scene")));
+        // Frames go on, of the scene in use.
+        assert!(s.frame(&mut CpuSource, true).rendered);
+        assert_eq!(s.loaded().generation, 1);
+        assert!(s.loaded().scene.objects.is_empty());
+        // A newer edit cancels the slow solve; only it is installed.
+        std::fs::write(&path, format!("[sky]\nluminance = 2000\n{SCENE}")).unwrap();
+        later += 2 * super::super::watch::POLL_INTERVAL;
+        assert_eq!(s.poll_scene(later), ScenePoll::Loading);
+        let end = Instant::now() + Duration::from_secs(120);
+        while s.poll_scene(later) != ScenePoll::Changed {
+            assert!(Instant::now() < end, "the newer edit was not loaded");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        assert_eq!(s.loaded().generation, 2);
+        assert_eq!(s.loaded().scene.sky.luminance, 2000.0);
+        assert!(!s.watcher().loading());
+        assert!(!s.hud_lines().iter().any(|(l, _)| l.starts_with("loading")));
+    }
+
+    #[test]
+    fn set_camera_refuses_vectors_that_overflow_or_are_nan() {
+        let (mut s, _) = session("huge", SCENE, false);
+        let c = s.camera();
+        for cam in [
+            Camera {
+                look_at: glam::DVec3::splat(1.5e308),
+                ..c
+            },
+            Camera {
+                up: glam::DVec3::new(1.5e308, 1.5e308, 0.0),
+                ..c
+            },
+            Camera {
+                look_at: glam::DVec3::NAN,
+                ..c
+            },
+        ] {
+            assert!(s.set_camera(cam).is_err(), "{cam:?}");
+        }
+        assert_eq!(s.camera(), c);
+    }
+
+    #[test]
     fn picks_and_reloads() {
         let (mut s, path) = session("picks", SCENE, true);
         s.frame(&mut CpuSource, false);
@@ -730,7 +802,8 @@ mod tests {
         }
         // A brighter sky: the same point's E doubles after the reload.
         std::fs::write(&path, format!("[sky]\nluminance = 2000\n{SCENE}")).unwrap();
-        let mut w = s.watcher.check();
+        let e = s.watcher.check();
+        let mut w = s.watcher.settle(e);
         if let WatchEvent::Reloaded(l) = std::mem::replace(&mut w, WatchEvent::Unchanged) {
             s.install(*l);
         } else {

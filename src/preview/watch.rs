@@ -1,20 +1,39 @@
 //! The scene file, watched: polled every [`POLL_INTERVAL`] for a new modification time,
-//! size or inode (no file-notification crate: a poll of one file's metadata is cheap and works on
-//! every file system); when either changed and the bytes differ, the file is read and
-//! validated again. A good edit replaces the scene; a bad one is reported and the last good
-//! scene stays.
+//! size or inode (no file-notification crate: a poll of one file's metadata is cheap and
+//! works on every file system); when either changed and the bytes differ, the bytes go to
+//! the [`Loader`], which validates, classifies and solves them on its own thread. A good
+//! edit replaces the scene when it is ready; a bad one is reported and the last good scene
+//! stays.
+//!
+//! The poll never blocks the window: only regular files are opened (a FIFO, a device or a
+//! directory put in the scene's place is reported as "not a regular file", and the file
+//! is opened non-blocking in case it was swapped between the check and the open), and at
+//! most [`SCENE_BYTES_MAX`] bytes are read.
 
+use super::loader::{Loader, Outcome};
 use crate::classify::Classification;
 use crate::direct::DirectScene;
+use crate::radiosity::Cancel;
 use crate::scene::{self, Scene};
-use crate::Result;
+use crate::{Error, Result};
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
+use std::io::Read;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
 /// How often the scene file's metadata is looked at.
 pub(crate) const POLL_INTERVAL: Duration = Duration::from_millis(500);
+
+/// How often the event loop looks for the outcome of a load in progress.
+const LOAD_CHECK: Duration = Duration::from_millis(50);
+
+/// The largest scene file the preview reads (16 MiB): far above any real scene, and a
+/// bound on what a file that never ends (`/dev/zero`, a growing log) can make it hold.
+/// Local to the preview for now; the scene loader gets its own cap (issue 11), and the
+/// two are to be one constant.
+pub(crate) const SCENE_BYTES_MAX: u64 = 16 << 20;
 
 /// A scene with what every frame and every pick needs from it, built once per load.
 pub(crate) struct Loaded {
@@ -28,7 +47,7 @@ pub(crate) struct Loaded {
     pub generation: u64,
     /// The interreflection solution (computed once per scene content and reused by every
     /// frame; trivial when the scene has none).
-    pub solution: std::sync::Arc<crate::radiosity::Solution>,
+    pub solution: Arc<crate::radiosity::Solution>,
 }
 
 impl Loaded {
@@ -36,15 +55,42 @@ impl Loaded {
     pub(crate) fn new(scene: Scene, generation: u64) -> Self {
         let direct = DirectScene::new(&scene);
         let classification = crate::pipeline::classify(&scene).classification;
-        let solution = match crate::pipeline::solve(&scene, &|_, _, _| {}) {
-            Ok(s) => s,
-            Err(e) => {
-                eprintln!(
-                    "skylight: preview: interreflection failed ({e}); showing direct light only"
-                );
-                std::sync::Arc::new(crate::radiosity::Solution::trivial())
-            }
-        };
+        let solved = crate::pipeline::solve(&scene, &|_, _, _| {});
+        Self::assemble(scene, direct, classification, solved, generation)
+    }
+
+    /// [`Loaded::new`], or None as soon as `cancel` is requested (after the
+    /// classification, or inside the solve).
+    pub(crate) fn build(scene: Scene, generation: u64, cancel: Cancel) -> Option<Self> {
+        let direct = DirectScene::new(&scene);
+        let classification = crate::pipeline::classify(&scene).classification;
+        if cancel.requested() {
+            return None;
+        }
+        let solved = crate::pipeline::solve_cancellable(&scene, &|_, _, _| {}, cancel);
+        if cancel.requested() {
+            return None;
+        }
+        Some(Self::assemble(
+            scene,
+            direct,
+            classification,
+            solved,
+            generation,
+        ))
+    }
+
+    fn assemble(
+        scene: Scene,
+        direct: DirectScene,
+        classification: Classification,
+        solved: Result<Arc<crate::radiosity::Solution>>,
+        generation: u64,
+    ) -> Self {
+        let solution = solved.unwrap_or_else(|e| {
+            eprintln!("skylight: preview: interreflection failed ({e}); showing direct light only");
+            Arc::new(crate::radiosity::Solution::trivial())
+        });
         Loaded {
             scene,
             direct,
@@ -59,6 +105,9 @@ impl Loaded {
 pub(crate) enum WatchEvent {
     /// Nothing new (or the poll was not due yet).
     Unchanged,
+    /// The file changed; its new content is being loaded (the scene in use stays until
+    /// it is ready).
+    Loading,
     /// The file changed and is a valid scene.
     Reloaded(Box<Loaded>),
     /// The file changed and cannot be used: the message (the last good scene stays).
@@ -93,37 +142,144 @@ fn hash(bytes: &[u8]) -> u64 {
     h.finish()
 }
 
-/// Loads a scene for the preview: the pipeline's load stage, as for the other commands
-/// (a missing file is a bad argument, exit status 2; coordinates f64 cannot resolve are
-/// refused).
-pub(crate) fn load_scene(path: &Path) -> Result<Scene> {
-    crate::pipeline::load(path)
+/// Why the scene file could not be read.
+enum ReadError {
+    /// The system refused (missing, no permission, …).
+    Io(std::io::Error),
+    /// Not something the preview reads: the reason.
+    Refused(String),
+}
+
+impl ReadError {
+    fn message(&self, path: &Path) -> String {
+        match self {
+            ReadError::Io(e) => format!("{}: {e}", path.display()),
+            ReadError::Refused(m) => format!("{}: {m}", path.display()),
+        }
+    }
+}
+
+/// What kind of file `t` is, for "not a regular file" messages.
+fn kind(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        }
+    }
+    if t.is_dir() {
+        "a directory"
+    } else {
+        "a special file"
+    }
+}
+
+/// Refuses what is not a regular file of at most [`SCENE_BYTES_MAX`] bytes.
+fn regular(m: &std::fs::Metadata) -> std::result::Result<(), ReadError> {
+    if !m.is_file() {
+        return Err(ReadError::Refused(format!(
+            "not a regular file ({}); the preview reads a scene only from a regular file",
+            kind(m.file_type())
+        )));
+    }
+    if m.len() > SCENE_BYTES_MAX {
+        return Err(too_large());
+    }
+    Ok(())
+}
+
+fn too_large() -> ReadError {
+    ReadError::Refused(format!(
+        "scene file larger than {} MiB; a scene is a few kilobytes of TOML",
+        SCENE_BYTES_MAX >> 20
+    ))
+}
+
+/// Reads the scene file without ever waiting on it: the type and size are checked before
+/// opening (a FIFO would block the open until a writer came, a device might never end),
+/// again on the opened file (it may have been swapped in between; the open is
+/// non-blocking for that case), and the read stops after [`SCENE_BYTES_MAX`] + 1 bytes.
+fn read_scene(path: &Path) -> std::result::Result<Vec<u8>, ReadError> {
+    regular(&std::fs::metadata(path).map_err(ReadError::Io)?)?;
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NONBLOCK);
+    let file = options.open(path).map_err(ReadError::Io)?;
+    regular(&file.metadata().map_err(ReadError::Io)?)?;
+    let mut bytes = Vec::new();
+    file.take(SCENE_BYTES_MAX + 1)
+        .read_to_end(&mut bytes)
+        .map_err(ReadError::Io)?;
+    if bytes.len() as u64 > SCENE_BYTES_MAX {
+        return Err(too_large());
+    }
+    Ok(bytes)
+}
+
+/// Parses and validates a scene file's bytes as the pipeline's load stage does (the same
+/// messages; coordinates f64 cannot resolve are refused).
+pub(crate) fn parse_scene(bytes: &[u8], path: &Path) -> Result<Scene> {
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        // The message of `scene::load` for the same file.
+        Error::scene(
+            path.display(),
+            "toml",
+            format!(
+                "the file is not valid UTF-8 text (byte {})",
+                e.valid_up_to()
+            ),
+        )
+    })?;
+    let scene = scene::parse_str(text, path)?;
+    scene.check_precision()?;
+    Ok(scene)
 }
 
 /// Watches one scene file.
 pub(crate) struct SceneWatcher {
     path: PathBuf,
     stamp: Option<Stamp>,
+    /// The hash of the newest bytes handed to the loader (loaded or being loaded).
     content: Option<u64>,
     next_poll: Instant,
     generation: u64,
+    loader: Loader,
     /// The message of the last failed reload while it is still the file's state.
     pub error: Option<String>,
 }
 
 impl SceneWatcher {
-    /// Loads `path` (its errors are the caller's: a preview does not start on a bad file)
+    /// Loads `path` (its errors are the caller's: a preview does not start on a bad file;
+    /// a missing file or one that is not a regular file is a bad argument, exit status 2)
     /// and starts watching it.
     pub(crate) fn open(path: &Path) -> Result<(Self, Loaded)> {
         let st = stamp(path).ok();
-        let bytes = std::fs::read(path).ok();
-        let scene = load_scene(path)?;
+        let bytes = read_scene(path).map_err(|e| match e {
+            ReadError::Io(source) if source.kind() == std::io::ErrorKind::NotFound => {
+                Error::Usage(format!("{}: scene file not found", path.display()))
+            }
+            ReadError::Io(source) => Error::Io {
+                path: path.to_path_buf(),
+                source,
+            },
+            refused => Error::Usage(refused.message(path)),
+        })?;
+        let scene = parse_scene(&bytes, path)?;
         let w = SceneWatcher {
             path: path.to_path_buf(),
             stamp: st,
-            content: bytes.as_deref().map(hash),
+            content: Some(hash(&bytes)),
             next_poll: Instant::now() + POLL_INTERVAL,
             generation: 1,
+            loader: Loader::new()?,
             error: None,
         };
         Ok((w, Loaded::new(scene, 1)))
@@ -134,13 +290,26 @@ impl SceneWatcher {
         &self.path
     }
 
-    /// When the next poll is due.
-    pub(crate) fn next_poll(&self) -> Instant {
-        self.next_poll
+    /// Whether a changed file is being loaded.
+    pub(crate) fn loading(&self) -> bool {
+        self.loader.loading()
     }
 
-    /// Polls if due at `now` (see [`SceneWatcher::check`]).
+    /// When the next poll is due (sooner while a load is in progress, to pick it up).
+    pub(crate) fn next_poll(&self) -> Instant {
+        if self.loading() {
+            self.next_poll.min(Instant::now() + LOAD_CHECK)
+        } else {
+            self.next_poll
+        }
+    }
+
+    /// A finished load, if there is one; else polls the file if due at `now` (see
+    /// [`SceneWatcher::check`]).
     pub(crate) fn poll(&mut self, now: Instant) -> WatchEvent {
+        if let Some(outcome) = self.loader.try_take() {
+            return self.finished(outcome);
+        }
         if now < self.next_poll {
             return WatchEvent::Unchanged;
         }
@@ -149,7 +318,9 @@ impl SceneWatcher {
     }
 
     /// Looks at the file now: unchanged metadata → [`WatchEvent::Unchanged`]; changed
-    /// bytes → reload.
+    /// bytes → [`WatchEvent::Loading`] (the load in progress, if any, is cancelled); a file
+    /// that cannot be read → [`WatchEvent::Failed`] (a load in progress goes on: it is of
+    /// the last content that could be read).
     pub(crate) fn check(&mut self) -> WatchEvent {
         let st = match stamp(&self.path) {
             Ok(s) => s,
@@ -158,9 +329,9 @@ impl SceneWatcher {
         if Some(st) == self.stamp {
             return WatchEvent::Unchanged;
         }
-        let bytes = match std::fs::read(&self.path) {
+        let bytes = match read_scene(&self.path) {
             Ok(b) => b,
-            Err(e) => return self.fail(format!("{}: {e}", self.path.display()), None),
+            Err(e) => return self.fail(e.message(&self.path), None),
         };
         self.stamp = Some(st);
         let h = hash(&bytes);
@@ -169,18 +340,42 @@ impl SceneWatcher {
             return WatchEvent::Unchanged;
         }
         self.content = Some(h);
-        let parsed = match String::from_utf8(bytes) {
-            Ok(text) => scene::parse_str(&text, &self.path),
-            Err(_) => scene::load(&self.path),
-        }
-        .and_then(|s| s.check_precision().map(|()| s));
-        match parsed {
-            Ok(scene) => {
-                self.generation += 1;
-                self.error = None;
-                WatchEvent::Reloaded(Box::new(Loaded::new(scene, self.generation)))
+        match self.loader.submit(bytes, &self.path) {
+            Ok(()) => {
+                eprintln!(
+                    "preview: loading {} (the window shows the previous scene until it is ready)",
+                    self.path.display()
+                );
+                WatchEvent::Loading
             }
-            Err(e) => self.fail(e.to_string(), Some(h)),
+            Err(m) => self.fail(m, Some(h)),
+        }
+    }
+
+    /// Blocks (at most two minutes) for the load `event` started: tests only.
+    #[cfg(test)]
+    pub(crate) fn settle(&mut self, event: WatchEvent) -> WatchEvent {
+        match event {
+            WatchEvent::Loading => match self.loader.wait(Duration::from_secs(120)) {
+                Some(o) => self.finished(o),
+                None => panic!("the load did not finish within two minutes"),
+            },
+            e => e,
+        }
+    }
+
+    fn finished(&mut self, outcome: Outcome) -> WatchEvent {
+        match outcome {
+            Ok(mut l) => {
+                self.generation += 1;
+                l.generation = self.generation;
+                self.error = None;
+                WatchEvent::Reloaded(Box::new(l))
+            }
+            Err(m) => {
+                self.error = Some(m.clone());
+                WatchEvent::Failed(m)
+            }
         }
     }
 
@@ -211,10 +406,23 @@ mod tests {
         std::fs::rename(&tmp, path).unwrap();
     }
 
+    fn scratch(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("skylight-watch-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// `check`, waiting for the load it starts.
+    fn check(w: &mut SceneWatcher) -> WatchEvent {
+        let e = w.check();
+        w.settle(e)
+    }
+
     #[test]
     fn reloads_good_edits_and_keeps_state_on_bad_ones() {
-        let dir = std::env::temp_dir().join(format!("skylight-watch-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("edits");
         let path = dir.join("scene.toml");
         write(&path, GOOD);
         let (mut w, first) = SceneWatcher::open(&path).unwrap();
@@ -222,34 +430,97 @@ mod tests {
         assert!(matches!(w.check(), WatchEvent::Unchanged));
 
         write(&path, &GOOD.replace("max = [6, 4, 3]", "max = [7, 4, 3]"));
-        match w.check() {
+        assert!(matches!(w.check(), WatchEvent::Loading));
+        assert!(w.loading());
+        match w.settle(WatchEvent::Loading) {
             WatchEvent::Reloaded(l) => {
                 assert_eq!(l.generation, 2);
                 assert_eq!(l.scene.room.solid.bounds().1.x, 7.0);
             }
             _ => panic!("expected a reload"),
         }
+        assert!(!w.loading());
 
         write(&path, "[room\nbroken");
-        match w.check() {
+        match check(&mut w) {
             WatchEvent::Failed(m) => assert!(m.contains("scene.toml"), "{m}"),
             _ => panic!("expected a failure"),
         }
         assert!(w.error.is_some());
         // The same broken bytes again: nothing new to say.
         write(&path, "[room\nbroken");
-        assert!(matches!(w.check(), WatchEvent::Unchanged));
+        assert!(matches!(check(&mut w), WatchEvent::Unchanged));
 
         write(&path, GOOD);
-        assert!(matches!(w.check(), WatchEvent::Reloaded(_)));
+        assert!(matches!(check(&mut w), WatchEvent::Reloaded(_)));
         assert!(w.error.is_none());
 
         std::fs::remove_file(&path).unwrap();
-        assert!(matches!(w.check(), WatchEvent::Failed(_)));
-        assert!(matches!(w.check(), WatchEvent::Unchanged));
+        assert!(matches!(check(&mut w), WatchEvent::Failed(_)));
+        assert!(matches!(check(&mut w), WatchEvent::Unchanged));
         write(&path, GOOD);
         // The bytes are those of the scene in use, but after a failure the file is new.
-        assert!(!matches!(w.check(), WatchEvent::Failed(_)));
+        assert!(!matches!(check(&mut w), WatchEvent::Failed(_)));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_directory_in_the_scenes_place_is_not_a_regular_file() {
+        let dir = scratch("dir");
+        let path = dir.join("scene.toml");
+        write(&path, GOOD);
+        let (mut w, _) = SceneWatcher::open(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        std::fs::create_dir(&path).unwrap();
+        match check(&mut w) {
+            WatchEvent::Failed(m) => {
+                assert!(
+                    m.contains("scene.toml: not a regular file (a directory)"),
+                    "{m}"
+                )
+            }
+            _ => panic!("expected a failure"),
+        }
+        // Reported once, then quiet while it stays so.
+        assert!(matches!(check(&mut w), WatchEvent::Unchanged));
+        let e = SceneWatcher::open(&path).err().unwrap();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_scene_file_over_the_cap_is_refused_unread() {
+        let dir = scratch("large");
+        let path = dir.join("scene.toml");
+        write(&path, GOOD);
+        let (mut w, _) = SceneWatcher::open(&path).unwrap();
+        // A sparse file: one byte over the cap costs no disk space.
+        let big = dir.join("big.tmp");
+        let f = std::fs::File::create(&big).unwrap();
+        f.set_len(SCENE_BYTES_MAX + 1).unwrap();
+        drop(f);
+        std::fs::rename(&big, &path).unwrap();
+        match check(&mut w) {
+            WatchEvent::Failed(m) => assert!(m.contains("scene file larger than 16 MiB"), "{m}"),
+            _ => panic!("expected a failure"),
+        }
+        assert!(SceneWatcher::open(&path)
+            .err()
+            .unwrap()
+            .to_string()
+            .contains("larger than 16 MiB"));
+        // At the cap it is read (and is not TOML: NUL bytes).
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .unwrap()
+            .set_len(SCENE_BYTES_MAX)
+            .unwrap();
+        match check(&mut w) {
+            WatchEvent::Failed(m) => assert!(!m.contains("larger than"), "{m}"),
+            _ => panic!("expected a failure"),
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -710,3 +710,241 @@ fn bench_reports_moving_and_still_fps() {
         assert!(!line.contains(bad), "{line}");
     }
 }
+
+/// How long a preview that should finish in seconds may run before it counts as hung.
+const HANG: Duration = Duration::from_secs(120);
+
+/// Runs `cmd` to its end (killed, and the test failed, after `limit`), calling `react`
+/// with each line of standard error as it comes; the exit code and the whole log.
+fn drive(mut cmd: Command, limit: Duration, mut react: impl FnMut(&str)) -> (Option<i32>, String) {
+    let mut child = cmd
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let start = Instant::now();
+    let mut log = Vec::new();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            log.extend(rx.try_iter());
+            panic!(
+                "the preview ran longer than {limit:?} (hung):\n{}",
+                log.join("\n")
+            );
+        }
+        while let Ok(line) = rx.try_recv() {
+            react(&line);
+            log.push(line);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let status = child.wait().unwrap();
+    // The rest of standard error.
+    std::thread::sleep(Duration::from_millis(100));
+    log.extend(rx.try_iter());
+    (status.code(), log.join("\n"))
+}
+
+fn quoted(p: &Path) -> String {
+    format!("{:?}", p.display().to_string())
+}
+
+#[cfg(unix)]
+fn mkfifo(p: &Path) {
+    let o = Command::new("mkfifo").arg(p).output().expect("run mkfifo");
+    assert!(o.status.success(), "mkfifo: {}", text(&o.stderr));
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_as_the_scene_is_refused_at_startup() {
+    let dir = scratch("fifo-start");
+    let fifo = dir.join("scene.toml");
+    mkfifo(&fifo);
+    let mut cmd = Command::new(BIN);
+    cmd.args([os("preview"), fifo.as_os_str(), os("--frames"), os("1")])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY");
+    // Before the fix the preview waited for a writer: killed after the limit.
+    let o = output_within(cmd, HANG);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("scene.toml: not a regular file (a FIFO)"),
+        "{err}"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_put_in_place_of_the_scene_is_reported_and_the_preview_goes_on() {
+    let Some(display) =
+        display_or_skip("a_fifo_put_in_place_of_the_scene_is_reported_and_the_preview_goes_on")
+    else {
+        return;
+    };
+    let dir = scratch("fifo-reload");
+    let scene = scene_copy(
+        &dir,
+        "room.toml",
+        "scenes/simple-room.toml",
+        160,
+        120,
+        &|t| t,
+    );
+    let (before, after) = (dir.join("before.png"), dir.join("after.png"));
+    let path = dir.join("path.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[[step]]\nscreenshot = {}\n\
+             [[step]]\nwait = \"scene-change\"\ntimeout_s = 60\nscreenshot = {}\n",
+            quoted(&before),
+            quoted(&after)
+        ),
+    )
+    .unwrap();
+    let cmd = preview(
+        &display,
+        &[scene.as_os_str(), os("--camera-path"), path.as_os_str()],
+    );
+    let fifo = dir.join("scene.fifo");
+    let (code, log) = drive(cmd, HANG, |line| {
+        if line.contains("waiting for") {
+            // As a careless `mkfifo` over the scene would: a FIFO renamed into its place.
+            mkfifo(&fifo);
+            std::fs::rename(&fifo, &scene).unwrap();
+        }
+    });
+    assert_eq!(code, Some(0), "{log}");
+    assert!(
+        log.contains("room.toml: not a regular file (a FIFO)"),
+        "{log}"
+    );
+    assert!(log.contains("keeping the last good scene"), "{log}");
+    // The error is on screen (red), over the last good scene.
+    let (_, _, shot) = png(&after);
+    let red = shot
+        .chunks(3)
+        .filter(|p| p[0] > 200 && p[1] < 120 && p[2] < 120)
+        .count();
+    assert!(red > 30, "no error text on screen ({red} red pixels)");
+    let (close, _) = compare(&png(&before).2, &shot, 2);
+    assert!(close > 0.5, "the last good scene is not shown");
+}
+
+/// A scene whose interreflection solve takes minutes on two cores (seconds on many):
+/// `base` with a dozen hanging boxes, 1000 bounces and a few thousand patches.
+fn slow_scene(base: &str) -> String {
+    let mut t = base.to_string();
+    for i in 0..4 {
+        for j in 0..3 {
+            let (x, y) = (1.0 + 1.2 * i as f64, 0.8 + 1.1 * j as f64);
+            t += &format!(
+                "\n[[object]]\nbox = {{ min = [{x}, {y}, 1.2], max = [{}, {}, 1.5] }}\n\
+                 reflectance = 0.5\n",
+                x + 0.3,
+                y + 0.3
+            );
+        }
+    }
+    t + "\n[interreflection]\nbounces = 1000\npatch_size = 0.15\n"
+}
+
+#[test]
+fn a_slow_reload_keeps_the_window_responsive_and_a_newer_edit_cancels_it() {
+    let Some(display) =
+        display_or_skip("a_slow_reload_keeps_the_window_responsive_and_a_newer_edit_cancels_it")
+    else {
+        return;
+    };
+    let dir = scratch("slow-reload");
+    let scene = scene_copy(
+        &dir,
+        "room.toml",
+        "scenes/simple-room.toml",
+        160,
+        120,
+        &|t| t,
+    );
+    let a_text = std::fs::read_to_string(&scene).unwrap();
+    let s_text = slow_scene(&a_text);
+    // Scene B: a wider window, direct light only (fast).
+    let b_text = a_text.replace(
+        "[[2, 0, 0.9], [4, 0, 0.9], [4, 0, 2.4], [2, 0, 2.4]]",
+        "[[1, 0, 0.9], [5, 0, 0.9], [5, 0, 2.4], [1, 0, 2.4]]",
+    );
+    assert_ne!(b_text, a_text);
+    let b_file = dir.join("b.toml");
+    std::fs::write(&b_file, &b_text).unwrap();
+    let b_render = dir.join("b-render.png");
+    render(&b_file, &b_render, "60");
+
+    let shots: Vec<PathBuf> = ["a.png", "during.png", "b.png"]
+        .iter()
+        .map(|n| dir.join(n))
+        .collect();
+    let path = dir.join("path.toml");
+    std::fs::write(
+        &path,
+        format!(
+            // 1: scene A with the bands; 2: wait (the slow edit S starts loading, then the
+            // file goes away: the wait ends on that error while S still solves); 3: keys
+            // and frames while S solves; 4: wait for B, which cancels S; 5: B.
+            "[[step]]\nkeys = [\"b\"]\nscreenshot = {}\n\
+             [[step]]\nwait = \"scene-change\"\ntimeout_s = 100\n\
+             [[step]]\nkeys = [\"b\", \"b\"]\nframes = 2\nscreenshot = {}\n\
+             [[step]]\nwait = \"scene-change\"\ntimeout_s = 100\n\
+             [[step]]\nkeys = [\"b\"]\nscreenshot = {}\n",
+            quoted(&shots[0]),
+            quoted(&shots[1]),
+            quoted(&shots[2])
+        ),
+    )
+    .unwrap();
+    let mut cmd = preview(
+        &display,
+        &[
+            scene.as_os_str(),
+            os("--camera-path"),
+            path.as_os_str(),
+            os("--no-hud"),
+        ],
+    );
+    cmd.args(["--exposure", "60"]);
+    let (mut waits, mut removed) = (0, false);
+    // Before the fix the slow edit was solved on the event loop: no "loading" line came,
+    // the window froze for minutes, and S (not A, then B) was shown.
+    let (code, log) = drive(cmd, HANG, |line| {
+        if line.contains("waiting for") {
+            waits += 1;
+            save(&scene, if waits == 1 { &s_text } else { &b_text });
+        } else if line.contains("preview: loading") && waits == 1 && !removed {
+            std::fs::remove_file(&scene).unwrap();
+            removed = true;
+        }
+    });
+    assert_eq!(code, Some(0), "{log}");
+    assert_eq!(waits, 2, "{log}");
+    assert!(removed, "no \"loading\" line: {log}");
+    assert!(
+        log.contains("cancelled"),
+        "the slow solve was not cancelled: {log}"
+    );
+    assert!(!log.contains("interreflection failed"), "{log}");
+    let [a, during, b] = [0, 1, 2].map(|i| png(&shots[i]).2);
+    assert_eq!(
+        during, a,
+        "while the slow edit solved, the window showed scene A and answered the keys"
+    );
+    assert_matches(&b, &png(&b_render).2, "after the newer edit: scene B");
+}
