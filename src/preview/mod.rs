@@ -545,6 +545,14 @@ impl ApplicationHandler for App {
         }
         let waiting = self.player.as_ref().is_some_and(|p| p.waiting());
         let mut wake = self.session.next_poll();
+        // A wait draws nothing, so nothing else would wake the loop at its timeout.
+        if let Some(p) = &self.player {
+            match p.wait_deadline(&self.session, now) {
+                Ok(Some(d)) => wake = wake.min(d),
+                Ok(None) => {}
+                Err(e) => return self.fail(event_loop, e),
+            }
+        }
         if self.scripted() && !waiting {
             self.request_redraw();
             event_loop.set_control_flow(ControlFlow::Poll);

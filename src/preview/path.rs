@@ -5,7 +5,8 @@
 //! ```toml
 //! [[step]]                       # each step: optional parts, applied in this order
 //! wait = "scene-change"          # 1. wait until the scene file changes (reload or error)
-//! timeout_s = 30                 #    … at most this long (default 30 s), else exit 1
+//! timeout_s = 30                 #    … at most this long (default 30 s; 0 < t ≤ 86400),
+//!                                #    else exit 1
 //! eye = [5.5, 3.5, 1.6]          # 2. camera: any of eye, look_at, up, fov_deg
 //! look_at = [2, 0, 1.2]          #    (the others stay as they are)
 //! orbit = [10, 0]                # 3. relative moves, degrees / metres, as the mouse
@@ -20,13 +21,28 @@
 //! A frame whose camera differs from the previous frame's counts as moving and is
 //! rendered at reduced resolution (unless `--no-progressive`); give a step `frames = 2`
 //! to get a full-resolution frame after a move.
+//!
+//! A wait ends when the edited scene is installed (it is loaded off the event loop, which
+//! may take a while for a big interreflection) or refused; its timeout fires even while
+//! nothing is drawn, and also while a reload is still being solved. Every number is
+//! bounded before the path plays (finite coordinates and angles, `frames` ≤ 1 000 000,
+//! `timeout_s` ≤ a day), and the file is read up to [`PATH_BYTES_MAX`].
 
 use super::session::Session;
 use crate::{Error, Result};
 use glam::DVec3;
 use serde::Deserialize;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+
+/// The longest `timeout_s` (a day): a longer wait is a mistake, and every duration must
+/// stay far inside what `Duration` and `Instant` hold.
+pub(crate) const MAX_TIMEOUT_S: f64 = 86_400.0;
+
+/// The largest camera-path file read (1 MiB, thousands of steps); a path given as a
+/// device that never ends (`/dev/zero`) stops there.
+pub(crate) const PATH_BYTES_MAX: u64 = 1 << 20;
 
 /// One step of a camera path.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -107,9 +123,11 @@ fn convert(raw: RawStep, base: &Path) -> std::result::Result<Step, String> {
         (None, Some(_)) => return Err("`timeout_s` needs `wait`".into()),
         (Some("scene-change"), t) => {
             let t = t.unwrap_or(30.0);
-            if !(t.is_finite() && t > 0.0) {
+            // Also refuses NaN, and values `Duration::from_secs_f64` would panic on.
+            if !(t > 0.0 && t <= MAX_TIMEOUT_S) {
                 return Err(format!(
-                    "`timeout_s` must be a positive number of seconds, found {t}"
+                    "`timeout_s` must be a number of seconds above 0 and at most {MAX_TIMEOUT_S} \
+                     (a day), found {t}"
                 ));
             }
             Some(Duration::from_secs_f64(t))
@@ -166,9 +184,11 @@ fn convert(raw: RawStep, base: &Path) -> std::result::Result<Step, String> {
     })
 }
 
-/// Reads a camera path. Relative screenshot paths are relative to the current directory.
+/// Reads a camera path (at most [`PATH_BYTES_MAX`]; a FIFO is fine, as for
+/// `--camera-path <(generate)`). Relative screenshot paths are relative to the current
+/// directory.
 pub(crate) fn read_path(path: &Path) -> Result<Vec<Step>> {
-    let text = std::fs::read_to_string(path).map_err(|source| match source.kind() {
+    let io = |source: std::io::Error| match source.kind() {
         std::io::ErrorKind::NotFound => {
             Error::Usage(format!("{}: camera path file not found", path.display()))
         }
@@ -176,6 +196,29 @@ pub(crate) fn read_path(path: &Path) -> Result<Vec<Step>> {
             path: path.to_path_buf(),
             source,
         },
+    };
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .map_err(io)?
+        .take(PATH_BYTES_MAX + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    let input = |message: String| Error::Input {
+        file: path.display().to_string(),
+        location: "file".into(),
+        message,
+    };
+    if bytes.len() as u64 > PATH_BYTES_MAX {
+        return Err(input(format!(
+            "a camera path must be at most {} MiB",
+            PATH_BYTES_MAX >> 20
+        )));
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        input(format!(
+            "the file is not valid UTF-8 text (byte {})",
+            e.utf8_error().valid_up_to()
+        ))
     })?;
     parse_path(&text, path, Path::new(""))
 }
@@ -288,6 +331,32 @@ impl Player {
         self.quit
     }
 
+    /// While the step waits for the scene file: when its timeout fires (the window must
+    /// wake then even if nothing is drawn), or the timeout's error once it has passed
+    /// (exit status 1, as the other camera-path errors). None when not waiting.
+    pub(crate) fn wait_deadline(&self, session: &Session, now: Instant) -> Result<Option<Instant>> {
+        let Some(d) = self.deadline.filter(|_| !self.changed) else {
+            return Ok(None);
+        };
+        if now < d {
+            return Ok(Some(d));
+        }
+        let n = self.index + 1;
+        let t = self
+            .steps
+            .get(self.index)
+            .and_then(|s| s.wait)
+            .map_or(0.0, |w| w.as_secs_f64());
+        let what = if session.watcher().loading() {
+            format!("the scene file changed, but loading it did not finish within {t} s")
+        } else {
+            format!("the scene file did not change within {t} s")
+        };
+        Err(Error::Runtime(format!(
+            "preview: camera path step {n}: {what}"
+        )))
+    }
+
     /// The scene file changed (a reload or a failed one): ends a wait.
     pub(crate) fn scene_changed(&mut self) {
         if self.deadline.is_some() {
@@ -318,13 +387,10 @@ impl Player {
                     Some(_) if self.changed => {
                         self.deadline = None;
                     }
-                    Some(d) if now > d => {
-                        return Err(Error::Runtime(format!(
-                        "preview: camera path step {n}: the scene file did not change within {} s",
-                        timeout.as_secs_f64()
-                    )))
+                    Some(_) => {
+                        self.wait_deadline(session, now)?;
+                        return Ok(Before::Wait);
                     }
-                    Some(_) => return Ok(Before::Wait),
                 }
             }
             let step_err =
@@ -442,6 +508,75 @@ fly = [0.5, 0, 0]
                 .to_string();
             assert!(e.starts_with(&format!("p.toml: {loc}")), "{text:?}: {e}");
         }
+    }
+
+    #[test]
+    fn timeout_s_is_bounded_before_it_becomes_a_duration() {
+        // 1e300 made `Duration::from_secs_f64` panic; NaN and the others were refused
+        // with a message that did not give the bound.
+        for t in [
+            "1e300",
+            "1.7e308",
+            "86400.001",
+            "-1",
+            "0",
+            "nan",
+            "inf",
+            "-inf",
+        ] {
+            let text = format!("[[step]]\nwait = \"scene-change\"\ntimeout_s = {t}\n");
+            let e = parse_path(&text, Path::new("p.toml"), Path::new(""))
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("p.toml: step[1]: `timeout_s`"), "{t}: {e}");
+            assert!(e.contains("at most 86400"), "{t}: {e}");
+        }
+        let text = "[[step]]\nwait = \"scene-change\"\ntimeout_s = 86400\n";
+        let steps = parse_path(text, Path::new("p.toml"), Path::new("")).unwrap();
+        assert_eq!(steps[0].wait, Some(Duration::from_secs(86_400)));
+        let text = "[[step]]\nwait = \"scene-change\"\ntimeout_s = 1e-9\n";
+        let steps = parse_path(text, Path::new("p.toml"), Path::new("")).unwrap();
+        assert!(steps[0].wait.is_some_and(|w| w <= Duration::from_nanos(1)));
+    }
+
+    #[test]
+    fn other_numbers_of_a_step_are_bounded() {
+        let bad = [
+            ("frames = 1000001", "`frames`"),
+            ("frames = -1", "`frames`"),
+            ("frames = 9223372036854775807", "`frames`"),
+            ("fov_deg = nan", "`fov_deg`"),
+            ("fov_deg = 1e300", "`fov_deg`"),
+            ("eye = [1, inf, 1]", "`eye`"),
+            ("orbit = [nan, 0]", "`orbit`"),
+            ("fly = [1, 0, -inf]", "`fly`"),
+            ("click = [-1, 0]", "`click`"),
+            ("click = [nan, 0]", "`click`"),
+        ];
+        for (line, key) in bad {
+            let text = format!("[[step]]\n{line}\n");
+            let e = parse_path(&text, Path::new("p.toml"), Path::new(""))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with(&format!("p.toml: step[1]: {key}")),
+                "{line}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_path_file_over_the_cap_is_refused() {
+        let dir = std::env::temp_dir().join(format!("skylight-path-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("big.toml");
+        let f = std::fs::File::create(&p).unwrap();
+        f.set_len(PATH_BYTES_MAX + 1).unwrap();
+        drop(f);
+        let e = read_path(&p).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("at most 1 MiB"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

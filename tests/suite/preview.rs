@@ -758,6 +758,60 @@ fn quoted(p: &Path) -> String {
     format!("{:?}", p.display().to_string())
 }
 
+#[test]
+fn a_wait_times_out_while_nothing_changes() {
+    let Some(display) = display_or_skip("a_wait_times_out_while_nothing_changes") else {
+        return;
+    };
+    let dir = scratch("wait-timeout");
+    let scene = scene_copy(&dir, "room.toml", "scenes/simple-room.toml", 64, 48, &|t| t);
+    let path = dir.join("path.toml");
+    std::fs::write(&path, "[[step]]\nwait = \"scene-change\"\ntimeout_s = 1\n").unwrap();
+    // Before the fix nothing woke the waiting player: this ran until killed.
+    let cmd = preview(
+        &display,
+        &[scene.as_os_str(), os("--camera-path"), path.as_os_str()],
+    );
+    let (code, log) = drive(cmd, HANG, |_| {});
+    assert_eq!(code, Some(1), "{log}");
+    assert!(
+        log.contains("camera path step 1: the scene file did not change within 1 s"),
+        "{log}"
+    );
+    assert!(!log.contains("panicked"), "{log}");
+}
+
+#[test]
+fn an_out_of_range_timeout_is_a_path_error_not_a_panic() {
+    let dir = scratch("timeout-range");
+    for t in ["1e300", "nan", "-1", "inf", "86401"] {
+        let path = dir.join("path.toml");
+        std::fs::write(
+            &path,
+            format!("[[step]]\nwait = \"scene-change\"\ntimeout_s = {t}\n"),
+        )
+        .unwrap();
+        let mut cmd = Command::new(BIN);
+        cmd.args([
+            os("preview"),
+            repo("scenes/simple-room.toml").as_os_str(),
+            os("--camera-path"),
+            path.as_os_str(),
+        ])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY");
+        let o = output_within(cmd, HANG);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{t}: {err}");
+        assert!(
+            err.contains("path.toml: step[1]: `timeout_s`"),
+            "{t}: {err}"
+        );
+        assert!(err.contains("at most 86400"), "{t}: {err}");
+        assert!(!err.contains("panicked"), "{t}: {err}");
+    }
+}
+
 #[cfg(unix)]
 fn mkfifo(p: &Path) {
     let o = Command::new("mkfifo").arg(p).output().expect("run mkfifo");
