@@ -29,11 +29,8 @@ pub(crate) const POLL_INTERVAL: Duration = Duration::from_millis(500);
 /// How often the event loop looks for the outcome of a load in progress.
 const LOAD_CHECK: Duration = Duration::from_millis(50);
 
-/// The largest scene file the preview reads (16 MiB): far above any real scene, and a
-/// bound on what a file that never ends (`/dev/zero`, a growing log) can make it hold.
-/// Local to the preview for now; the scene loader gets its own cap (issue 11), and the
-/// two are to be one constant.
-pub(crate) const SCENE_BYTES_MAX: u64 = 16 << 20;
+/// The largest scene file the preview reads: the scene loader's cap.
+pub(crate) use crate::scene::SCENE_BYTES_MAX;
 
 /// A scene with what every frame and every pick needs from it, built once per load.
 pub(crate) struct Loaded {
@@ -227,18 +224,7 @@ fn read_scene(path: &Path) -> std::result::Result<Vec<u8>, ReadError> {
 /// Parses and validates a scene file's bytes as the pipeline's load stage does (the same
 /// messages; coordinates f64 cannot resolve are refused).
 pub(crate) fn parse_scene(bytes: &[u8], path: &Path) -> Result<Scene> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        // The message of `scene::load` for the same file.
-        Error::scene(
-            path.display(),
-            "toml",
-            format!(
-                "the file is not valid UTF-8 text (byte {})",
-                e.valid_up_to()
-            ),
-        )
-    })?;
-    let scene = scene::parse_str(text, path)?;
+    let scene = scene::parse_bytes(bytes, path)?;
     scene.check_precision()?;
     Ok(scene)
 }

@@ -5,4 +5,4 @@ mod parse;
 mod validate;
 
 pub use model::*;
-pub use parse::{load, parse_str, SCENE_BYTES_MAX};
+pub use parse::{load, parse_bytes, parse_str, SCENE_BYTES_MAX};

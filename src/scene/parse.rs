@@ -64,14 +64,20 @@ pub fn load(path: &Path) -> Result<Scene> {
             ),
         ));
     }
-    match String::from_utf8(bytes) {
-        Ok(text) => parse_str(&text, path),
+    parse_bytes(&bytes, path)
+}
+
+/// Parses and validates a scene from a file's bytes; invalid UTF-8 is an [`Error::Scene`]
+/// naming the first bad byte. `source` names the file in messages.
+pub fn parse_bytes(bytes: &[u8], source: &Path) -> Result<Scene> {
+    match std::str::from_utf8(bytes) {
+        Ok(text) => parse_str(text, source),
         Err(e) => Err(Error::scene(
-            path.display(),
+            source.display(),
             "toml",
             format!(
                 "the file is not valid UTF-8 text (byte {})",
-                e.utf8_error().valid_up_to()
+                e.valid_up_to()
             ),
         )),
     }

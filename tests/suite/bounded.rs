@@ -35,6 +35,8 @@ fn points_csv(n: usize) -> String {
 
 /// Runs skylight and returns its output and its peak resident memory in KiB (from
 /// wait4's rusage of this one child, so tests running beside it do not count).
+// wait4 reaps the child (clippy only knows Child::wait).
+#[allow(clippy::zombie_processes)]
 fn run_measured(args: &[&std::ffi::OsStr]) -> (Output, i64) {
     let child = Command::new(BIN)
         .args(args)
