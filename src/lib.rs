@@ -14,6 +14,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod grid;
 pub mod memory;
+pub mod metrics;
 pub mod montecarlo;
 pub mod output;
 pub mod pipeline;

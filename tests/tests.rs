@@ -47,3 +47,5 @@ mod stress;
 mod tonemap;
 #[path = "suite/validation.rs"]
 mod validation;
+#[path = "suite/vsc.rs"]
+mod vsc;

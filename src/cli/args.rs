@@ -40,6 +40,34 @@ pub enum Command {
     Grid(crate::grid::GridArgs),
     /// Realtime preview window: walk through the room, DF bands, picked values.
     Preview(crate::preview::PreviewArgs),
+    /// Vertical sky component (BR 209) at points on or outside the facades.
+    Vsc(VscArgs),
+}
+
+/// `skylight vsc`.
+#[derive(Args, Debug)]
+pub struct VscArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Input CSV with header x,y,z,nx,ny,nz (points on or outside a facade, normals
+    /// pointing out); default: the outside centre of each window.
+    #[arg(long = "points", value_name = "P.csv")]
+    pub points: Option<PathBuf>,
+    /// Output CSV; standard output when absent.
+    #[arg(short = 'o', long = "output", value_name = "OUT.csv")]
+    pub output: Option<PathBuf>,
+}
+
+impl VscArgs {
+    /// Checks the output path: a possible file, neither the scene nor the points file.
+    pub(crate) fn validated(self) -> Result<Self> {
+        if let Some(o) = &self.output {
+            let mut inputs: Vec<&Path> = vec![&self.scene];
+            inputs.extend(self.points.as_deref());
+            check_outputs(&inputs, &[o])?;
+        }
+        Ok(self)
+    }
 }
 
 /// `skylight points`.

@@ -1,7 +1,7 @@
 //! One function per command: validated arguments in, the pipeline's stages
 //! ([`crate::pipeline`]) called in order, outputs written atomically.
 
-use super::args::{BenchArgs, Figure5Args, PointsArgs, RenderJob};
+use super::args::{BenchArgs, Figure5Args, PointsArgs, RenderJob, VscArgs};
 use super::progress::Bar;
 use crate::backend::{self, Backend, Selection};
 use crate::pipeline::{self, Engine};
@@ -108,6 +108,70 @@ pub(crate) fn points(args: PointsArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// `skylight vsc`: the vertical sky component at the given points (streamed in batches
+/// like `points`, a regular file checked whole first) or at the outside centre of each
+/// window, in f64.
+pub(crate) fn vsc(args: VscArgs) -> Result<()> {
+    use crate::metrics::vsc::{window_points, VscScene, OUTPUT_HEADER};
+    let args = args.validated()?;
+    let out = args
+        .output
+        .as_deref()
+        .map(output::Prepared::new)
+        .transpose()?;
+    let scene = pipeline::load(&args.scene)?;
+    let site = VscScene::new(&scene)?;
+    let mut batches: Box<dyn FnMut() -> Result<points::PointsFile>> = match &args.points {
+        Some(path) => {
+            if std::fs::metadata(path)
+                .map(|m| m.is_file())
+                .unwrap_or(false)
+            {
+                let mut check = points::PointsReader::open(path)?;
+                loop {
+                    let b = check.next_batch(points::BATCH_POINTS)?;
+                    if b.points.is_empty() {
+                        break;
+                    }
+                    site.check_points(&scene, &b)?;
+                }
+            }
+            let mut reader = points::PointsReader::open(path)?;
+            Box::new(move || reader.next_batch(points::BATCH_POINTS))
+        }
+        None => {
+            let mut once = Some(points::PointsFile {
+                file: "windows".into(),
+                lines: (1..=scene.windows.len()).collect(),
+                points: window_points(&scene),
+            });
+            Box::new(move || Ok(once.take().unwrap_or_default()))
+        }
+    };
+    let mut sink = match out {
+        Some(o) => o.stream()?,
+        None => output::Streamed::stdout(),
+    };
+    sink.write(format!("{OUTPUT_HEADER}\n").as_bytes())?;
+    loop {
+        let batch = batches()?;
+        if batch.points.is_empty() {
+            break;
+        }
+        site.check_points(&scene, &batch)?;
+        let values = site.evaluate(&batch.points);
+        let mut text = String::new();
+        for (pt, v) in batch.points.iter().zip(values) {
+            text.push_str(&format!(
+                "{},{},{},{},{},{},{v}\n",
+                pt.p.x, pt.p.y, pt.p.z, pt.n.x, pt.n.y, pt.n.z
+            ));
+        }
+        sink.write(text.as_bytes())?;
+    }
+    sink.finish()
 }
 
 /// Checks every row of a points file (numbers, inside the room, not inside an object)

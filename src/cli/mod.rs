@@ -19,5 +19,6 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Check { scene } => commands::check(&scene),
         Command::Grid(a) => commands::grid(&a),
         Command::Preview(a) => crate::preview::run(a),
+        Command::Vsc(a) => commands::vsc(a),
     }
 }
