@@ -51,18 +51,35 @@ const OFFSET: f64 = 1e-3;
 
 fn quiet(_: &str, _: u64, _: u64) {}
 
+/// The Python that has pyradiance: `$SKYLIGHT_PYTHON`, else the virtual environment
+/// `ci/test` creates (`.venv/`, so a system Python that refuses `pip install` (PEP 668)
+/// is never touched), else `python3`.
+fn python() -> PathBuf {
+    if let Some(p) = std::env::var_os("SKYLIGHT_PYTHON") {
+        return PathBuf::from(p);
+    }
+    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python3");
+    if venv.is_file() {
+        venv
+    } else {
+        PathBuf::from("python3")
+    }
+}
+
 /// Radiance's `bin` and `lib` directories from the pyradiance package, or why not.
 fn radiance_dirs() -> Result<(PathBuf, PathBuf), String> {
-    let out = Command::new("python3")
+    let py = python();
+    let out = Command::new(&py)
         .args([
             "-c",
             "import pyradiance, os; print(os.path.dirname(pyradiance.__file__))",
         ])
         .output()
-        .map_err(|e| format!("cannot run python3: {e}"))?;
+        .map_err(|e| format!("cannot run {}: {e}", py.display()))?;
     if !out.status.success() {
         return Err(format!(
-            "python3 cannot import pyradiance: {}",
+            "{} cannot import pyradiance: {}",
+            py.display(),
             String::from_utf8_lossy(&out.stderr).trim()
         ));
     }
