@@ -4,7 +4,7 @@
 //! [`Error::Usage`] (exit status 2).
 
 use crate::backend::Backend;
-use crate::output::{check_outputs, Prepared};
+use crate::output::{check_outputs, check_picture_name, PictureFormat, Prepared};
 use crate::render::{df, tonemap::Exposure, IndirectMode};
 use crate::{Error, Result};
 use clap::{Args, Parser, Subcommand};
@@ -167,6 +167,10 @@ impl RenderArgs {
             .map(|p| p.as_path())
             .collect();
         check_outputs(&[&self.scene], &outputs)?;
+        check_picture_name(&self.output, PictureFormat::Png)?;
+        for p in [&self.hdr, &self.hdr_df].into_iter().flatten() {
+            check_picture_name(p, PictureFormat::Radiance)?;
+        }
         let prepare = |p: &Option<PathBuf>| p.as_deref().map(Prepared::new).transpose();
         Ok(RenderJob {
             png: Prepared::new(&self.output)?,

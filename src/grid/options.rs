@@ -127,6 +127,7 @@ impl Options {
             if p.as_os_str() == "-" {
                 return Err(Error::Usage("--png needs a file name".into()));
             }
+            crate::output::check_picture_name(p, crate::output::PictureFormat::Png)?;
         }
         let files: Vec<&std::path::Path> = [&csv, &json]
             .into_iter()

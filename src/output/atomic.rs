@@ -43,6 +43,55 @@ pub fn check_output_path(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The picture formats skylight writes, each under its own file name extensions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PictureFormat {
+    /// PNG (`.png`).
+    Png,
+    /// Radiance RGBE (`.hdr`, `.pic`).
+    Radiance,
+}
+
+impl PictureFormat {
+    fn extensions(self) -> &'static [&'static str] {
+        match self {
+            PictureFormat::Png => &["png"],
+            PictureFormat::Radiance => &["hdr", "pic"],
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            PictureFormat::Png => "PNG",
+            PictureFormat::Radiance => "a Radiance RGBE picture",
+        }
+    }
+}
+
+/// Refuses a picture output whose extension names another format (`-o x.jpg` would get
+/// PNG bytes under a JPEG name): exit status 2. A path that exists and is not a regular
+/// file (a FIFO, `/dev/stdout`) takes any name.
+pub fn check_picture_name(path: &Path, format: PictureFormat) -> Result<()> {
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Ok(());
+    }
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if ext
+        .as_deref()
+        .is_some_and(|e| format.extensions().contains(&e))
+    {
+        return Ok(());
+    }
+    Err(Error::Usage(format!(
+        "cannot write {}: skylight writes {} here; name the file .{}",
+        crate::output::number::printable(&path.display().to_string(), 200),
+        format.name(),
+        format.extensions().join(" or .")
+    )))
+}
+
 /// An output file made ready before the computation, so that a read-only directory, a
 /// name too long for the file system or a missing directory fails at once and not after
 /// the work. Dropping it without committing removes the temporary file and leaves `path`

@@ -7,5 +7,8 @@ pub mod plot;
 pub mod summary;
 pub mod text;
 
-pub use atomic::{check_output_path, check_outputs, commit_all, write_atomic, Prepared, Streamed};
+pub use atomic::{
+    check_output_path, check_outputs, check_picture_name, commit_all, write_atomic, PictureFormat,
+    Prepared, Streamed,
+};
 pub use summary::scene_summary;

@@ -112,6 +112,7 @@ pub(crate) fn run(args: PreviewArgs) -> Result<()> {
     }
     if let Some(s) = &args.screenshot {
         crate::output::check_output_path(s)?;
+        crate::output::check_picture_name(s, crate::output::PictureFormat::Png)?;
     }
     let steps = match (&args.camera_path, args.bench) {
         (Some(_), true) => {
@@ -126,6 +127,7 @@ pub(crate) fn run(args: PreviewArgs) -> Result<()> {
     for s in steps.iter().flatten() {
         if let Some(p) = &s.screenshot {
             crate::output::check_output_path(p)?;
+            crate::output::check_picture_name(p, crate::output::PictureFormat::Png)?;
         }
     }
     let (watcher, loaded) = watch::SceneWatcher::open(&args.scene)?;

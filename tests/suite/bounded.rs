@@ -333,8 +333,12 @@ fn the_memory_estimate_bounds_what_a_render_uses() {
         let per_pixel = (peak[1] - peak[0]) / pixels;
         let estimate = skylight::memory::IMAGE_BYTES_PER_PIXEL as f64;
         eprintln!("{backend}: {per_pixel:.0} bytes a pixel measured, {estimate} estimated");
+        // The upper bound is the point: the estimate must never be too small. The lower one
+        // only keeps it from being absurd; the measured growth varies (80-190 bytes on the
+        // CPU between runs: how rayon splits the frame's collect decides which buffers are
+        // alive at once), hence the wide margin.
         assert!(
-            per_pixel <= estimate && per_pixel >= estimate / 4.0,
+            per_pixel <= estimate && per_pixel >= estimate / 8.0,
             "{backend}: {per_pixel:.0} bytes a pixel measured, {estimate} estimated"
         );
     }

@@ -465,3 +465,79 @@ fn bad_scene_exits_2_and_bad_arguments_exit_2() {
     ]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn picture_outputs_need_their_format_s_extension() {
+    let d = scratch("extensions");
+    let scene = repo("scenes/simple-room.toml");
+    let s = scene.as_os_str();
+    let refuse = |args: &[&std::ffi::OsStr], wants: &str| {
+        let o = run(args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(wants), "{args:?}: {err}");
+    };
+    let jpg = d.join("x.jpg");
+    refuse(
+        &["render".as_ref(), s, "-o".as_ref(), jpg.as_os_str()],
+        "name the file .png",
+    );
+    let png = d.join("x.PNG");
+    let exr = d.join("x.exr");
+    refuse(
+        &[
+            "render".as_ref(),
+            s,
+            "-o".as_ref(),
+            png.as_os_str(),
+            "--hdr".as_ref(),
+            exr.as_os_str(),
+        ],
+        "name the file .hdr or .pic",
+    );
+    let tif = d.join("plan.tif");
+    refuse(
+        &["grid".as_ref(), s, "--png".as_ref(), tif.as_os_str()],
+        "name the file .png",
+    );
+    let bmp = d.join("shot.bmp");
+    refuse(
+        &[
+            "preview".as_ref(),
+            s,
+            "--frames".as_ref(),
+            "1".as_ref(),
+            "--screenshot".as_ref(),
+            bmp.as_os_str(),
+        ],
+        "name the file .png",
+    );
+    assert_eq!(
+        std::fs::read_dir(&d).unwrap().count(),
+        0,
+        "a refused run wrote a file"
+    );
+    // Upper case and .pic are the formats' names too; a device takes any name.
+    let pic = d.join("x.pic");
+    let o = run(&[
+        "render".as_ref(),
+        s,
+        "-o".as_ref(),
+        png.as_os_str(),
+        "--hdr".as_ref(),
+        pic.as_os_str(),
+        "--backend".as_ref(),
+        "cpu".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(png.is_file() && pic.is_file());
+    let o = run(&[
+        "render".as_ref(),
+        s,
+        "-o".as_ref(),
+        "/dev/null".as_ref(),
+        "--backend".as_ref(),
+        "cpu".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
