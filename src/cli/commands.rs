@@ -57,7 +57,9 @@ pub(crate) fn points(args: PointsArgs) -> Result<()> {
         .map(|m| m.is_file())
         .unwrap_or(false);
     let total = if regular {
-        Some(check_points_file(&scene, &args.points)?)
+        Some(check_points_file(&args.points, |b| {
+            points::check_inside_room(&scene, b)
+        })?)
     } else {
         None
     };
@@ -129,14 +131,7 @@ pub(crate) fn vsc(args: VscArgs) -> Result<()> {
                 .map(|m| m.is_file())
                 .unwrap_or(false)
             {
-                let mut check = points::PointsReader::open(path)?;
-                loop {
-                    let b = check.next_batch(points::BATCH_POINTS)?;
-                    if b.points.is_empty() {
-                        break;
-                    }
-                    site.check_points(&scene, &b)?;
-                }
+                check_points_file(path, |b| site.check_points(&scene, b))?;
             }
             let mut reader = points::PointsReader::open(path)?;
             Box::new(move || reader.next_batch(points::BATCH_POINTS))
@@ -174,9 +169,13 @@ pub(crate) fn vsc(args: VscArgs) -> Result<()> {
     sink.finish()
 }
 
-/// Checks every row of a points file (numbers, inside the room, not inside an object)
-/// without computing anything; returns the number of points.
-fn check_points_file(scene: &crate::scene::Scene, path: &Path) -> Result<usize> {
+/// Checks every row of a points file without computing anything: the format's rules, then
+/// `check` (inside the room, not inside an object, ...) batch by batch; returns the number
+/// of points.
+fn check_points_file(
+    path: &Path,
+    check: impl Fn(&points::PointsFile) -> Result<()>,
+) -> Result<usize> {
     let mut reader = points::PointsReader::open(path)?;
     let mut count = 0;
     loop {
@@ -184,7 +183,7 @@ fn check_points_file(scene: &crate::scene::Scene, path: &Path) -> Result<usize> 
         if batch.points.is_empty() {
             return Ok(count);
         }
-        points::check_inside_room(scene, &batch)?;
+        check(&batch)?;
         count += batch.points.len();
     }
 }
