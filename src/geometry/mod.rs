@@ -1,6 +1,8 @@
-//! Convex geometry in f64: planes, convex solids (polyhedra and two-sided polygons)
-//! and the small polygon utilities that the scene validation and the evaluation share.
+//! Convex geometry in f64: planes, convex solids (polyhedra and two-sided polygons),
+//! the small polygon utilities that the scene validation and the evaluation share, and
+//! `bvh`, the spatial index over bounding boxes that keeps pairwise tests near-linear.
 
+pub mod bvh;
 pub mod polygon;
 pub mod solid;
 
