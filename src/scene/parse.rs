@@ -23,7 +23,8 @@
 //!   ceiling when z > 0.7, otherwise a wall;
 //! - with `[ground]`, the room and every object and exterior must lie on or above the
 //!   ground plane z = 0 (within the tolerance);
-//! - windows of one scene must not overlap each other;
+//! - windows of one scene must not overlap each other, interior objects must not share
+//!   volume (touching is allowed), exterior objects must not overlap;
 //! - object and exterior names default to `object[i]` / `exterior[i]` (0-based, file order);
 //! - the tolerance of all geometric tests is 1e-6 × max(1 m, room diameter); window
 //!   vertices are projected onto the plane of their room face.
@@ -99,6 +100,14 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
         objects.push(object);
         object_entries.push(entry);
     }
+    let object_solids: Vec<&ConvexSolid> = objects.iter().map(|o| &o.solid).collect();
+    disjoint(
+        &object_solids,
+        &object_entries,
+        validate::objects_overlap,
+        tol,
+        &err,
+    )?;
 
     let mut exteriors = Vec::with_capacity(raw.exterior.len());
     let mut exterior_entries = Vec::with_capacity(raw.exterior.len());
@@ -109,7 +118,14 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
         exterior_entries.push(entry);
     }
 
-    exteriors_disjoint(&exteriors, &exterior_entries, tol, &err)?;
+    let exterior_solids: Vec<&ConvexSolid> = exteriors.iter().map(|x| &x.solid).collect();
+    disjoint(
+        &exterior_solids,
+        &exterior_entries,
+        validate::exteriors_overlap,
+        tol,
+        &err,
+    )?;
     if ground_reflectance.is_some() {
         let solids = std::iter::once((&room.solid, "room"))
             .chain(
@@ -183,25 +199,19 @@ fn convert_windows(
     Ok(windows)
 }
 
-/// Added rule: exterior objects are pairwise disjoint (the later one of a pair is named).
-fn exteriors_disjoint(
-    exteriors: &[Exterior],
+/// Added rules: exterior objects are pairwise disjoint, interior objects share no volume.
+/// The later one of the first overlapping pair is the entry; `message` names the earlier.
+fn disjoint(
+    solids: &[&ConvexSolid],
     entries: &[String],
+    message: fn(&str, f64) -> String,
     tol: f64,
     err: &impl Fn(&str, String) -> Error,
 ) -> Result<()> {
-    for j in 0..exteriors.len() {
-        for i in 0..j {
-            validate::exteriors_disjoint(
-                &exteriors[i].solid,
-                &entries[i],
-                &exteriors[j].solid,
-                tol,
-            )
-            .map_err(|m| err(&entries[j], m))?;
-        }
+    match validate::first_overlap(solids, tol) {
+        None => Ok(()),
+        Some((i, j, depth)) => Err(err(&entries[j], message(&entries[i], depth))),
     }
-    Ok(())
 }
 
 /// Added rule: with a ground, nothing may reach below z = 0 (the room, then the objects,

@@ -1,14 +1,21 @@
 //! The geometric rules of a scene: windows in room faces and not overlapping, interior
-//! objects inside the room, exterior objects outside it (a separating-axis test), nothing
-//! below the ground plane when there is a ground, and the camera inside the room.
+//! objects inside the room and not sharing volume, exterior objects outside it and
+//! disjoint (separating-axis tests), nothing below the ground plane when there is a
+//! ground, and the camera inside the room.
 //!
 //! All tests use one tolerance, [`tolerance`] = 1e-6 × max(1 m, room diameter): touching
-//! (a desk on the floor, an eave against the facade) is allowed, penetration deeper than
-//! the tolerance is not. Each check returns the message for the entry it is called for;
-//! the caller adds file and entry.
+//! (a desk on the floor, an eave against the facade, two desks side by side) is allowed,
+//! penetration deeper than the tolerance is not. Each check returns the message for the
+//! entry it is called for; the caller adds file and entry.
+//!
+//! The pairwise rules (windows, interior objects, exterior objects) ask a [`Bvh`] over the
+//! bounding boxes for the candidates of each item, so that a scene of thousands of objects
+//! is validated in about n log n steps; the index only proposes pairs, the exact tests
+//! decide, and the pair reported is the one a loop over all pairs would report.
 
 use super::model::{Object, Room, Window, MAX_PATCHES};
 use super::parse::{fmt_num, fmt_point};
+use crate::geometry::bvh::{Aabb, Bvh};
 use crate::geometry::{diameter, newell_normal, polygon_area, ConvexSolid, Plane};
 use glam::DVec3;
 
@@ -90,11 +97,21 @@ pub(super) fn place_window(
     ))
 }
 
-/// The first pair of windows `(i, j)`, i < j, whose shared area exceeds `tol²`, with
-/// that area. Windows can only overlap when their planes coincide.
+/// The first pair of windows `(i, j)`, i < j (by j, then i), whose shared area exceeds
+/// `tol²`, with that area. Windows can only overlap when their planes coincide, and only
+/// when their bounding boxes meet (the index's candidates).
 pub(super) fn find_window_overlap(windows: &[Window], tol: f64) -> Option<(usize, usize, f64)> {
+    let bounds: Vec<Aabb> = windows
+        .iter()
+        .map(|w| Aabb::of_points(&w.polygon))
+        .collect();
+    let index = Bvh::new(bounds.clone());
     for j in 0..windows.len() {
-        for i in 0..j {
+        for i in index.overlapping(&bounds[j].expanded(tol)) {
+            let i = i as usize;
+            if i >= j {
+                break;
+            }
             let (a, b) = (&windows[i], &windows[j]);
             let coplanar = a.plane.normal.dot(b.plane.normal) > 1.0 - 1e-9
                 && (a.plane.offset - b.plane.offset).abs() <= tol;
@@ -255,25 +272,57 @@ pub(super) fn outside_room(room: &ConvexSolid, solid: &ConvexSolid, tol: f64) ->
     }
 }
 
+/// The first pair `(i, j)`, i < j (by j, then i), of solids whose interiors overlap by
+/// more than `tol`, with the penetration depth: the pair a loop over all pairs would find.
+/// A [`Bvh`] over the bounds proposes the candidates. Two solids whose bounds are apart by
+/// more than `tol` are disjoint, so the separating-axis test, which is complete (some
+/// candidate axis separates any two disjoint convex solids), would return `None` for them:
+/// skipping them changes no answer.
+pub(super) fn first_overlap(solids: &[&ConvexSolid], tol: f64) -> Option<(usize, usize, f64)> {
+    let bounds: Vec<Aabb> = solids
+        .iter()
+        .map(|s| Aabb::of_points(&s.vertices))
+        .collect();
+    let index = Bvh::new(bounds.clone());
+    for j in 0..solids.len() {
+        for i in index.overlapping(&bounds[j].expanded(tol)) {
+            let i = i as usize;
+            if i >= j {
+                break;
+            }
+            if let Some(depth) = penetration(solids[i], solids[j], tol) {
+                return Some((i, j, depth));
+            }
+        }
+    }
+    None
+}
+
 /// Exterior objects must not overlap one another (an addition to the format): the
 /// evaluation gives a patch of the window to the nearer of two exterior objects judged at
 /// one point of the patch, which is exact only when the objects are disjoint (two disjoint
 /// convex objects keep one depth order over the whole overlap of their outlines).
-/// Touching is allowed.
-pub(super) fn exteriors_disjoint(
-    a: &ConvexSolid,
-    a_entry: &str,
-    b: &ConvexSolid,
-    tol: f64,
-) -> Msg<()> {
-    match penetration(a, b, tol) {
-        None => Ok(()),
-        Some(depth) => Err(format!(
-            "overlaps {a_entry} by {} m; exterior objects must not overlap (touching is allowed): \
-             model a compound building as disjoint convex blocks",
-            fmt_num(depth)
-        )),
-    }
+/// Touching is allowed. The message for the later of a pair found by [`first_overlap`].
+pub(super) fn exteriors_overlap(a_entry: &str, depth: f64) -> String {
+    format!(
+        "overlaps {a_entry} by {} m; exterior objects must not overlap (touching is allowed): \
+         model a compound building as disjoint convex blocks",
+        fmt_num(depth)
+    )
+}
+
+/// Interior objects must not share volume (an addition to the format): the evaluation
+/// treats every object as a separate occluder and receiver, so where two overlap, the
+/// faces inside the other object receive light that cannot reach them and the
+/// interreflection counts their area twice (its flux balance no longer closes). Touching
+/// (a shared face, edge or corner, within the tolerance) is allowed. The message for the
+/// later of a pair found by [`first_overlap`].
+pub(super) fn objects_overlap(a_entry: &str, depth: f64) -> String {
+    format!(
+        "overlaps {a_entry} by {} m: interior objects may touch but must not share volume \
+         (model the union as non-overlapping boxes)",
+        fmt_num(depth)
+    )
 }
 
 /// Ground rule (an addition to the format): with a ground, a solid must not reach below
@@ -350,4 +399,59 @@ pub(super) fn patch_budget(room: &Room, objects: &[Object], patch_size: f64) -> 
         },
         fmt_num(smallest)
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The loop over all pairs that [`first_overlap`] replaces.
+    fn first_overlap_brute(solids: &[&ConvexSolid], tol: f64) -> Option<(usize, usize, f64)> {
+        (0..solids.len()).find_map(|j| {
+            (0..j).find_map(|i| penetration(solids[i], solids[j], tol).map(|d| (i, j, d)))
+        })
+    }
+
+    /// The index finds the same first pair as the loop over all pairs: random boxes on a
+    /// lattice of 0.5 m, so that many touch exactly and some overlap, in growing prefixes
+    /// (the first overlap moves as boxes are added).
+    #[test]
+    fn first_overlap_equals_all_pairs() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |n: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % n) as f64
+        };
+        let mut solids = Vec::new();
+        for _ in 0..300 {
+            let lo = DVec3::new(next(40), next(40), next(4)) * 0.5;
+            let size = DVec3::new(1.0 + next(2), 1.0 + next(2), 1.0 + next(2)) * 0.5;
+            if let Ok(s) = ConvexSolid::from_box(lo, lo + size) {
+                solids.push(s);
+            }
+        }
+        let refs: Vec<&ConvexSolid> = solids.iter().collect();
+        let mut found = 0;
+        for n in (10..refs.len()).step_by(7) {
+            let got = first_overlap(&refs[..n], 1e-6);
+            assert_eq!(
+                got,
+                first_overlap_brute(&refs[..n], 1e-6),
+                "first {n} boxes"
+            );
+            found += usize::from(got.is_some());
+        }
+        assert!(found > 0, "no overlap at all: the test would be vacuous");
+        // Only touching boxes (a checkerboard of cubes): no overlap.
+        let cubes: Vec<ConvexSolid> = (0..64)
+            .map(|k| {
+                let lo = DVec3::new((k % 8) as f64, (k / 8) as f64, ((k % 8 + k / 8) % 2) as f64);
+                ConvexSolid::from_box(lo, lo + DVec3::ONE).unwrap()
+            })
+            .collect();
+        let refs: Vec<&ConvexSolid> = cubes.iter().collect();
+        assert_eq!(first_overlap(&refs, 1e-6), None);
+    }
 }

@@ -27,6 +27,33 @@ pub fn rng(seed: u64) -> TestRng {
     Pcg64::seed_from_u64(seed)
 }
 
+/// Bounding boxes of the interior objects a random scene has placed so far: scenes may not
+/// have objects sharing volume (the validation refuses them), so a generator keeps an
+/// object only when its box is clear of the earlier ones (touching is fine).
+#[derive(Default)]
+pub struct Placed(Vec<(DVec3, DVec3)>);
+
+impl Placed {
+    /// Records the box of `points` and returns true, unless it overlaps the box of an
+    /// earlier object by more than 1 µm (then returns false and records nothing).
+    pub fn place(&mut self, points: &[DVec3]) -> bool {
+        let lo = points
+            .iter()
+            .fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
+        let hi = points
+            .iter()
+            .fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
+        let clear = self
+            .0
+            .iter()
+            .all(|(l, h)| (hi - *l).min(*h - lo).min_element() <= 1e-6);
+        if clear {
+            self.0.push((lo, hi));
+        }
+        clear
+    }
+}
+
 /// A uniformly distributed unit vector (from two `gen::<f64>()` draws).
 pub fn unit_vector(rng: &mut impl Rng) -> DVec3 {
     let z = -1.0 + 2.0 * rng.gen::<f64>();

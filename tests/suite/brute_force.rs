@@ -560,17 +560,20 @@ fn random_scene(seed: u64) -> String {
         );
     }
     // Interior: desks on the floor, floating tilted boxes, a polygon.
+    // Objects may not share volume: one whose bounding box meets an earlier one's is left
+    // out (the draws are made all the same, so the rest of the scene does not change).
+    let mut placed = Placed::default();
     for _ in 0..r.gen_range(0..4) {
         let x0 = r.gen_range(0.1..w - 1.5);
         let y0 = r.gen_range(0.3..d - 1.0);
         let top = r.gen_range(0.6..1.1);
-        s += &format!(
-            "\n[[object]]\nbox = {}\nreflectance = 0.4\n",
-            tbox(
-                v3(x0, y0, 0.0),
-                v3(x0 + r.gen_range(0.4..1.4), y0 + r.gen_range(0.3..0.9), top)
-            )
+        let (lo, hi) = (
+            v3(x0, y0, 0.0),
+            v3(x0 + r.gen_range(0.4..1.4), y0 + r.gen_range(0.3..0.9), top),
         );
+        if placed.place(&[lo, hi]) {
+            s += &format!("\n[[object]]\nbox = {}\nreflectance = 0.4\n", tbox(lo, hi));
+        }
     }
     for _ in 0..r.gen_range(0..3) {
         let c = v3(
@@ -584,10 +587,12 @@ fn random_scene(seed: u64) -> String {
             r.gen_range(0.05..0.3),
         );
         let (vs, fs) = rotated_box(c, half, unit_vector(&mut r), r.gen_range(0.0..3.0));
-        s += &format!(
-            "\n[[object]]\npolyhedron = {}\nreflectance = 0.4\n",
-            tpolyhedron(&vs, &fs)
-        );
+        if placed.place(&vs) {
+            s += &format!(
+                "\n[[object]]\npolyhedron = {}\nreflectance = 0.4\n",
+                tpolyhedron(&vs, &fs)
+            );
+        }
     }
     if r.gen::<f64>() < 0.5 {
         let c = v3(
@@ -599,10 +604,13 @@ fn random_scene(seed: u64) -> String {
         let a = if k.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
         let e1 = k.cross(a).normalize() * r.gen_range(0.2..0.6);
         let e2 = k.cross(e1).normalize() * r.gen_range(0.2..0.6);
-        s += &format!(
-            "\n[[object]]\npolygon = {}\nreflectance = 0.4\n",
-            tpoly(&[c - e1 - e2, c + e1 - e2, c + e1 + e2, c - e1 + e2])
-        );
+        let quad = [c - e1 - e2, c + e1 - e2, c + e1 + e2, c - e1 + e2];
+        if placed.place(&quad) {
+            s += &format!(
+                "\n[[object]]\npolygon = {}\nreflectance = 0.4\n",
+                tpoly(&quad)
+            );
+        }
     }
     // Exterior, in disjoint bands south of the facade: an eave touching it, a fin, a building.
     if r.gen::<f64>() < 0.6 {

@@ -162,11 +162,16 @@ fn spec_toml(s: &Spec) -> String {
     }
     // Objects 5 cm clear of the walls and the ceiling (on the floor or floating).
     let m = 0.05;
+    let mut placed = Placed::default();
     for (i, &((fx, fy, fz), (sx, sy, sz), on_floor)) in s.objects.iter().enumerate() {
         let size = v3(sx * lx, sy * ly, sz * lz);
         let free = v3(lx, ly, lz) - size - v3(2.0 * m, 2.0 * m, m);
         let z0 = if on_floor { 0.0 } else { fz * free.z };
         let min = o + v3(m + fx * free.x, m + fy * free.y, z0);
+        // Objects may not share volume: a box overlapping an earlier one is left out.
+        if !placed.place(&[min, min + size]) {
+            continue;
+        }
         t += &format!(
             "\n[[object]]\nname = \"box {i}\"\nbox = {}\nreflectance = 0.4\n",
             tbox(min, min + size)

@@ -273,6 +273,71 @@ look_at = [3, 0, 1.5]
 }
 
 #[test]
+fn touching_interior_objects_are_allowed() {
+    // Interior objects may touch (issue 11): a monitor standing on a desk and a drawer unit
+    // against its side (face to face), a second desk meeting the first along an edge
+    // only, a cube on the second desk's corner (a corner), a pedestal turned by 45° whose
+    // edge lies on the cabinet's face, a sheet lying on the cabinet's top, and a panel
+    // (a polygon) standing on the floor against the desk's back face.
+    let text = r#"
+[room]
+box = { min = [0, 0, 0], max = [6, 4, 3] }
+reflectance = 0.5
+
+[[window]]
+polygon = [[2, 0, 0.9], [4, 0, 0.9], [4, 0, 2.4], [2, 0, 2.4]]
+
+[[object]]
+name = "desk"
+box = { min = [1, 1, 0], max = [2.5, 2, 0.75] }
+reflectance = 0.4
+
+[[object]]
+name = "monitor"
+box = { min = [1.5, 1.6, 0.75], max = [2, 1.8, 1.1] }
+reflectance = 0.3
+
+[[object]]
+name = "drawers"
+box = { min = [2.5, 1, 0], max = [3, 1.6, 0.6] }
+reflectance = 0.4
+
+[[object]]
+name = "desk 2"
+box = { min = [2.5, 2, 0], max = [4, 3, 0.75] }
+reflectance = 0.4
+
+[[object]]
+name = "cube"
+box = { min = [4, 3, 0.75], max = [4.3, 3.3, 1.05] }
+reflectance = 0.4
+
+[[object]]
+name = "cabinet"
+box = { min = [4.5, 0.5, 0], max = [5.5, 1.5, 1.5] }
+reflectance = 0.5
+
+[[object]]
+name = "pedestal"
+# turned by 45°: its corner edge x = 4.5 stands on the cabinet's face x = 4.5
+polyhedron = { vertices = [[3.9, 1, 0], [4.2, 0.7, 0], [4.5, 1, 0], [4.2, 1.3, 0], [3.9, 1, 1], [4.2, 0.7, 1], [4.5, 1, 1], [4.2, 1.3, 1]], faces = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]] }
+reflectance = 0.4
+
+[[object]]
+name = "sheet"
+polygon = [[4.6, 0.6, 1.5], [5.4, 0.6, 1.5], [5.4, 1.4, 1.5], [4.6, 1.4, 1.5]]
+reflectance = 0.8
+
+[[object]]
+name = "panel"
+polygon = [[1, 2, 0], [2.5, 2, 0], [2.5, 2, 1.2], [1, 2, 1.2]]
+reflectance = 0.6
+"#;
+    let s = parse_str(text, src()).unwrap_or_else(|e| panic!("touching objects rejected: {e}"));
+    assert_eq!(s.objects.len(), 9);
+}
+
+#[test]
 fn missing_file_is_an_io_error() {
     let e = load(Path::new("tests/bad_scenes/does_not_exist.toml")).unwrap_err();
     assert!(matches!(e, Error::Io { .. }));
@@ -427,6 +492,30 @@ bad_scene!(
     object_outside_room,
     r#"object "desk""#,
     "is not inside the room"
+);
+
+// Added rule: interior objects may touch but must not share volume (issue 11).
+bad_scene!(
+    objects_overlap,
+    r#"object "desk b""#,
+    r#"overlaps object "desk a" by 0.2 m"#,
+    "must not share volume"
+);
+bad_scene!(
+    object_inside_object,
+    "object[2]",
+    "overlaps object[1] by 0.6 m",
+    "must not share volume"
+);
+bad_scene!(
+    objects_overlap_rotated,
+    r#"object "pedestal""#,
+    r#"overlaps object "cabinet" by 0.1 m"#
+);
+bad_scene!(
+    object_polygon_through_box,
+    r#"object "partition""#,
+    r#"overlaps object "desk" by 0.5 m"#
 );
 
 // Rule 6: exterior objects outside the room.
