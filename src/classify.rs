@@ -33,7 +33,24 @@
 //!
 //! The tolerances are documented on the constants below; each one is placed so that it
 //! moves the decision towards keeping.
+//!
+//! # The spatial index only prunes
+//!
+//! An interior object can be an occluder of a pair, or its umbra, only if it meets the
+//! hull conv(F ∪ W) (or pokes out through the window's plane, see step 4). Instead of
+//! testing every object against every pair, [`classify`] asks a [`Bvh`] over the objects'
+//! bounding boxes for those whose box is not beyond one of the hull's *slabs*: axes along
+//! which [`ConvexSet::separated`] tests every object against the hull (the coordinate axes,
+//! the hull's known normals and its facet normals among the crosses of its generators),
+//! each with the hull's extent widened by the separation gap and a slack ([`INDEX_SLACK`]).
+//! An object whose box lies beyond a slab is separated from the hull along that very axis
+//! by more than the gap, so the exact test would have dropped it too: the candidates are
+//! then sorted by index and tested exactly as before, and the lists are identical to those
+//! of [`classify_exhaustive`], which tests every object (the tests compare the two).
+//! Exterior solids are still tested for every pair: rays beyond the window reach
+//! arbitrarily far, so no bounded query box contains what they can meet.
 
+use crate::geometry::bvh::{Aabb, Bvh};
 use crate::geometry::{centroid, ConvexSolid};
 use crate::scene::Scene;
 use glam::DVec3;
@@ -77,6 +94,24 @@ const UMBRA_CLEARANCE: f64 = 1e-6;
 /// touch the window (the cone test), and the SAT gap of 1e-9 × scale absorbs it for rays up
 /// to a thousand scene diameters long.
 const PERP_TOL: f64 = 1e-12;
+
+/// Index slack, × scene scale, added (with the separation gap and a rounding allowance of
+/// [`INDEX_ROUNDING`] × the scene's reach) to the hull's extent along each slab before the
+/// index may drop an object: the index then drops only objects that the exact test
+/// separates with a wide margin, whatever the rounding of the two computations.
+const INDEX_SLACK: f64 = 1e-6;
+
+/// Rounding allowance of the index, × the largest coordinate of the room: a dot product of
+/// coordinates up to `reach` errs by a few ulps of `reach` (2.2e-16 each); this is a
+/// hundred times that.
+const INDEX_ROUNDING: f64 = 1e-13;
+
+/// The common-point proof of step 4 ([`meets_hull`]) is used only while the room's largest
+/// coordinate is at most this many times the scene scale: there a dot product errs by at
+/// most about 1e-10 × scale, below the separation gap of 1e-9 × scale and the proof's
+/// margin, so the proof and the separating-axis test cannot disagree. Farther from the
+/// origin every candidate gets the full test.
+const WITNESS_MAX_REACH: f64 = 1e5;
 
 /// Who a receiving face belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -382,11 +417,9 @@ impl ConvexSet {
     /// False means they intersect or touch (or are closer than `gap`).
     pub fn separated(&self, other: &ConvexSet, gap: f64) -> bool {
         let apart = |axis: DVec3| -> bool {
-            let len = axis.length();
-            if !len.is_finite() || len <= 1e-12 {
+            let Some(a) = unit_axis(axis) else {
                 return false;
-            }
-            let a = axis / len;
+            };
             let (a0, a1) = self.extent(a);
             let (b0, b1) = other.extent(a);
             b0 - a1 > gap || a0 - b1 > gap
@@ -422,16 +455,91 @@ impl ConvexSet {
     }
 }
 
+/// The unit axis [`ConvexSet::separated`] tests for a candidate `axis`, or `None` when it
+/// skips it (too short to have a direction). The index's slabs use the same function, so
+/// that each slab is exactly an axis the exact test tries.
+fn unit_axis(axis: DVec3) -> Option<DVec3> {
+    let len = axis.length();
+    if !len.is_finite() || len <= 1e-12 {
+        return None;
+    }
+    Some(axis / len)
+}
+
+/// One slab of a bounded set for the index: along unit `axis` the set spans `lo..=hi`.
+#[derive(Clone, Copy, Debug)]
+struct Slab {
+    axis: DVec3,
+    lo: f64,
+    hi: f64,
+}
+
+impl ConvexSet {
+    /// Slabs of a bounded set along axes that [`ConvexSet::separated`] tries against *any*
+    /// other set when called on `self`: the coordinate axes, the known normals and, when
+    /// the facets are not known, those crosses of two generators that are facet normals
+    /// (at least three points on one extreme within `flat`; the others only slow the query
+    /// and are left out). Empty for an unbounded set (every slab would be infinite).
+    fn slabs(&self, flat: f64) -> Vec<Slab> {
+        if !self.rays.is_empty() {
+            return Vec::new();
+        }
+        let mut slabs: Vec<Slab> = Vec::new();
+        let add = |axis: DVec3, facets_only: bool, slabs: &mut Vec<Slab>| {
+            let Some(a) = unit_axis(axis) else {
+                return;
+            };
+            if slabs.iter().any(|s| s.axis.cross(a).length() <= 1e-9) {
+                return;
+            }
+            let (lo, hi) = self.extent(a);
+            if facets_only {
+                let on = |x: f64| {
+                    self.points
+                        .iter()
+                        .filter(|p| (a.dot(**p) - x).abs() <= flat)
+                        .count()
+                };
+                if on(lo) < 3 && on(hi) < 3 {
+                    return;
+                }
+            }
+            slabs.push(Slab { axis: a, lo, hi });
+        };
+        for axis in [DVec3::X, DVec3::Y, DVec3::Z]
+            .into_iter()
+            .chain(self.normals.iter().copied())
+        {
+            add(axis, false, &mut slabs);
+        }
+        if !self.facets_known {
+            let g = self.generators();
+            for i in 0..g.len() {
+                for j in i + 1..g.len() {
+                    add(g[i].cross(g[j]), true, &mut slabs);
+                }
+            }
+        }
+        slabs
+    }
+}
+
 /// True when the segment a→b passes through `solid` shrunk by `margin` (every face plane
 /// moved inward by `margin`): some parameter t ∈ [0, 1] is at least `margin` inside every
 /// face plane, with a non-empty open interval of such t.
 fn segment_penetrates(solid: &ConvexSolid, a: DVec3, b: DVec3, margin: f64) -> bool {
+    segment_inside(solid, a, b, margin).is_some()
+}
+
+/// The parameters `(t0, t1)`, t0 < t1, of the part of the segment a→b inside `solid`
+/// shrunk by `margin`, or `None` when there is no such open interval.
+fn segment_inside(solid: &ConvexSolid, a: DVec3, b: DVec3, margin: f64) -> Option<(f64, f64)> {
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for f in &solid.faces {
         let da = f.plane.distance(a) + margin;
         let db = f.plane.distance(b) + margin;
         if da >= 0.0 && db >= 0.0 {
-            return false;
+            return None;
         }
         if da < 0.0 && db < 0.0 {
             continue;
@@ -443,10 +551,42 @@ fn segment_penetrates(solid: &ConvexSolid, a: DVec3, b: DVec3, margin: f64) -> b
             t1 = t1.min(t);
         }
         if t0 >= t1 {
-            return false;
+            return None;
         }
     }
-    true
+    Some((t0, t1))
+}
+
+/// True when a point of some segment from a point of `face` to a point of `win` (all in
+/// the hull conv(F ∪ W)) lies inside `solid` by at least `margin / 2` on every face plane,
+/// checked at the point itself: the hull and the solid then share a neighbourhood of that
+/// point, their projections overlap on every axis, and [`ConvexSet::separated`] (whatever
+/// its gap, as long as it exceeds the rounding of the projections, see
+/// [`WITNESS_MAX_REACH`]) would say "not separated". A cheap proof that the solid meets the
+/// hull, tried before the full separating-axis test, which must try every axis to say so.
+/// The segments tried: centroid to centroid, each centroid to the other's vertices, then
+/// vertex to vertex; `false` means no proof was found, not that the sets are apart.
+fn meets_hull(face: &ReceivingFace, win: &WindowData, solid: &ConvexSolid, margin: f64) -> bool {
+    if solid.flat {
+        return false;
+    }
+    let fc = centroid(&face.polygon);
+    let witness = |a: DVec3, b: DVec3| {
+        segment_inside(solid, a, b, margin).is_some_and(|(t0, t1)| {
+            let p = a + (b - a) * (0.5 * (t0 + t1));
+            solid
+                .faces
+                .iter()
+                .all(|f| f.plane.distance(p) <= -0.5 * margin)
+        })
+    };
+    witness(fc, win.origin)
+        || win.polygon.iter().any(|x| witness(fc, *x))
+        || face.polygon.iter().any(|f| witness(*f, win.origin))
+        || face
+            .polygon
+            .iter()
+            .any(|f| win.polygon.iter().any(|x| witness(*f, *x)))
 }
 
 /// Per-window data for the classification.
@@ -464,8 +604,21 @@ struct SolidData<'a> {
 }
 
 /// Classifies every (receiving face, window) pair of the scene. See the module docs for
-/// why each decision is conservative.
+/// why each decision is conservative; interior objects are looked up in a spatial index
+/// over their bounds, which only prunes (the result equals [`classify_exhaustive`]).
 pub fn classify(scene: &Scene) -> Classification {
+    classify_with(scene, true)
+}
+
+/// The same classification without the spatial index: every interior object is tested
+/// for every pair, in n² time. The reference that the tests compare [`classify`] with.
+pub fn classify_exhaustive(scene: &Scene) -> Classification {
+    classify_with(scene, false)
+}
+
+/// `fast`: the spatial index and the common-point proof (identical results, see the module
+/// docs); without, every object gets the full tests.
+fn classify_with(scene: &Scene, fast: bool) -> Classification {
     let faces = receiving_faces(scene);
     let scale = scene.scale().max(1e-9);
     let windows: Vec<WindowData> = scene
@@ -488,11 +641,40 @@ pub fn classify(scene: &Scene) -> Classification {
             set: ConvexSet::solid(s),
         })
         .collect();
+    let index = fast.then(|| {
+        Bvh::new(
+            scene
+                .objects
+                .iter()
+                .map(|o| Aabb::of_points(&o.solid.vertices))
+                .collect(),
+        )
+    });
+    let plane_tol = WINDOW_PLANE_TOL * scale;
+    let pokes_out: Vec<Vec<u32>> = windows
+        .iter()
+        .map(|win| {
+            (0..scene.objects.len() as u32)
+                .filter(|&k| pokes_out(&solids[k as usize], win, plane_tol))
+                .collect()
+        })
+        .collect();
+    let reach = scene
+        .room
+        .solid
+        .vertices
+        .iter()
+        .map(|v| v.abs().max_element())
+        .fold(0.0, f64::max);
     let ctx = Context {
         scale,
         windows: &windows,
         solids: &solids,
         interior_count: scene.objects.len(),
+        index: index.as_ref(),
+        pokes_out: &pokes_out,
+        prune_margin: (SEPARATION_GAP + INDEX_SLACK) * scale + INDEX_ROUNDING * reach,
+        witness: fast && reach <= WITNESS_MAX_REACH * scale,
     };
     let face_sets: Vec<ConvexSet> = faces
         .iter()
@@ -515,6 +697,23 @@ struct Context<'a> {
     windows: &'a [WindowData],
     solids: &'a [SolidData<'a>],
     interior_count: usize,
+    /// The index over the interior objects' bounds; `None`: test every object.
+    index: Option<&'a Bvh>,
+    /// Per window, the interior objects that poke out through its plane (step 4).
+    pokes_out: &'a [Vec<u32>],
+    /// How far beyond a slab of the hull an object's box must lie to be dropped.
+    prune_margin: f64,
+    /// Whether step 4 may keep an object on the common-point proof ([`meets_hull`]).
+    witness: bool,
+}
+
+/// True when validation's tolerance let interior solid `sd` poke out through the window's
+/// plane: some vertex strictly outside it (step 4 then also tests what it meets beyond).
+fn pokes_out(sd: &SolidData, win: &WindowData, plane_tol: f64) -> bool {
+    sd.solid
+        .vertices
+        .iter()
+        .any(|v| win.normal.dot(*v - win.origin) < -plane_tol)
 }
 
 /// How rays continue beyond the window, for the test of what they meet there.
@@ -533,17 +732,55 @@ impl Context<'_> {
             FaceOwner::Object(k) => Some(k as usize),
             FaceOwner::Room => None,
         };
-        if self.window_behind_face(face, win)
-            || self.face_outside_window_plane(face, win)
-            || self.in_umbra(face, face_set, win, own)
-        {
-            return FaceWindow {
-                class: FaceClass::Unlit,
-                occluders: Vec::new(),
-                exteriors: Vec::new(),
-            };
+        let unlit = FaceWindow {
+            class: FaceClass::Unlit,
+            occluders: Vec::new(),
+            exteriors: Vec::new(),
+        };
+        if self.window_behind_face(face, win) || self.face_outside_window_plane(face, win) {
+            return unlit;
         }
-        self.lists(face, face_set, win, own)
+        let hull = face_set.hull_with(&win.set);
+        let candidates = self.candidates(&hull, w, own);
+        if self.in_umbra(face, face_set, win, &candidates) {
+            return unlit;
+        }
+        self.lists(face, face_set, win, &hull, &candidates)
+    }
+
+    /// The interior objects that steps 3 and 4 test for a pair, ascending, without the
+    /// face's own object: those the index cannot prove far from the hull conv(F ∪ W), and
+    /// those that poke out through window `w`'s plane; every object without an index. A
+    /// dropped object lies beyond one of the hull's slabs by more than the separation gap,
+    /// so `hull.separated` is true for it, it pokes out of no window plane, and no segment
+    /// from the face to the window (all inside the hull) reaches it: steps 3 and 4 would
+    /// have skipped it.
+    fn candidates(&self, hull: &ConvexSet, w: usize, own: Option<usize>) -> Vec<u32> {
+        let mut out = match self.index {
+            None => (0..self.interior_count as u32).collect(),
+            Some(index) => {
+                let slabs = hull.slabs(SEPARATION_GAP * self.scale);
+                let m = self.prune_margin;
+                let mut out = Vec::new();
+                index.query(
+                    |b| {
+                        slabs.iter().all(|s| {
+                            let (lo, hi) = b.project(s.axis);
+                            lo <= s.hi + m && hi >= s.lo - m
+                        })
+                    },
+                    &mut out,
+                );
+                out.extend_from_slice(&self.pokes_out[w]);
+                out.sort_unstable();
+                out.dedup();
+                out
+            }
+        };
+        if let Some(k) = own {
+            out.retain(|&c| c as usize != k);
+        }
+        out
     }
 
     /// Step 1: the window behind the face. n·(x − P) is affine in P and x, so its maximum
@@ -577,19 +814,21 @@ impl Context<'_> {
     /// vertex meets O, every face point's segment to every window vertex does, and by the
     /// same argument with the roles swapped, to every window point. The margin makes the
     /// hiding robust; the clearance keeps P where the kernel considers O at all.
+    /// Only the `candidates` can hide the window: an umbra object contains a point of
+    /// every face-to-window segment, and those lie in the hull.
     fn in_umbra(
         &self,
         face: &ReceivingFace,
         face_set: &ConvexSet,
         win: &WindowData,
-        own: Option<usize>,
+        candidates: &[u32],
     ) -> bool {
         let margin = UMBRA_MARGIN * self.scale;
-        self.solids[..self.interior_count]
+        candidates
             .iter()
-            .enumerate()
-            .any(|(k, sd)| {
-                if Some(k) == own || sd.solid.flat {
+            .map(|&k| &self.solids[k as usize])
+            .any(|sd| {
+                if sd.solid.flat {
                     return false;
                 }
                 let hides = face.polygon.iter().all(|f| {
@@ -602,17 +841,18 @@ impl Context<'_> {
     }
 
     /// Step 4: the lists. A solid matters only if some ray from a face point through a
-    /// window point meets it — before the window (conv(F ∪ W)) or beyond it.
+    /// window point meets it — before the window (`hull` = conv(F ∪ W)) or beyond it.
+    /// Interior objects: the `candidates`, in their (ascending) order.
     fn lists(
         &self,
         face: &ReceivingFace,
         face_set: &ConvexSet,
         win: &WindowData,
-        own: Option<usize>,
+        hull: &ConvexSet,
+        candidates: &[u32],
     ) -> FaceWindow {
         let plane_tol = WINDOW_PLANE_TOL * self.scale;
         let gap = SEPARATION_GAP * self.scale;
-        let hull = face_set.hull_with(&win.set);
         let beyond = if face_set.separated(&win.set, gap) {
             Beyond::Join
         } else {
@@ -629,20 +869,17 @@ impl Context<'_> {
             Beyond::Cone(r) => !r.separated(&sd.set, gap),
         };
         let mut occluders = Vec::new();
-        for (k, sd) in self.solids[..self.interior_count].iter().enumerate() {
-            if Some(k) == own {
-                continue;
-            }
+        for &k in candidates {
+            let sd = &self.solids[k as usize];
             // Interior objects lie inside the room, so beyond the window (strictly outside
             // its plane) there is nothing of them to meet — unless validation's tolerance
-            // let one poke through the window's plane; then test that part too.
-            let pokes_out = sd
-                .solid
-                .vertices
-                .iter()
-                .any(|v| win.normal.dot(*v - win.origin) < -plane_tol);
-            if !hull.separated(&sd.set, gap) || (pokes_out && meets_beyond(sd)) {
-                occluders.push(k as u32);
+            // let one poke through the window's plane; then test that part too. The
+            // common-point proof, when it applies, spares the full test of an object that
+            // clearly meets the hull (the test would have to try every axis to say so).
+            let meets = (self.witness && meets_hull(face, win, sd.solid, gap))
+                || !hull.separated(&sd.set, gap);
+            if meets || (pokes_out(sd, win, plane_tol) && meets_beyond(sd)) {
+                occluders.push(k);
             }
         }
         let mut exteriors = Vec::new();

@@ -2,7 +2,7 @@
 //! conservative (evaluating with them equals evaluating with every solid), unlit pairs must
 //! receive nothing, and the lists must still be selective.
 
-use crate::common::{rect, rng, Rng, RoomToml, TestRng};
+use crate::common::{rect, rng, Placed, Rng, RoomToml, TestRng};
 use glam::DVec3;
 use skylight::classify::{classify, Classification, ConvexSet, FaceClass, FaceOwner};
 use skylight::direct::{evaluate_window, Breakdown, DirectScene};
@@ -289,6 +289,7 @@ fn lists_are_conservative_in_random_rooms() {
                 v3(0.0, 3.5, 2.5)
             ])
         );
+        let mut placed = Placed::default();
         for k in 0..8 {
             let lo = v3(
                 rng.gen_range(0.0..6.0),
@@ -301,6 +302,11 @@ fn lists_are_conservative_in_random_rooms() {
                 rng.gen_range(0.05..1.2),
             );
             let hi = (lo + size).min(v3(7.0, 5.0, 3.0));
+            // Objects may not share volume: boxes that would are left out (in the room's
+            // own frame, before the motion, which keeps them apart).
+            if !placed.place(&[lo, hi]) {
+                continue;
+            }
             s += &format!(
                 "[[object]]\nname = \"box {k}\"\npolyhedron = {}\nreflectance = 0.4\n",
                 m.boxed(lo, hi)
@@ -316,6 +322,9 @@ fn lists_are_conservative_in_random_rooms() {
                 v3(x + 0.3, y0 + 1.2, z0 + 1.0),
                 v3(x + 0.3, y0, z0 + 1.0),
             ];
+            if !placed.place(&p) {
+                continue;
+            }
             s += &format!(
                 "[[object]]\nname = \"panel {k}\"\npolygon = {}\nreflectance = 0.6\n",
                 m.polygon(&p)
@@ -582,4 +591,159 @@ fn computer_room_lists_are_conservative() {
     // Every computer's back face and every desk's underside faces away from the window.
     assert!(sum.unlit >= 2 * 6);
     check_conservative(&scene, &c, 20, 11);
+}
+
+/// A big random room for the index test: boxes on a jittered grid of 1.5 m cells (some with
+/// a second box standing on them, face to face), boxes turned about z, slanted panels,
+/// boxes against the window wall (some poking through its plane by less than the
+/// validation tolerance), windows in two walls and the roof, three exterior blocks; all
+/// turned and moved by `m`, so that no face is axis-aligned in the scene's frame.
+fn crowded_room(rng: &mut TestRng, m: Motion) -> String {
+    let (lx, ly, lz) = (18.0, 12.0, 3.5);
+    let mut s = String::from("[sky]\nmodel = \"cie-overcast\"\nluminance = 3000.0\n");
+    s += "[ground]\nreflectance = 0.2\n";
+    s += &format!(
+        "[room]\npolyhedron = {}\nreflectance = 0.5\n",
+        m.boxed(v3(0.0, 0.0, 0.0), v3(lx, ly, lz))
+    );
+    let windows = [
+        rect(1, 0.0, (1.0, 4.5), (0.8, 2.6)),
+        rect(1, 0.0, (7.0, 9.0), (0.3, 3.0)),
+        rect(1, 0.0, (12.0, 17.0), (1.2, 2.2)),
+        rect(0, 0.0, (3.0, 8.0), (1.0, 2.5)),
+        rect(2, lz, (8.0, 10.0), (5.0, 7.0)),
+    ];
+    for w in &windows {
+        s += &format!("[[window]]\npolygon = {}\n", m.polygon(w));
+    }
+    let object = |s: &mut String, solid: String| {
+        *s += &format!("[[object]]\n{solid}\nreflectance = 0.4\n");
+    };
+    for i in 0..12 {
+        for j in 0..8 {
+            let (x0, y0) = (i as f64 * 1.5, j as f64 * 1.5);
+            let kind = rng.gen_range(0..10);
+            // Room for the objects in the cell: a small gap to its sides.
+            let cx = x0 + 0.75 + rng.gen_range(-0.1..0.1);
+            let cy = y0 + 0.75 + rng.gen_range(-0.1..0.1);
+            let half = v3(rng.gen_range(0.2..0.6), rng.gen_range(0.2..0.6), 0.0);
+            let lo = v3(cx - half.x, cy - half.y, 0.0);
+            let hi = v3(cx + half.x, cy + half.y, rng.gen_range(0.3..1.6));
+            match kind {
+                0..=2 => object(&mut s, format!("polyhedron = {}", m.boxed(lo, hi))),
+                3 => {
+                    // A box with a shelf standing on it (touching face to face).
+                    object(&mut s, format!("polyhedron = {}", m.boxed(lo, hi)));
+                    let top = v3(hi.x, hi.y, hi.z + rng.gen_range(0.2..1.0));
+                    object(
+                        &mut s,
+                        format!("polyhedron = {}", m.boxed(v3(lo.x, lo.y, hi.z), top)),
+                    );
+                }
+                4 | 5 => {
+                    // Turned about z (its corners stay within 0.6 √2 < 0.75 of the centre
+                    // only when both halves are small: keep them under 0.45).
+                    let t = Motion {
+                        angle: rng.gen_range(0.0..3.0),
+                        offset: v3(cx, cy, 0.0),
+                    };
+                    let h = half.min(DVec3::splat(0.45));
+                    let mut v = Vec::new();
+                    for k in 0..8 {
+                        let p = v3(
+                            if k & 1 == 0 { -h.x } else { h.x },
+                            if k & 2 == 0 { -h.y } else { h.y },
+                            if k & 4 == 0 { 0.2 } else { hi.z + 0.2 },
+                        );
+                        v.push(m.apply(t.apply(p)));
+                    }
+                    let vs: Vec<String> = v
+                        .iter()
+                        .map(|q| format!("[{:?}, {:?}, {:?}]", q.x, q.y, q.z))
+                        .collect();
+                    object(
+                        &mut s,
+                        format!(
+                            "polyhedron = {{ vertices = [{}], faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] }}",
+                            vs.join(", ")
+                        ),
+                    );
+                }
+                6 => {
+                    let z0 = rng.gen_range(0.2..1.5);
+                    let p = [
+                        v3(lo.x, lo.y, z0),
+                        v3(hi.x, lo.y, z0),
+                        v3(hi.x, hi.y, z0 + 0.8),
+                        v3(lo.x, hi.y, z0 + 0.8),
+                    ];
+                    object(&mut s, format!("polygon = {}", m.polygon(&p)));
+                }
+                _ => {}
+            }
+        }
+    }
+    // Thin boxes against the window wall y = 0 (4 cm deep: the first row of cells keeps
+    // 5 cm clear of the wall), some in front of the windows; half of them reach 1e-5 m
+    // through the wall's plane, within the validation tolerance (2.2e-5 m here), so that
+    // the lists must also hold what they poke out into.
+    for k in 0..6 {
+        let x = 0.5 + 3.0 * k as f64;
+        let poke = if k % 2 == 0 { -1e-5 } else { 0.0 };
+        object(
+            &mut s,
+            format!(
+                "polyhedron = {}",
+                m.boxed(v3(x, poke, 0.0), v3(x + 0.8, 0.04, 2.0 + 0.2 * k as f64))
+            ),
+        );
+    }
+    for k in 0..3 {
+        let x = -6.0 + 9.0 * k as f64;
+        s += &format!(
+            "[[exterior]]\npolyhedron = {}\nluminance = {}\n",
+            m.boxed(v3(x, -20.0, 0.0), v3(x + 7.0, -12.0, 4.0 + 5.0 * k as f64)),
+            50.0 + 40.0 * k as f64
+        );
+    }
+    s
+}
+
+/// The spatial index only prunes: the classification with it equals the one that tests
+/// every object against every (face, window) pair, list for list and in the same order,
+/// in crowded random rooms turned off the axes. A query that left out a candidate it
+/// should not (too small a box, a slab too tight) changes some list here.
+#[test]
+fn index_equals_exhaustive_classification() {
+    let motions = [
+        Motion::IDENTITY,
+        Motion {
+            angle: 0.7,
+            offset: v3(35.0, -12.0, 0.0),
+        },
+    ];
+    for (seed, m) in motions.iter().enumerate() {
+        let mut r = rng(4242 + seed as u64);
+        let text = crowded_room(&mut r, *m);
+        let scene = parse(&format!("crowded{seed}"), &text);
+        let n = scene.objects.len();
+        assert!(n >= 60, "only {n} objects");
+        let fast = classify(&scene);
+        let all = skylight::classify::classify_exhaustive(&scene);
+        let sum = fast.summary();
+        println!("crowded room {seed}: {n} objects, {sum}");
+        assert_eq!(fast.faces, all.faces);
+        for (i, (a, b)) in fast.entries.iter().zip(&all.entries).enumerate() {
+            let (face, w) = (i / fast.window_count, i % fast.window_count);
+            assert_eq!(
+                a, b,
+                "face {face} ({:?} face {}) window {w}: indexed {a:?}, exhaustive {b:?}",
+                fast.faces[face].owner, fast.faces[face].face
+            );
+        }
+        assert_eq!(fast, all);
+        // Not vacuous: many lists, most of them much shorter than the object count.
+        assert!(sum.partly_lit > 100 && sum.unlit > 100, "{sum}");
+        assert!(sum.mean_occluders < n as f64 / 4.0, "{sum}");
+    }
 }
