@@ -83,7 +83,10 @@ pub enum PolygonProblem {
     /// Two consecutive vertices coincide.
     RepeatedVertex(usize),
     /// All vertices on one line (zero area).
-    Degenerate,
+    Collinear,
+    /// The vertices span a plane but the outline's parts cancel to zero area: it crosses
+    /// itself (a bow-tie).
+    Cancelling,
     /// A vertex lies off the polygon's plane by this distance.
     NotPlanar(usize, f64),
     /// The polygon turns the other way (or goes straight) at this vertex.
@@ -102,10 +105,13 @@ impl std::fmt::Display for PolygonProblem {
             PolygonProblem::RepeatedVertex(i) => {
                 write!(f, "vertex {i} repeats the vertex before it")
             }
-            PolygonProblem::Degenerate => write!(
+            PolygonProblem::Collinear => {
+                write!(f, "the polygon has zero area: its vertices lie on one line")
+            }
+            PolygonProblem::Cancelling => write!(
                 f,
-                "the polygon has zero area: its vertices are collinear, or its outline crosses \
-                 itself so that its parts cancel (a bow-tie)"
+                "the outline crosses itself so that its parts cancel to zero area (a bow-tie): \
+                 list the vertices in order around the polygon"
             ),
             PolygonProblem::NotPlanar(i, d) => {
                 write!(
@@ -142,7 +148,24 @@ pub(crate) fn check_convex_polygon(vertices: &[DVec3]) -> Result<Plane, PolygonP
     }
     let nn = newell_normal(vertices);
     if nn.length() <= 1e-12 * scale * scale {
-        return Err(PolygonProblem::Degenerate);
+        // Zero area: on one line, or a crossing outline whose lobes cancel. The vertices
+        // span a plane when some vertex is off the line through the first and the one
+        // farthest from it.
+        let a = vertices[0];
+        let far = vertices
+            .iter()
+            .copied()
+            .max_by(|p, q| (*p - a).length().total_cmp(&(*q - a).length()))
+            .unwrap_or(a);
+        let spread = vertices
+            .iter()
+            .map(|v| (far - a).cross(*v - a).length())
+            .fold(0.0, f64::max);
+        return Err(if spread <= 1e-9 * scale * scale {
+            PolygonProblem::Collinear
+        } else {
+            PolygonProblem::Cancelling
+        });
     }
     let normal = nn.normalize();
     let c = centroid(vertices);
@@ -182,4 +205,22 @@ pub(crate) fn check_convex_polygon(vertices: &[DVec3]) -> Result<Plane, PolygonP
         return Err(PolygonProblem::SelfIntersecting(winding as u32));
     }
     Ok(plane)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zero_area_says_whether_collinear_or_crossing() {
+        let v = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+        assert_eq!(
+            check_convex_polygon(&[v(0.0, 0.0), v(1.0, 0.0), v(3.0, 0.0)]).err(),
+            Some(PolygonProblem::Collinear)
+        );
+        assert_eq!(
+            check_convex_polygon(&[v(0.0, 0.0), v(2.0, 1.0), v(2.0, 0.0), v(0.0, 1.0)]).err(),
+            Some(PolygonProblem::Cancelling)
+        );
+    }
 }
