@@ -106,7 +106,10 @@ impl std::fmt::Display for PolygonProblem {
                 write!(f, "vertex {i} repeats the vertex before it")
             }
             PolygonProblem::Collinear => {
-                write!(f, "the polygon has zero area: its vertices lie on one line")
+                write!(
+                    f,
+                    "the polygon has zero area: its vertices are collinear (on one line)"
+                )
             }
             PolygonProblem::Cancelling => write!(
                 f,

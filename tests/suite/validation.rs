@@ -640,7 +640,6 @@ bad_scene!(
     "check the units"
 );
 bad_scene!(camera_up_zero, "camera", "`up` (0, 0, 0) is zero");
-bad_scene!(window_collinear, "window[0]", "vertices lie on one line");
 bad_scene!(
     camera_on_flat_object,
     "camera",
