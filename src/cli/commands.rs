@@ -47,16 +47,9 @@ pub(crate) fn points(args: PointsArgs) -> Result<()> {
     let args = args.validated()?;
     // The output file exists (as a temporary) before the work: a directory that cannot
     // take it fails now, not after a million points.
-    let out = args
-        .output
-        .as_deref()
-        .map(output::Prepared::new)
-        .transpose()?;
+    let out = prepare(args.output.as_deref())?;
     let scene = pipeline::load(&args.scene)?;
-    let regular = std::fs::metadata(&args.points)
-        .map(|m| m.is_file())
-        .unwrap_or(false);
-    let total = if regular {
+    let total = if is_regular(&args.points) {
         Some(check_points_file(&args.points, |b| {
             points::check_inside_room(&scene, b)
         })?)
@@ -118,19 +111,12 @@ pub(crate) fn points(args: PointsArgs) -> Result<()> {
 pub(crate) fn vsc(args: VscArgs) -> Result<()> {
     use crate::metrics::vsc::{window_points, VscScene, OUTPUT_HEADER};
     let args = args.validated()?;
-    let out = args
-        .output
-        .as_deref()
-        .map(output::Prepared::new)
-        .transpose()?;
+    let out = prepare(args.output.as_deref())?;
     let scene = pipeline::load(&args.scene)?;
     let site = VscScene::new(&scene)?;
     let mut batches: Box<dyn FnMut() -> Result<points::PointsFile>> = match &args.points {
         Some(path) => {
-            if std::fs::metadata(path)
-                .map(|m| m.is_file())
-                .unwrap_or(false)
-            {
+            if is_regular(path) {
                 check_points_file(path, |b| site.check_points(&scene, b))?;
             }
             let mut reader = points::PointsReader::open(path)?;
@@ -167,6 +153,16 @@ pub(crate) fn vsc(args: VscArgs) -> Result<()> {
         sink.write(text.as_bytes())?;
     }
     sink.finish()
+}
+
+/// The prepared output file of an optional `-o` (None: standard output).
+fn prepare(path: Option<&Path>) -> Result<Option<output::Prepared>> {
+    path.map(output::Prepared::new).transpose()
+}
+
+/// True for a regular file (which can be read twice: checked whole, then computed).
+fn is_regular(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| m.is_file())
 }
 
 /// Checks every row of a points file without computing anything: the format's rules, then
