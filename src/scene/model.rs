@@ -121,6 +121,19 @@ pub const MAX_BOUNCES: u32 = 1000;
 /// The most patches an interreflection solve may cut (the form factors are N × N).
 pub const MAX_PATCHES: usize = 20_000;
 
+/// The most windows a scene may have (every sample visits every window).
+pub const MAX_WINDOWS: usize = 1_000;
+
+/// The most interior objects a scene may have (`check` on 3 000 takes ~6 s here).
+pub const MAX_OBJECTS: usize = 20_000;
+
+/// The most exterior objects a scene may have (classification tests each against every
+/// (face, window) pair).
+pub const MAX_EXTERIORS: usize = 5_000;
+
+/// The most vertices (and the most faces) one shape may list.
+pub const MAX_SHAPE_VERTICES: usize = 1_024;
+
 /// Number of interreflection bounces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Bounces {

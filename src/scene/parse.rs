@@ -116,6 +116,24 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
     let room = convert_room(raw_room).map_err(|m| err("room", m))?;
     let tol = validate::tolerance(&room.solid);
 
+    // Counts are bounded before any geometry is built from them.
+    for (what, entry, n, max) in [
+        ("windows", "window", raw.window.len(), MAX_WINDOWS),
+        ("interior objects", "object", raw.object.len(), MAX_OBJECTS),
+        (
+            "exterior objects",
+            "exterior",
+            raw.exterior.len(),
+            MAX_EXTERIORS,
+        ),
+    ] {
+        if n > max {
+            return Err(err(
+                &format!("{entry}[{max}]"),
+                format!("the scene has {n} {what}; at most {max} are allowed"),
+            ));
+        }
+    }
     let windows = convert_windows(raw.window, &room, tol, &err)?;
 
     let mut objects = Vec::with_capacity(raw.object.len());
@@ -692,6 +710,12 @@ fn vector(key: &str, v: &[f64]) -> Msg<DVec3> {
 }
 
 fn points(key: &str, v: &[Vec<f64>]) -> Msg<Vec<DVec3>> {
+    if v.len() > MAX_SHAPE_VERTICES {
+        return Err(format!(
+            "`{key}` lists {} vertices; at most {MAX_SHAPE_VERTICES} are allowed",
+            v.len()
+        ));
+    }
     v.iter()
         .enumerate()
         .map(|(i, p)| point(&format!("{key}[{i}]"), p))
@@ -777,8 +801,20 @@ fn build_solid(
     }
     if let Some(p) = polyhedron {
         let vertices = points("polyhedron.vertices", &p.vertices)?;
+        if p.faces.len() > MAX_SHAPE_VERTICES {
+            return Err(format!(
+                "`polyhedron.faces` lists {} faces; at most {MAX_SHAPE_VERTICES} are allowed",
+                p.faces.len()
+            ));
+        }
         let mut faces = Vec::with_capacity(p.faces.len());
         for (fi, f) in p.faces.iter().enumerate() {
+            if f.len() > MAX_SHAPE_VERTICES {
+                return Err(format!(
+                    "`polyhedron.faces[{fi}]` lists {} vertices; at most {MAX_SHAPE_VERTICES} are allowed",
+                    f.len()
+                ));
+            }
             let mut face = Vec::with_capacity(f.len());
             for &k in f {
                 if k < 0 || k as u64 >= vertices.len() as u64 {

@@ -669,6 +669,72 @@ fn camera_up_of_any_magnitude_is_a_direction() {
     assert_eq!(with_up("[0, 0, 5e-324]"), unit);
 }
 
+/// Every count in the format is bounded before any geometry is built: windows, interior
+/// and exterior objects, and the vertices and faces of one shape (generated scenes: the
+/// files would be megabytes).
+#[test]
+fn counts_in_the_format_are_bounded() {
+    let room = "[room]\nbox = { min = [0, 0, 0], max = [6, 4, 3] }\nreflectance = 0.5\n";
+    let refused = |text: String, entry: &str, phrase: &str| match parse_str(
+        &text,
+        Path::new("counts.toml"),
+    ) {
+        Err(e @ Error::Scene { .. }) => {
+            let shown = e.to_string();
+            assert_eq!(e.exit_code(), 2);
+            assert!(shown.contains(entry) && shown.contains(phrase), "{shown}");
+        }
+        other => panic!("expected a scene error for {entry}, got {other:?}"),
+    };
+    let window = "[[window]]\npolygon = [[2, 0, 1], [4, 0, 1], [4, 0, 2], [2, 0, 2]]\n";
+    refused(
+        format!("{room}{}", window.repeat(1001)),
+        "window[1000]",
+        "1001 windows; at most 1000",
+    );
+    let desk = "[[object]]\nbox = { min = [1, 1, 0], max = [2, 2, 1] }\nreflectance = 0.3\n";
+    refused(
+        format!("{room}{}", desk.repeat(20_001)),
+        "object[20000]",
+        "20001 interior objects; at most 20000",
+    );
+    let block = "[[exterior]]\nbox = { min = [0, -9, 0], max = [6, -8, 1] }\nluminance = 9\n";
+    refused(
+        format!("{room}{}", block.repeat(5_001)),
+        "exterior[5000]",
+        "5001 exterior objects; at most 5000",
+    );
+    let ring: Vec<String> = (0..1025)
+        .map(|i| {
+            let a = i as f64 / 1025.0 * std::f64::consts::TAU;
+            format!("[{}, {}, 0.5]", 3.0 + a.cos(), 2.0 + a.sin())
+        })
+        .collect();
+    refused(
+        format!(
+            "{room}[[object]]\npolygon = [{}]\nreflectance = 0.3\n",
+            ring.join(", ")
+        ),
+        "object[0]",
+        "1025 vertices; at most 1024",
+    );
+    let faces = "[0, 1, 2], ".repeat(1025);
+    refused(
+        format!(
+            "{room}[[object]]\npolyhedron = {{ vertices = [[1, 1, 0], [2, 1, 0], [1, 2, 0], [1, 1, 1]], faces = [{faces}] }}\nreflectance = 0.3\n"
+        ),
+        "object[0]",
+        "1025 faces; at most 1024",
+    );
+    // At the limit a polygon is accepted.
+    let ring: Vec<String> = ring[..1024].iter().cloned().collect();
+    let ok = format!(
+        "{room}[[object]]\npolygon = [{}]\nreflectance = 0.3\n",
+        ring.join(", ")
+    );
+    assert!(parse_str(&ok, Path::new("ok.toml")).is_ok());
+}
+
 #[test]
 fn every_bad_scene_has_a_test() {
     // This file without whitespace, so that rustfmt's line breaks do not matter.
