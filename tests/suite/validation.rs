@@ -727,7 +727,7 @@ fn counts_in_the_format_are_bounded() {
         "1025 faces; at most 1024",
     );
     // At the limit a polygon is accepted.
-    let ring: Vec<String> = ring[..1024].iter().cloned().collect();
+    let ring = ring[..1024].to_vec();
     let ok = format!(
         "{room}[[object]]\npolygon = [{}]\nreflectance = 0.3\n",
         ring.join(", ")
