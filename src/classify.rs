@@ -659,13 +659,7 @@ fn classify_with(scene: &Scene, fast: bool) -> Classification {
                 .collect()
         })
         .collect();
-    let reach = scene
-        .room
-        .solid
-        .vertices
-        .iter()
-        .map(|v| v.abs().max_element())
-        .fold(0.0, f64::max);
+    let reach = scene.room.solid.reach();
     let ctx = Context {
         scale,
         windows: &windows,

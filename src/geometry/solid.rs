@@ -303,6 +303,15 @@ impl ConvexSolid {
         })
     }
 
+    /// The largest absolute coordinate of any vertex (how far the solid reaches from the
+    /// origin along an axis).
+    pub fn reach(&self) -> f64 {
+        self.vertices
+            .iter()
+            .map(|v| v.abs().max_element())
+            .fold(0.0, f64::max)
+    }
+
     /// Axis-aligned bounds.
     pub fn bounds(&self) -> (DVec3, DVec3) {
         let mut lo = DVec3::splat(f64::INFINITY);

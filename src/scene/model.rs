@@ -233,14 +233,11 @@ impl Scene {
     /// ([`MAX_OFFSET_RATIO`]). A runtime limit, not bad input: [`crate::Error::Precision`].
     pub fn check_precision(&self) -> crate::Result<()> {
         let scale = self.scale();
-        let mut reach: f64 = 0.0;
-        let mut note = |v: DVec3| reach = reach.max(v.abs().max_element());
-        self.room.solid.vertices.iter().for_each(|v| note(*v));
-        self.objects
-            .iter()
-            .flat_map(|o| o.solid.vertices.iter())
-            .chain(self.exteriors.iter().flat_map(|e| e.solid.vertices.iter()))
-            .for_each(|v| note(*v));
+        let reach = std::iter::once(&self.room.solid)
+            .chain(self.objects.iter().map(|o| &o.solid))
+            .chain(self.exteriors.iter().map(|e| &e.solid))
+            .map(|s| s.reach())
+            .fold(0.0, f64::max);
         let fail = |what: String| {
             Err(crate::Error::Precision(format!(
                 "{}: {what}; the f64 evaluation cannot meet its 1e-9 accuracy there",
@@ -253,13 +250,7 @@ impl Scene {
                  (lengths must lie within {MIN_LENGTH:e} … {MAX_LENGTH:e} m)"
             ));
         }
-        let room_reach = self
-            .room
-            .solid
-            .vertices
-            .iter()
-            .map(|v| v.abs().max_element())
-            .fold(0.0, f64::max);
+        let room_reach = self.room.solid.reach();
         if room_reach > MAX_OFFSET_RATIO * scale {
             return fail(format!(
                 "the room is {scale:.3e} m across but {room_reach:.3e} m from the origin \

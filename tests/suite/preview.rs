@@ -491,7 +491,6 @@ fn scene_reload_and_broken_edit_keep_the_last_good_scene() {
         .iter()
         .map(|n| dir.join(n))
         .collect();
-    let q = |p: &Path| format!("{:?}", p.display().to_string());
     let path = dir.join("path.toml");
     std::fs::write(
         &path,
@@ -500,10 +499,10 @@ fn scene_reload_and_broken_edit_keep_the_last_good_scene() {
              [[step]]\nwait = \"scene-change\"\ntimeout_s = 60\nscreenshot = {}\n\
              [[step]]\nwait = \"scene-change\"\ntimeout_s = 60\nscreenshot = {}\n\
              [[step]]\nkeys = [\"h\"]\nscreenshot = {}\n",
-            q(&shots[0]),
-            q(&shots[1]),
-            q(&shots[2]),
-            q(&shots[3])
+            quoted(&shots[0]),
+            quoted(&shots[1]),
+            quoted(&shots[2]),
+            quoted(&shots[3])
         ),
     )
     .unwrap();
