@@ -105,27 +105,41 @@ pub(super) fn find_window_overlap(windows: &[Window], tol: f64) -> Option<(usize
         .iter()
         .map(|w| Aabb::of_points(&w.polygon))
         .collect();
-    let index = Bvh::new(bounds.clone());
-    for j in 0..windows.len() {
-        for i in index.overlapping(&bounds[j].expanded(tol)) {
+    first_pair(&bounds, tol, |i, j| {
+        let (a, b) = (&windows[i], &windows[j]);
+        let coplanar = a.plane.normal.dot(b.plane.normal) > 1.0 - 1e-9
+            && (a.plane.offset - b.plane.offset).abs() <= tol;
+        if !coplanar {
+            return None;
+        }
+        let shared = clip_convex(&a.polygon, &b.polygon, a.plane.normal);
+        let area = if shared.len() >= 3 {
+            polygon_area(&shared)
+        } else {
+            0.0
+        };
+        (area > tol * tol).then_some(area)
+    })
+}
+
+/// The first pair `(i, j)`, i < j (by j, then i), of items whose `test` gives a value, with
+/// that value: the pair a loop over all pairs would find. Only pairs whose bounds meet
+/// within `tol` are tested (a [`Bvh`] proposes them): callers' tests must say `None`
+/// for items whose bounds are further apart.
+fn first_pair<T>(
+    bounds: &[Aabb],
+    tol: f64,
+    mut test: impl FnMut(usize, usize) -> Option<T>,
+) -> Option<(usize, usize, T)> {
+    let index = Bvh::new(bounds.to_vec());
+    for (j, b) in bounds.iter().enumerate() {
+        for i in index.overlapping(&b.expanded(tol)) {
             let i = i as usize;
             if i >= j {
                 break;
             }
-            let (a, b) = (&windows[i], &windows[j]);
-            let coplanar = a.plane.normal.dot(b.plane.normal) > 1.0 - 1e-9
-                && (a.plane.offset - b.plane.offset).abs() <= tol;
-            if !coplanar {
-                continue;
-            }
-            let shared = clip_convex(&a.polygon, &b.polygon, a.plane.normal);
-            let area = if shared.len() >= 3 {
-                polygon_area(&shared)
-            } else {
-                0.0
-            };
-            if area > tol * tol {
-                return Some((i, j, area));
+            if let Some(v) = test(i, j) {
+                return Some((i, j, v));
             }
         }
     }
@@ -283,19 +297,7 @@ pub(super) fn first_overlap(solids: &[&ConvexSolid], tol: f64) -> Option<(usize,
         .iter()
         .map(|s| Aabb::of_points(&s.vertices))
         .collect();
-    let index = Bvh::new(bounds.clone());
-    for j in 0..solids.len() {
-        for i in index.overlapping(&bounds[j].expanded(tol)) {
-            let i = i as usize;
-            if i >= j {
-                break;
-            }
-            if let Some(depth) = penetration(solids[i], solids[j], tol) {
-                return Some((i, j, depth));
-            }
-        }
-    }
-    None
+    first_pair(&bounds, tol, |i, j| penetration(solids[i], solids[j], tol))
 }
 
 /// Exterior objects must not overlap one another (an addition to the format): the
