@@ -7,6 +7,10 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = skylight::cli::Cli::parse();
+    if !matches!(cli.command, skylight::cli::Command::Preview(_)) {
+        // Before any thread exists: it sets an environment variable.
+        skylight::gpu::quiet_window_system_for_compute();
+    }
     match skylight::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -141,6 +141,26 @@ impl GpuContext {
     }
 }
 
+/// Keeps the Vulkan window-system code from loading for a command that only computes.
+///
+/// Mesa's implicit `VK_LAYER_MESA_device_select` layer looks for the display's GPU when
+/// the instance enables the window-system extensions (wgpu's Vulkan backend always asks
+/// for them) and, doing so, connects to Wayland, which prints "XDG_RUNTIME_DIR is invalid
+/// or not set" twice on a machine without a session. A compute command has no display to
+/// match and wgpu picks its adapter by its own preference, so the layer is switched off
+/// through its documented `NODEVICE_SELECT=1` — unless the user set `NODEVICE_SELECT` or
+/// asked the layer for a device (`MESA_VK_DEVICE_SELECT`), whose wish is kept.
+///
+/// Must be called before any thread starts (it changes the process environment): the
+/// binary calls it first thing for every command but `preview`, which presents.
+pub fn quiet_window_system_for_compute() {
+    if std::env::var_os("NODEVICE_SELECT").is_none()
+        && std::env::var_os("MESA_VK_DEVICE_SELECT").is_none()
+    {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
 /// The instance for compute work: the primary backends (Vulkan, Metal, DX12) unless
 /// `WGPU_BACKEND` names others. The GL backend is left out by default: the kernels bind
 /// ten storage buffers per stage, more than GL implementations commonly offer, so a GL

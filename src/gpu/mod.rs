@@ -12,7 +12,7 @@ pub mod present;
 pub mod shaders;
 pub mod surface;
 
-pub use context::GpuContext;
+pub use context::{quiet_window_system_for_compute, GpuContext};
 pub use direct::{DirectKernel, GpuRun};
 pub use evaluate::{GpuEvaluator, GpuStats, ListSet};
 pub use pack::GpuScene;

@@ -364,6 +364,43 @@ fn gpu_backend_succeeds_or_exits_1() {
     }
 }
 
+/// A compute command on the GPU prints nothing but its own lines: Mesa's device-select
+/// layer, loaded with the window-system extensions, would print "XDG_RUNTIME_DIR is
+/// invalid" twice where no desktop session exists (as here: the variable is removed).
+#[test]
+fn gpu_compute_commands_print_only_their_own_lines() {
+    let d = scratch("quiet");
+    let pts = d.join("in.csv");
+    std::fs::write(&pts, "x,y,z,nx,ny,nz\n3,2,0.85,0,0,1\n").unwrap();
+    let o = Command::new(BIN)
+        .args([
+            "points".as_ref(),
+            repo("scenes/simple-room.toml").as_os_str(),
+        ])
+        .args(["--points".as_ref(), pts.as_os_str()])
+        .args(["--backend", "gpu"])
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("NODEVICE_SELECT")
+        .env_remove("MESA_VK_DEVICE_SELECT")
+        .output()
+        .unwrap();
+    let ci = std::env::var("CI")
+        .map(|v| v == "true" || v == "1")
+        .unwrap_or(false);
+    if o.status.code() == Some(1) && !ci {
+        eprintln!("\n!!!!!!!! gpu_compute_commands_print_only_their_own_lines: SKIPPED — no GPU adapter !!!!!!!!\n");
+        return;
+    }
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    for line in err.lines() {
+        assert!(
+            line.starts_with("skylight: "),
+            "a foreign line on stderr: {line:?}\n{err}"
+        );
+    }
+}
+
 #[test]
 fn check_accepts_every_example_scene() {
     let mut n = 0;
