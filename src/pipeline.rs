@@ -248,9 +248,16 @@ pub(crate) fn render_scene(
         crate::memory::check_image(cam.width, cam.height, crate::memory::available().as_ref())
             .map_err(|m| Error::scene(scene.source.display(), "camera", m))?;
     }
+    let start = std::time::Instant::now();
     let classified = classify(scene);
+    let solve_start = std::time::Instant::now();
     let solution = solve(scene, progress)?;
+    let solve_time = solve_start.elapsed();
     let mut frame = evaluate_frame(scene, &classified, engine, progress)?;
+    let indirect_start = std::time::Instant::now();
     add_indirect(scene, &mut frame, &solution, indirect);
+    frame.stats.solve_time = solve_time;
+    frame.stats.indirect_time = indirect_start.elapsed();
+    frame.stats.wall_time = start.elapsed();
     Ok(Rendered { frame, solution })
 }

@@ -385,20 +385,41 @@ pub(crate) fn render(job: RenderJob) -> Result<()> {
     // All the files or none: a failure while writing one leaves every output as it was.
     output::commit_all(outs.into_iter().zip(bytes.iter().map(|b| &b[..])).collect())?;
     if job.stats {
-        let s = &frame.stats;
-        eprintln!(
-            "skylight: {}x{} on {}: classification {:.3} s, kernels {:.3} s, total {:.3} s, {} samples flagged and recomputed on the CPU in f64 ({})",
-            frame.width,
-            frame.height,
-            s.backend,
-            s.classify_time.as_secs_f64(),
-            s.kernel_time.as_secs_f64(),
-            s.total_time.as_secs_f64() + s.classify_time.as_secs_f64(),
-            s.overflowed,
-            s.flags
-        );
+        eprint!("{}", render_stats(&frame, &rendered.solution));
     }
     Ok(())
+}
+
+/// What `render --stats` prints: where the time went, every stage counted (the total is
+/// the wall time of the whole render, so the parts add up to it within the untimed glue),
+/// the samples flagged, and the interreflection solve's own counts and times when it ran.
+fn render_stats(frame: &crate::render::Frame, solution: &crate::radiosity::Solution) -> String {
+    let s = &frame.stats;
+    let secs = |d: std::time::Duration| d.as_secs_f64();
+    let mut text = format!(
+        "skylight: {}x{} on {}: total {:.3} s = classification {:.3} s + interreflection solve {:.3} s \
+         + direct {:.3} s (kernels {:.3} s) + indirect per pixel {:.3} s; {} samples flagged and \
+         recomputed on the CPU in f64 ({})\n",
+        frame.width,
+        frame.height,
+        s.backend,
+        secs(s.wall_time),
+        secs(s.classify_time),
+        secs(s.solve_time),
+        secs(s.total_time),
+        secs(s.kernel_time),
+        secs(s.indirect_time),
+        s.overflowed,
+        s.flags
+    );
+    if solution.is_active() {
+        for line in solution.stats().to_string().lines() {
+            text.push_str(&format!("skylight:   {line}\n"));
+        }
+    } else {
+        text.push_str("skylight:   interreflection off (no [interreflection] bounces)\n");
+    }
+    text
 }
 
 /// `skylight bench`.

@@ -86,8 +86,15 @@ pub struct RenderStats {
     pub classify_time: Duration,
     /// G-buffer + direct kernel (GPU: from the first submit until the results were read).
     pub kernel_time: Duration,
-    /// Whole render.
+    /// Whole direct render (G-buffer, kernels, readback and f64 redos; classification not
+    /// included).
     pub total_time: Duration,
+    /// The interreflection solve (zero when interreflection is off).
+    pub solve_time: Duration,
+    /// Adding the solution's interreflected light to the pixels.
+    pub indirect_time: Duration,
+    /// Wall time of the whole `render_scene`: classification, solve, direct, indirect.
+    pub wall_time: Duration,
     /// Samples the kernel flagged and the CPU recomputed in f64.
     pub overflowed: usize,
     /// The same, by reason.
@@ -272,6 +279,7 @@ fn render_with(
         overflowed: decoded.flagged.len(),
         flags: decoded.flags,
         backend: format!("gpu: {}", r.ctx.describe()),
+        ..Default::default()
     };
     Ok(finished_frame(scene, &cam, pixels, stats))
 }
@@ -348,6 +356,7 @@ pub fn render_cpu(
         overflowed: 0,
         flags: Default::default(),
         backend: "cpu: f64 reference".into(),
+        ..Default::default()
     };
     Ok(finished_frame(
         scene,

@@ -696,3 +696,82 @@ fn bench_and_figure5_find_the_repository_scenes_from_elsewhere() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(!stderr(&o).contains("using"), "{}", stderr(&o));
 }
+
+/// The seconds after `label` in a `render --stats` line.
+fn seconds_after(text: &str, label: &str) -> f64 {
+    let rest = &text[text
+        .find(label)
+        .unwrap_or_else(|| panic!("no {label:?} in {text}"))
+        + label.len()..];
+    let num: String = rest
+        .trim_start()
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || *c == '.')
+        .collect();
+    num.parse()
+        .unwrap_or_else(|_| panic!("no seconds after {label:?} in {text}"))
+}
+
+/// `render --stats` counts every stage, the interreflection solve included: the parts add
+/// up to the total (the wall time of the render), and the solve's own counts follow.
+#[test]
+fn render_stats_count_the_interreflection_solve() {
+    let d = scratch("stats");
+    let text = std::fs::read_to_string(repo("scenes/desks.toml"))
+        .unwrap()
+        .replace("width = 512", "width = 40")
+        .replace("height = 512", "height = 30");
+    let scene = d.join("desks.toml");
+    std::fs::write(&scene, text).unwrap();
+    let png = d.join("out.png");
+    let o = run(&[
+        "render".as_ref(),
+        scene.as_os_str(),
+        "-o".as_ref(),
+        png.as_os_str(),
+        "--backend".as_ref(),
+        "cpu".as_ref(),
+        "--stats".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    let total = seconds_after(&err, "total");
+    let parts: f64 = [
+        "= classification",
+        "interreflection solve",
+        "+ direct",
+        "indirect per pixel",
+    ]
+    .iter()
+    .map(|l| seconds_after(&err, l))
+    .sum();
+    let solve = seconds_after(&err, "interreflection solve");
+    assert!(solve > 0.0, "the solve ran and took time: {err}");
+    // Each part is printed to the millisecond; the glue between them is untimed.
+    assert!(
+        parts <= total + 0.004,
+        "parts {parts} > total {total}: {err}"
+    );
+    assert!(
+        parts >= 0.5 * total,
+        "the parts miss most of the total: {err}"
+    );
+    assert!(err.contains("skylight:   interreflection: "), "{err}");
+    assert!(err.contains(" patches, "), "{err}");
+    assert!(err.contains("interpolation nodes"), "{err}");
+
+    // Without interreflection the solve is zero and said to be off.
+    let o = run(&[
+        "render".as_ref(),
+        repo("scenes/simple-room.toml").as_os_str(),
+        "-o".as_ref(),
+        d.join("simple.png").as_os_str(),
+        "--backend".as_ref(),
+        "cpu".as_ref(),
+        "--stats".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(seconds_after(&err, "interreflection solve"), 0.0, "{err}");
+    assert!(err.contains("interreflection off"), "{err}");
+}
