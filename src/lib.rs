@@ -8,6 +8,7 @@ pub mod backend;
 pub mod bench;
 pub mod classify;
 pub mod cli;
+pub mod cputime;
 pub mod direct;
 pub mod error;
 pub mod geometry;

@@ -35,6 +35,10 @@ pub enum Command {
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
+        /// Also run the interreflection solve and print its counts, times and energy
+        /// balance (slow: the time the verdict estimates).
+        #[arg(long)]
+        solve: bool,
     },
     /// Daylight factor on a horizontal work plane: CSV, summary statistics, JSON, plan PNG.
     Grid(crate::grid::GridArgs),

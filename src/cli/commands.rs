@@ -322,18 +322,36 @@ pub(crate) fn grid(args: &crate::grid::GridArgs) -> Result<()> {
     grid::write_outputs(&scene, &g, &values, &planning, &opts, files)
 }
 
-/// `skylight check`.
-pub(crate) fn check(scene_path: &Path) -> Result<()> {
+/// Seconds `check` spends timing the solve's sample (the reduced render adds its own,
+/// about as much): the verdict must come well within a second.
+const CHECK_SOLVE_BUDGET: std::time::Duration = std::time::Duration::from_millis(250);
+
+/// `skylight check`: the verdict (OK or warnings, what will be computed, the expected
+/// times, measured on a sample) first, then the details; with `--solve`, the solution's own
+/// counts, times and balance after them.
+pub(crate) fn check(scene_path: &Path, run_solve: bool) -> Result<()> {
+    let start = std::time::Instant::now();
     let scene = pipeline::load(scene_path)?;
-    let mut text = output::scene_summary(&scene);
-    let solution = solve(&scene)?;
-    if solution.is_active() {
-        text.push_str(&format!(
-            "interreflection solution:\n  {}\n  {}\n  mean indirect illuminance over the patches: {:.3} lux\n",
-            solution.stats(),
-            solution.flux(),
-            solution.mean_indirect()
-        ));
+    let classified = pipeline::classify(&scene);
+    let plan = output::verdict::CheckPlan {
+        render: crate::render::estimate::estimate_render_cpu(&scene, &classified.classification),
+        solve: crate::radiosity::estimate::estimate_solve(&scene, CHECK_SOLVE_BUDGET),
+        threads: rayon::current_num_threads(),
+        elapsed: start.elapsed(),
+    };
+    let mut text = output::verdict::verdict(&scene, &plan);
+    text.push('\n');
+    text.push_str(&output::scene_summary(&scene));
+    if run_solve {
+        let solution = solve(&scene)?;
+        if solution.is_active() {
+            text.push_str(&format!(
+                "interreflection solution:\n  {}\n  {}\n  mean indirect illuminance over the patches: {:.3} lux\n",
+                solution.stats(),
+                solution.flux(),
+                solution.mean_indirect()
+            ));
+        }
     }
     write_stdout(text.as_bytes())
 }

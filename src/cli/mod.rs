@@ -16,7 +16,7 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Render(a) => commands::render(a.validated()?),
         Command::Figure5(a) => commands::figure5(a),
         Command::Bench(a) => commands::bench(a),
-        Command::Check { scene } => commands::check(&scene),
+        Command::Check { scene, solve } => commands::check(&scene, solve),
         Command::Grid(a) => commands::grid(&a),
         Command::Preview(a) => crate::preview::run(a),
         Command::Vsc(a) => commands::vsc(a),

@@ -6,6 +6,7 @@ pub mod number;
 pub mod plot;
 pub mod summary;
 pub mod text;
+pub mod verdict;
 
 pub use atomic::{
     check_output_path, check_outputs, check_picture_name, commit_all, commit_set, write_atomic,

@@ -33,6 +33,7 @@
 //! mode), "interpolation nodes".
 
 pub(crate) mod cancel;
+pub mod estimate;
 pub mod formfactor;
 pub mod gather;
 pub mod gpu;

@@ -4,6 +4,7 @@
 //! f64 ([`render_cpu`]: [`gbuffer::trace_primary`] then [`crate::direct::evaluate_sample`]).
 
 pub mod df;
+pub mod estimate;
 pub mod gbuffer;
 pub mod job;
 pub mod lists;

@@ -775,3 +775,82 @@ fn render_stats_count_the_interreflection_solve() {
     assert_eq!(seconds_after(&err, "interreflection solve"), 0.0, "{err}");
     assert!(err.contains("interreflection off"), "{err}");
 }
+
+/// `check` prints its verdict first — OK or how many warnings, what will be computed, the
+/// expected times — without running the interreflection solve (which `--solve` adds), and
+/// the patch count it estimates from is the solve's.
+#[test]
+fn check_gives_its_verdict_first_and_solves_only_when_asked() {
+    let o = run(&["check".as_ref(), repo("scenes/desks.toml").as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], "OK: the scene is valid", "{out}");
+    assert!(
+        lines[1].starts_with("will compute: sky light through 3 window(s)"),
+        "{out}"
+    );
+    assert!(
+        lines[1].contains("shadows of 4 interior object(s)"),
+        "{out}"
+    );
+    assert!(lines[1].ends_with("interreflection"), "{out}");
+    assert!(lines[2].starts_with("expected time"), "{out}");
+    assert!(lines[2].contains("render 512×512 direct light ≈ "), "{out}");
+    assert!(
+        !out.contains("interreflection solution:"),
+        "check solved without --solve:\n{out}"
+    );
+    let estimated: usize = lines[2]
+        .split("interreflection solve ≈ ")
+        .nth(1)
+        .and_then(|r| r.split(" (").nth(1))
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no patch count in {:?}", lines[2]));
+    let details = out.find("scene: Room with desks").expect("details follow");
+    assert!(details > out.find("expected time").unwrap());
+
+    let o = run(&[
+        "check".as_ref(),
+        repo("scenes/desks.toml").as_os_str(),
+        "--solve".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.starts_with("OK: the scene is valid\n"), "{out}");
+    assert!(out.contains("interreflection solution:"), "{out}");
+    assert!(
+        out.contains(&format!("interreflection: {estimated} patches, ")),
+        "estimated {estimated} patches, the solve says otherwise:\n{out}"
+    );
+}
+
+/// A scene without a camera is valid with a warning, said on the first line.
+#[test]
+fn check_warns_first_about_a_missing_camera() {
+    let d = scratch("check-nocam");
+    let text = std::fs::read_to_string(repo("scenes/simple-room.toml")).unwrap();
+    let start = text.find("[camera]").expect("simple-room has a camera");
+    let end = text[start + 1..]
+        .find("\n[")
+        .map(|e| start + 1 + e + 1)
+        .unwrap_or(text.len());
+    let scene = d.join("nocam.toml");
+    std::fs::write(&scene, format!("{}{}", &text[..start], &text[end..])).unwrap();
+    let o = run(&["check".as_ref(), scene.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        out.starts_with("OK, 1 warning(s): the scene is valid\n"),
+        "{out}"
+    );
+    assert!(
+        out.contains("\nwarning: no [camera]: render, preview and figure5 refuse"),
+        "{out}"
+    );
+    assert!(
+        out.contains("nothing to time (no camera, no interreflection)"),
+        "{out}"
+    );
+}
