@@ -254,3 +254,10 @@ pub(crate) fn render_scene(
     add_indirect(scene, &mut frame, &solution, indirect);
     Ok(Rendered { frame, solution })
 }
+
+/// The frame `skylight render --backend cpu` computes and writes (direct light from the
+/// f64 reference, then the indirect light `indirect` asks for): the pixels of its PNG
+/// and Radiance pictures, for a caller (a test) that needs them in memory.
+pub fn render_frame_cpu(scene: &Scene, indirect: IndirectMode) -> Result<Frame> {
+    Ok(render_scene(scene, &Engine::Cpu, indirect, &|_, _, _| {})?.frame)
+}

@@ -41,6 +41,8 @@ mod properties;
 mod proptests;
 #[path = "suite/radiance.rs"]
 mod radiance;
+#[path = "suite/radiance_picture.rs"]
+mod radiance_picture;
 #[path = "suite/radiosity.rs"]
 mod radiosity;
 #[path = "suite/render.rs"]

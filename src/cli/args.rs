@@ -182,9 +182,14 @@ pub struct RenderArgs {
     /// Output PNG.
     #[arg(short = 'o', long = "output", value_name = "OUT.png")]
     pub output: PathBuf,
-    /// Also write the illuminance (lux) as a Radiance RGBE picture.
+    /// Also write the luminance picture: a Radiance picture of the radiance (L / 179 per
+    /// channel, `pvalue -o -b` × 179 is cd/m²) with the camera's VIEW, as rpict writes.
     #[arg(long, value_name = "OUT.hdr")]
     pub hdr: Option<PathBuf>,
+    /// Also write the illuminance picture: a Radiance picture of the irradiance (E / 179,
+    /// × 179 is lux) on the surfaces in view, as `rpict -i` writes (0 elsewhere).
+    #[arg(long, value_name = "OUT.hdr")]
+    pub hdr_illuminance: Option<PathBuf>,
     /// Where to compute.
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
@@ -216,8 +221,10 @@ pub(crate) struct RenderJob {
     pub scene: PathBuf,
     /// Output PNG.
     pub png: Prepared,
-    /// Illuminance picture.
+    /// Luminance picture.
     pub hdr: Option<Prepared>,
+    /// Illuminance picture.
+    pub hdr_illuminance: Option<Prepared>,
     /// Daylight-factor picture.
     pub hdr_df: Option<Prepared>,
     /// Where to compute.
@@ -239,20 +246,21 @@ impl RenderArgs {
         let exposure = Exposure::from_arg(self.exposure)?;
         let bands = self.bands.unwrap_or_else(|| df::DEFAULT_BANDS.to_vec());
         df::check_bands(&bands)?;
-        let outputs: Vec<&Path> = [Some(&self.output), self.hdr.as_ref(), self.hdr_df.as_ref()]
-            .into_iter()
-            .flatten()
+        let pictures = [&self.hdr, &self.hdr_illuminance, &self.hdr_df];
+        let outputs: Vec<&Path> = std::iter::once(&self.output)
+            .chain(pictures.into_iter().flatten())
             .map(|p| p.as_path())
             .collect();
         check_outputs(&[&self.scene], &outputs)?;
         check_picture_name(&self.output, PictureFormat::Png)?;
-        for p in [&self.hdr, &self.hdr_df].into_iter().flatten() {
+        for p in pictures.into_iter().flatten() {
             check_picture_name(p, PictureFormat::Radiance)?;
         }
         let prepare = |p: &Option<PathBuf>| p.as_deref().map(Prepared::new).transpose();
         Ok(RenderJob {
             png: Prepared::new(&self.output)?,
             hdr: prepare(&self.hdr)?,
+            hdr_illuminance: prepare(&self.hdr_illuminance)?,
             hdr_df: prepare(&self.hdr_df)?,
             scene: self.scene,
             backend: self.backend,

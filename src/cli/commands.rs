@@ -7,7 +7,7 @@ use super::args::{
 use super::progress::Bar;
 use crate::backend::{self, Backend, Selection};
 use crate::pipeline::{self, Engine};
-use crate::render::{df, job, tonemap, IndirectMode};
+use crate::render::{df, job, radiance_picture, tonemap, IndirectMode};
 use crate::{output, points, Error, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -369,9 +369,26 @@ pub(crate) fn render(job: RenderJob) -> Result<()> {
     let (w, h) = (frame.width, frame.height);
     let mut bytes = vec![tonemap::png_bytes(job.png.path(), w, height, &rgb)?];
     let mut outs = vec![job.png];
+    // The Radiance pictures: rpict's header with the camera's view; values / 179.
+    let view = scene
+        .camera
+        .as_ref()
+        .map(radiance_picture::View::of)
+        .ok_or_else(|| Error::Runtime("render: the scene has no camera".into()))?;
+    let command = radiance_picture::command_line(std::env::args().skip(1));
+    let picture = |values: Vec<f64>| {
+        let scaled: Vec<f64> = values
+            .into_iter()
+            .map(|v| v / radiance_picture::EFFICACY)
+            .collect();
+        radiance_picture::picture_bytes(&command, &view, w, h, &scaled)
+    };
     if let Some(out) = job.hdr {
-        let lux = tonemap::illuminance(&frame);
-        bytes.push(tonemap::hdr_bytes(out.path(), w, h, &lux)?);
+        bytes.push(picture(frame.pixels.iter().map(|p| p.luminance).collect()));
+        outs.push(out);
+    }
+    if let Some(out) = job.hdr_illuminance {
+        bytes.push(picture(tonemap::illuminance(&frame)));
         outs.push(out);
     }
     if let Some(out) = job.hdr_df {
@@ -379,7 +396,7 @@ pub(crate) fn render(job: RenderJob) -> Result<()> {
             .into_iter()
             .map(|d| d.unwrap_or(0.0))
             .collect();
-        bytes.push(tonemap::hdr_bytes(out.path(), w, h, &dfs)?);
+        bytes.push(picture(dfs));
         outs.push(out);
     }
     // All the files or none: a failure while writing one leaves every output as it was.

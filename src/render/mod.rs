@@ -7,6 +7,7 @@ pub mod df;
 pub mod gbuffer;
 pub mod job;
 pub mod lists;
+pub mod radiance_picture;
 pub mod tonemap;
 
 use crate::classify::Classification;

@@ -5,6 +5,7 @@
 //! percentile of the luminance of the *room's surfaces* in view (window pixels, which show
 //! the much brighter sky, are left to saturate, as a camera exposed for the interior does).
 //! `--exposure L_WHITE` overrides it. The same mapping is used by `render` and `preview`.
+//! The Radiance pictures are written by [`super::radiance_picture`].
 
 use super::{Frame, PixelKind};
 use crate::output::write_atomic;
@@ -96,28 +97,6 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()>
 }
 
 use image::ImageEncoder;
-
-/// Luminous efficacy Radiance uses to convert W to lm (179 lm/W): `falsecolor` and
-/// `pvalue -o` multiply by it, so illuminance in lux is stored as E / 179.
-pub(crate) const RADIANCE_EFFICACY: f64 = 179.0;
-
-/// Encodes per-pixel values (lux) as a Radiance RGBE picture (grey). Radiance's tools
-/// read it; multiply by 179 (as `falsecolor` does) to get lux back. `path` names the file
-/// in the message of a failure.
-pub(crate) fn hdr_bytes(path: &Path, width: u32, height: u32, lux: &[f64]) -> Result<Vec<u8>> {
-    let data: Vec<image::Rgb<f32>> = lux
-        .iter()
-        .map(|e| {
-            let v = (e / RADIANCE_EFFICACY) as f32;
-            image::Rgb([v, v, v])
-        })
-        .collect();
-    let mut bytes = Vec::new();
-    image::codecs::hdr::HdrEncoder::new(&mut bytes)
-        .encode(&data, width as usize, height as usize)
-        .map_err(|e| Error::Runtime(format!("{}: RGBE encoding failed: {e}", path.display())))?;
-    Ok(bytes)
-}
 
 /// Illuminance (direct + indirect, lux) per pixel; 0 where the pixel shows no surface.
 pub fn illuminance(frame: &Frame) -> Vec<f64> {

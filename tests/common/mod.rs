@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 mod brute;
+pub mod radiance_bin;
 mod room;
 
 pub use brute::*;

@@ -34,6 +34,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::Arc;
 
+use crate::common::radiance_bin::radiance_or_skip;
+
 /// Luminous efficacy Radiance assumes for its radiometric units, lm/W.
 const EFFICACY: f64 = 179.0;
 /// Passes over the points in one rtrace process (`-u+`: each pass draws fresh random
@@ -50,64 +52,6 @@ const RTRACE: &[&str] = &[
 const OFFSET: f64 = 1e-3;
 
 fn quiet(_: &str, _: u64, _: u64) {}
-
-/// The Python that has pyradiance: `$SKYLIGHT_PYTHON`, else the virtual environment
-/// `ci/test` creates (`.venv/`, so a system Python that refuses `pip install` (PEP 668)
-/// is never touched), else `python3`.
-fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("SKYLIGHT_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python3");
-    if venv.is_file() {
-        venv
-    } else {
-        PathBuf::from("python3")
-    }
-}
-
-/// Radiance's `bin` and `lib` directories from the pyradiance package, or why not.
-fn radiance_dirs() -> Result<(PathBuf, PathBuf), String> {
-    let py = python();
-    let out = Command::new(&py)
-        .args([
-            "-c",
-            "import pyradiance, os; print(os.path.dirname(pyradiance.__file__))",
-        ])
-        .output()
-        .map_err(|e| format!("cannot run {}: {e}", py.display()))?;
-    if !out.status.success() {
-        return Err(format!(
-            "{} cannot import pyradiance: {}",
-            py.display(),
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
-    }
-    let root = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
-    let (bin, lib) = (root.join("bin"), root.join("lib"));
-    for exe in ["oconv", "rtrace"] {
-        if !bin.join(exe).is_file() {
-            return Err(format!("{} is missing", bin.join(exe).display()));
-        }
-    }
-    Ok((bin, lib))
-}
-
-fn radiance_or_skip(test: &str) -> Option<(PathBuf, PathBuf)> {
-    match radiance_dirs() {
-        Ok(d) => Some(d),
-        Err(e) => {
-            if std::env::var("CI")
-                .map(|v| v == "true" || v == "1")
-                .unwrap_or(false)
-            {
-                panic!("{test}: CI=true but no Radiance: {e} — ci/test installs pyradiance");
-            }
-            eprintln!("\n!!!!!!!! {test}: SKIPPED — no Radiance ({e}; `pip install pyradiance`) !!!!!!!!\n");
-            None
-        }
-    }
-}
 
 fn rad_point(p: DVec3) -> String {
     format!("{:.6} {:.6} {:.6}", p.x, p.y, p.z)
