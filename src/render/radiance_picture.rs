@@ -8,13 +8,13 @@
 //!
 //! ```text
 //! #?RADIANCE
-//! skylight render scene.toml -o out.png --hdr out.hdr
+//! skylight render room.toml -o room.png --hdr L.hdr
 //! SOFTWARE= skylight 0.1.0
-//! VIEW= -vtv -vp 4 5.7 1.5 -vd 0 -0.998 -0.053 -vu 0 -0.053 0.998 -vh 70 -vv 70 -vo 0 -va 0 -vs 0 -vl 0
+//! VIEW= -vtv -vp 5.5 3.5 1.6 -vd -0.5787409181793991 -0.8102372854511588 -0.0925985469087039 -vu -0.05382181214622806 -0.0753505370047193 0.995703524705219 -vh 75.1781789379499 -vv 60 -vo 0 -va 0 -vs 0 -vl 0
 //! PRIMARIES= 0.6400 0.3300 0.2900 0.6000 0.1500 0.0600 0.3333 0.3333
 //! FORMAT=32-bit_rle_rgbe
 //!
-//! -Y 512 +X 512
+//! -Y 48 +X 64
 //! ```
 //!
 //! - The command line is the one that made the picture (`rpict` writes its own the same
@@ -35,7 +35,8 @@
 //!
 //! Values: the luminance picture stores L / 179 (Radiance's radiance in W/(sr·m²), white
 //! efficacy 179 lm/W: `pvalue -o -b` × 179 is cd/m²), the illuminance picture E / 179
-//! (irradiance, as `rpict -i` writes it: × 179 is lux). Scanlines of 8 to 32 767 pixels
+//! (irradiance, as `rpict -i` writes it: × 179 is lux), the daylight-factor picture
+//! percent / 179 (× 179 is percent). Scanlines of 8 to 32 767 pixels
 //! are written with Radiance's run-length encoding, others flat.
 
 use super::CameraFrame;
