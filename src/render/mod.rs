@@ -8,6 +8,7 @@ pub mod estimate;
 pub mod gbuffer;
 pub mod job;
 pub mod lists;
+pub mod radiance_picture;
 pub mod tonemap;
 
 use crate::classify::Classification;
