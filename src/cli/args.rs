@@ -195,9 +195,11 @@ pub struct RenderArgs {
     /// Print timings and counts on standard error.
     #[arg(long)]
     pub stats: bool,
-    /// Overlay daylight-factor colour bands and a colour scale along the bottom.
-    #[arg(long)]
-    pub df: bool,
+    /// Overlay the daylight-factor bands and their legend along the bottom: `bands`
+    /// (tinted, the default when `--df` has no value) or `contours` (labelled lines on
+    /// the grey image). Write `--df` alone after the scene or before another option.
+    #[arg(long, value_enum, value_name = "STYLE", num_args = 0..=1, default_missing_value = "bands")]
+    pub df: Option<df::DfStyle>,
     /// Band thresholds in percent for --df (ascending).
     #[arg(long, value_delimiter = ',', value_name = "PERCENT,...")]
     pub bands: Option<Vec<f64>>,
@@ -226,8 +228,8 @@ pub(crate) struct RenderJob {
     pub exposure: Exposure,
     /// Timings on standard error.
     pub stats: bool,
-    /// The daylight-factor bands to overlay (None without `--df`).
-    pub bands: Option<Vec<f64>>,
+    /// The daylight-factor bands to overlay and their style (None without `--df`).
+    pub bands: Option<(Vec<f64>, df::DfStyle)>,
     /// How the interreflected light of a pixel is found.
     pub indirect: IndirectMode,
 }
@@ -258,7 +260,7 @@ impl RenderArgs {
             backend: self.backend,
             exposure,
             stats: self.stats,
-            bands: self.df.then_some(bands),
+            bands: self.df.map(|style| (bands, style)),
             indirect: self.indirect,
         })
     }
@@ -587,6 +589,45 @@ impl CompareArgs {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `render --df` takes an optional style: alone (last, or before another option) it
+    /// means bands; directly before the scene it would take the scene for a style, and
+    /// that is a usage error, not a silent misreading.
+    #[test]
+    fn df_takes_an_optional_style() {
+        use clap::error::ErrorKind;
+        let parse = |extra: &[&str]| -> std::result::Result<Option<df::DfStyle>, ErrorKind> {
+            let mut argv = vec!["skylight", "render"];
+            argv.extend_from_slice(extra);
+            match Cli::try_parse_from(argv) {
+                Ok(Cli {
+                    command: Command::Render(r),
+                }) => Ok(r.df),
+                Ok(other) => panic!("{other:?}"),
+                Err(e) => Err(e.kind()),
+            }
+        };
+        let (bands, contours) = (Some(df::DfStyle::Bands), Some(df::DfStyle::Contours));
+        assert_eq!(parse(&["s.toml", "-o", "x.png"]), Ok(None));
+        assert_eq!(parse(&["s.toml", "-o", "x.png", "--df"]), Ok(bands));
+        assert_eq!(parse(&["s.toml", "--df", "-o", "x.png"]), Ok(bands));
+        assert_eq!(
+            parse(&["s.toml", "--df", "bands", "-o", "x.png"]),
+            Ok(bands)
+        );
+        assert_eq!(
+            parse(&["s.toml", "--df", "contours", "-o", "x.png"]),
+            Ok(contours)
+        );
+        assert_eq!(
+            parse(&["s.toml", "-o", "x.png", "--df=contours"]),
+            Ok(contours)
+        );
+        assert_eq!(
+            parse(&["--df", "s.toml", "-o", "x.png"]),
+            Err(ErrorKind::InvalidValue)
+        );
+    }
 
     /// The current directory's scenes/ wins when it holds the files, the repository's is
     /// next, and with neither there is no directory (and the command's error names the

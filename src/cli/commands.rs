@@ -365,7 +365,8 @@ pub(crate) fn render(job: RenderJob) -> Result<()> {
     bar.finish();
     let frame = rendered.frame;
     let e_h = scene.sky.horizontal_illuminance();
-    let (rgb, height) = job::image(&frame, e_h, job.exposure, job.bands.as_deref());
+    let bands = job.bands.as_ref().map(|(b, style)| (&b[..], *style));
+    let (rgb, height) = job::image(&frame, e_h, job.exposure, bands);
     let (w, h) = (frame.width, frame.height);
     let mut bytes = vec![tonemap::png_bytes(job.png.path(), w, height, &rgb)?];
     let mut outs = vec![job.png];
@@ -497,7 +498,12 @@ pub(crate) fn figure5(args: Figure5Args) -> Result<()> {
         let exposure = tonemap::Exposure::Auto;
         let (shaded, h) = job::image(&r.frame, e_h, exposure, None);
         images[k] = tonemap::png_bytes(&paths[k], r.frame.width, h, &shaded)?;
-        let (banded, h) = job::image(&r.frame, e_h, exposure, Some(df::DEFAULT_BANDS));
+        let (banded, h) = job::image(
+            &r.frame,
+            e_h,
+            exposure,
+            Some((df::DEFAULT_BANDS, df::DfStyle::Bands)),
+        );
         images[k + 2] = tonemap::png_bytes(&paths[k + 2], r.frame.width, h, &banded)?;
         let mean = job::mean_df(&r.frame, e_h);
         let label = ["a", "b"][k];

@@ -553,6 +553,7 @@ impl Session {
                 self.image.resize(n, 0);
             }
         }
+        let picture_h = self.draw_legend(w, h);
         if let Some(p) = self.pick.as_ref().and_then(|p| p.point()) {
             if let Some((x, y)) = camera::project(&self.camera, p) {
                 overlay::draw_marker(&mut self.image, w, h, x, y, overlay::PICK);
@@ -566,9 +567,22 @@ impl Session {
             {
                 let help: Vec<(String, [u8; 3])> =
                     HELP.iter().map(|l| (l.to_string(), overlay::DIM)).collect();
-                overlay::draw_lines(&mut self.image, w, h, &help, false);
+                overlay::draw_lines(&mut self.image, w, picture_h, &help, false);
             }
         }
+    }
+
+    /// With the bands on, the legend of `render --df` over the bottom rows of the picture
+    /// (when the window is tall enough to keep most of the picture); the height left
+    /// above it, where the bottom text goes.
+    fn draw_legend(&mut self, w: u32, h: u32) -> u32 {
+        if !self.bands || h < 2 * df::LEGEND_HEIGHT {
+            return h;
+        }
+        let top = h - df::LEGEND_HEIGHT;
+        let legend = df::legend(w, df::DEFAULT_BANDS, df::DfStyle::Bands);
+        self.image[(w * top * 3) as usize..].copy_from_slice(&legend);
+        top
     }
 
     fn hud_lines(&self) -> Vec<(String, [u8; 3])> {
@@ -732,6 +746,28 @@ mod tests {
         scene.camera = Some(cam);
         let f = crate::render::render_cpu(&scene, &s.loaded().classification, || {}).unwrap();
         assert_eq!(tonemap(&f, Exposure::Auto), plain);
+    }
+
+    /// With the bands on, the bottom rows show `render --df`'s legend at the window's
+    /// width, and the rows above the banded picture of `render --df`.
+    #[test]
+    fn bands_on_show_the_legend_of_render_df() {
+        let (mut s, _) = session("legend", SCENE, false);
+        s.resize(160, 120);
+        s.apply(Action::ToggleBands);
+        s.frame(&mut CpuSource, false);
+        let (w, h) = s.size();
+        assert_eq!((w, h), (160, 120));
+        let top = (w * (h - df::LEGEND_HEIGHT) * 3) as usize;
+        let legend = df::legend(w, df::DEFAULT_BANDS, df::DfStyle::Bands);
+        assert_eq!(&s.image()[top..], &legend[..]);
+        let mut scene = s.loaded().scene.clone();
+        scene.camera = Some(s.camera());
+        let f = crate::render::render_cpu(&scene, &s.loaded().classification, || {}).unwrap();
+        let mut rgb = tonemap(&f, Exposure::Auto);
+        let e_h = scene.sky.horizontal_illuminance();
+        df::overlay_bands(&f, &mut rgb, e_h, df::DEFAULT_BANDS);
+        assert_eq!(&s.image()[..top], &rgb[..top]);
     }
 
     #[test]

@@ -7,20 +7,20 @@ use super::tonemap::{self, Exposure};
 use super::{Frame, PixelKind};
 use crate::scene::Scene;
 
-/// The tone-mapped image (RGB8) and its height: with `bands`, the daylight-factor bands
-/// are laid over it and the colour scale appended below.
+/// The tone-mapped image (RGB8) and its height: with `bands` (thresholds and style), the
+/// daylight-factor bands are laid over it and their legend appended below.
 pub(crate) fn image(
     frame: &Frame,
     e_h: f64,
     exposure: Exposure,
-    bands: Option<&[f64]>,
+    bands: Option<(&[f64], df::DfStyle)>,
 ) -> (Vec<u8>, u32) {
     let mut rgb = tonemap::tonemap(frame, exposure);
     match bands {
         None => (rgb, frame.height),
-        Some(b) => {
-            df::overlay_bands(frame, &mut rgb, e_h, b);
-            df::with_legend(&rgb, frame.width, frame.height, b)
+        Some((b, style)) => {
+            df::overlay(frame, &mut rgb, e_h, b, style);
+            df::with_legend(&rgb, frame.width, frame.height, b, style)
         }
     }
 }

@@ -411,7 +411,8 @@ fn df_bands_change_the_image_by_flag_and_by_key() {
         differing > plain.len() / 3 / 10,
         "bands changed only {differing} pixels"
     );
-    // The bands of `render --df` (its picture is the frame with a colour scale below).
+    // The bands of `render --df` (its picture is the frame with the legend below); the
+    // preview shows the same legend over its bottom rows.
     let rdf = dir.join("render-df.png");
     let o = Command::new(BIN)
         .args([
@@ -425,8 +426,15 @@ fn df_bands_change_the_image_by_flag_and_by_key() {
         .unwrap();
     check_ok(&o);
     let (rw, rh, r) = png(&rdf);
-    assert!(rw == 160 && rh > 120, "{rw}x{rh}");
-    assert_matches(&flag, &r[..160 * 120 * 3], "preview --df vs render --df");
+    let legend_h = skylight::render::df::LEGEND_HEIGHT as usize;
+    assert!(rw == 160 && rh as usize == 120 + legend_h, "{rw}x{rh}");
+    let above = 160 * (120 - legend_h) * 3;
+    assert_matches(&flag[..above], &r[..above], "preview --df vs render --df");
+    assert_eq!(
+        &flag[above..],
+        &r[160 * 120 * 3..],
+        "the preview's legend is render --df's"
+    );
 
     // The same through the key (camera path), and back off with a second press.
     let path = dir.join("keys.toml");

@@ -435,11 +435,15 @@ fn banded_rendering_matches_one_band() {
     }
 }
 
-/// `render --df`: every tinted surface pixel and every legend box uses the colour of its
-/// band, in order (read back from the written PNG).
+/// `overlay_bands` and `with_legend` in process: every tinted surface pixel is half its
+/// band's colour (over a black image), and swatch k + 1 of the legend shows band k's
+/// colour laid 50 % over the legend's grey ramp (255 at the top, 8 darker per row),
+/// swatch 0 the ramp itself (read back from the written PNG).
 #[test]
 fn df_legend_colours_match_the_image_bands() {
-    use skylight::render::df::{overlay_bands, with_legend, DEFAULT_BANDS, LEGEND_HEIGHT};
+    use skylight::render::df::{
+        overlay_bands, with_legend, DfStyle, DEFAULT_BANDS, LEGEND_HEIGHT, RAMP_ROWS, SWATCH_TOP,
+    };
     let (_, scene) = scenes()
         .into_iter()
         .find(|s| s.0 == "computer-room")
@@ -449,19 +453,18 @@ fn df_legend_colours_match_the_image_bands() {
     // Tint a black image so that a tinted pixel is exactly half the band colour.
     let mut rgb = vec![0u8; f.pixels.len() * 3];
     overlay_bands(&f, &mut rgb, e_h, DEFAULT_BANDS);
-    let (img, h) = with_legend(&rgb, f.width, f.height, DEFAULT_BANDS);
+    let (img, h) = with_legend(&rgb, f.width, f.height, DEFAULT_BANDS, DfStyle::Bands);
     assert_eq!(h, f.height + LEGEND_HEIGHT);
     let path = failure_dir().join("df-legend-check.png");
     skylight::render::tonemap::write_png(&path, f.width, h, &img).unwrap();
     let back = image::open(&path).unwrap().to_rgb8();
     assert_eq!(DEFAULT_BANDS, DEFAULT_THRESHOLDS);
-    let n = DEFAULT_BANDS.len();
     let mut checked = 0;
     for (i, p) in f.pixels.iter().enumerate() {
         if !is_surface(p.kind) {
             continue;
         }
-        let df = 100.0 * p.direct.total() / e_h;
+        let df = 100.0 * (p.direct.total() + p.indirect) / e_h;
         let px = back.get_pixel(i as u32 % f.width, i as u32 / f.width).0;
         let expected = match default_band(df) {
             Some(k) => DEFAULT_BAND_COLOURS[k].map(|c| c / 2),
@@ -476,21 +479,269 @@ fn df_legend_colours_match_the_image_bands() {
         checked += 1;
     }
     assert!(checked > 1000);
-    // The legend: box k's centre has band k's colour, boxes left to right.
-    let y = f.height + 6 + 7;
-    let mut seen = Vec::new();
-    for x in 0..f.width {
-        let c = back.get_pixel(x, y).0;
-        if DEFAULT_BAND_COLOURS.contains(&c) && seen.last() != Some(&c) {
-            seen.push(c);
+    // The legend: runs of non-background pixels on the ramp's top row are the swatches.
+    let top = f.height + SWATCH_TOP;
+    let swatches = runs(&back, top, &[[24, 24, 24]]);
+    assert_eq!(swatches.len(), DEFAULT_BANDS.len() + 1, "{swatches:?}");
+    for r in 0..RAMP_ROWS {
+        let g = 255 - 8 * r as u16;
+        for (s, (x0, x1)) in swatches.iter().enumerate() {
+            let want = match s {
+                0 => [g as u8; 3],
+                _ => DEFAULT_BAND_COLOURS[s - 1].map(|c| ((c as u16 + g) / 2) as u8),
+            };
+            for x in *x0..*x1 {
+                assert_eq!(
+                    back.get_pixel(x, top + r).0,
+                    want,
+                    "swatch {s}, ramp row {r}"
+                );
+            }
         }
     }
-    let expected: Vec<[u8; 3]> = DEFAULT_BAND_COLOURS.to_vec();
-    assert_eq!(expected.len(), n);
-    assert_eq!(
-        seen, expected,
-        "legend boxes are not the band colours in order"
+}
+
+/// The runs [x0, x1) of row `y` whose pixels are none of `skip` (the legend's
+/// background, and the key lines' halo).
+fn runs(img: &image::RgbImage, y: u32, skip: &[[u8; 3]]) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for x in 0..=img.width() {
+        let inside = x < img.width() && !skip.contains(&img.get_pixel(x, y).0);
+        match (inside, start) {
+            (true, None) => start = Some(x),
+            (false, Some(s)) => {
+                out.push((s, x));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// What `render` wrote for one small computer room (160 × 120, CPU): the plain image, the
+/// DF picture (`--hdr-df`), and the image with `--df` (bands) and with `--df contours`,
+/// rendered once for the tests below.
+struct DfPictures {
+    plain: image::RgbImage,
+    /// DF percent per pixel (0 off the surfaces), from the Radiance picture × 179.
+    df: Vec<f64>,
+    bands: image::RgbImage,
+    contours: image::RgbImage,
+}
+
+fn df_pictures() -> &'static DfPictures {
+    static PICTURES: std::sync::OnceLock<DfPictures> = std::sync::OnceLock::new();
+    PICTURES.get_or_init(|| {
+        let dir = failure_dir().join("df-pictures");
+        std::fs::create_dir_all(&dir).unwrap();
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(root.join("scenes/computer-room.toml")).unwrap();
+        let text = text
+            .replace("\nwidth = 512\n", "\nwidth = 160\n")
+            .replace("\nheight = 512\n", "\nheight = 120\n");
+        let scene = dir.join("room.toml");
+        std::fs::write(&scene, text).unwrap();
+        let render = |extra: &[&str]| {
+            let o = std::process::Command::new(env!("CARGO_BIN_EXE_skylight"))
+                .arg("render")
+                .arg(&scene)
+                .args(extra)
+                .args(["--backend", "cpu"])
+                .current_dir(&dir)
+                .output()
+                .unwrap();
+            assert_eq!(
+                o.status.code(),
+                Some(0),
+                "{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        };
+        // `--df` alone, last and before another option; `--df STYLE` after the scene.
+        render(&["-o", "plain.png", "--hdr-df", "df.hdr"]);
+        render(&["--df", "-o", "bands.png"]);
+        render(&["-o", "contours.png", "--df", "contours"]);
+        let png = |n: &str| image::open(dir.join(n)).unwrap().to_rgb8();
+        let hdr = image::open(dir.join("df.hdr")).unwrap().to_rgb32f();
+        assert_eq!((hdr.width(), hdr.height()), (160, 120));
+        DfPictures {
+            plain: png("plain.png"),
+            df: hdr.pixels().map(|p| p.0[0] as f64 * 179.0).collect(),
+            bands: png("bands.png"),
+            contours: png("contours.png"),
+        }
+    })
+}
+
+/// The test's own band of every pixel, or `Err(())` where it cannot be told from the
+/// Radiance picture: off the surfaces (DF 0) or within 1.5 % of a threshold (RGBE keeps
+/// about 1 % of the value).
+fn clear_bands(df: &[f64]) -> Vec<Result<Option<usize>, ()>> {
+    df.iter()
+        .map(|&d| {
+            let near = DEFAULT_THRESHOLDS
+                .iter()
+                .any(|t| (d - t).abs() <= 0.015 * t);
+            if d <= 0.0 || near {
+                Err(())
+            } else {
+                Ok(default_band(d))
+            }
+        })
+        .collect()
+}
+
+/// The bands of pixel (x, y) and of its 4-neighbours, when all are clear.
+fn neighbourhood(
+    band: &[Result<Option<usize>, ()>],
+    x: u32,
+    y: u32,
+    w: u32,
+    h: u32,
+) -> Option<(Option<usize>, Vec<Option<usize>>)> {
+    let at = |x: u32, y: u32| band[(y * w + x) as usize];
+    let own = at(x, y).ok()?;
+    let mut around = Vec::new();
+    for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
+        let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+        if nx >= 0 && ny >= 0 && nx < w as i64 && ny < h as i64 {
+            around.push(at(nx as u32, ny as u32).ok()?);
+        }
+    }
+    Some((own, around))
+}
+
+/// `render --df` (bands): every image pixel inside a band (its neighbours in the same
+/// band, so not on a drawn boundary) has exactly the colour of the legend's swatch for
+/// that band at the row whose grey is the pixel's shading in the plain image. The swatch
+/// for below the lowest threshold is that grey itself (ramp rows untinted), and the
+/// pixels below the lowest threshold are their plain grey. The legend is read from the PNG:
+/// its swatches are the runs of non-background pixels on row `SWATCH_TOP` of the strip
+/// below the image, its ramp greys are swatch 0's pixels.
+#[test]
+fn df_bands_image_pixels_are_the_legends_own_pixels() {
+    use skylight::render::df::{LEGEND_HEIGHT, RAMP_ROWS, SWATCH_TOP};
+    let p = df_pictures();
+    let (w, h) = (p.plain.width(), p.plain.height());
+    assert_eq!((p.bands.width(), p.bands.height()), (w, h + LEGEND_HEIGHT));
+    let swatches = runs(&p.bands, h + SWATCH_TOP, &[[24, 24, 24]]);
+    assert_eq!(swatches.len(), DEFAULT_THRESHOLDS.len() + 1, "{swatches:?}");
+    let legend_at = |s: usize, r: u32| {
+        let (x0, x1) = swatches[s];
+        p.bands.get_pixel((x0 + x1) / 2, h + SWATCH_TOP + r).0
+    };
+    let ramp: Vec<u8> = (0..RAMP_ROWS)
+        .map(|r| {
+            let c = legend_at(0, r);
+            assert!(
+                c[0] == c[1] && c[1] == c[2],
+                "swatch 0 is untinted grey: {c:?}"
+            );
+            c[0]
+        })
+        .collect();
+    let band = clear_bands(&p.df);
+    // Per band (index 0: below the lowest threshold): pixels inside it, and matched.
+    let mut inside = vec![0usize; DEFAULT_THRESHOLDS.len() + 1];
+    let mut matched = vec![0usize; DEFAULT_THRESHOLDS.len() + 1];
+    for y in 0..h {
+        for x in 0..w {
+            let Some((own, around)) = neighbourhood(&band, x, y, w, h) else {
+                continue;
+            };
+            if around.iter().any(|b| *b != own) {
+                continue;
+            }
+            let s = own.map_or(0, |k| k + 1);
+            inside[s] += 1;
+            let grey = p.plain.get_pixel(x, y).0[0];
+            let px = p.bands.get_pixel(x, y).0;
+            if s == 0 {
+                // Below the lowest threshold: untinted, as swatch 0 is.
+                assert_eq!(px, [grey; 3], "pixel ({x}, {y}) below the lowest threshold");
+            }
+            if let Some(r) = ramp.iter().position(|g| *g == grey) {
+                assert_eq!(
+                    px,
+                    legend_at(s, r as u32),
+                    "pixel ({x}, {y}), band swatch {s}, grey {grey}: not the legend's colour"
+                );
+                matched[s] += 1;
+            }
+        }
+    }
+    for s in 1..inside.len() {
+        assert!(
+            inside[s] < 30 || matched[s] > 0,
+            "swatch {s}: {} pixels, none at a ramp grey: {inside:?} {matched:?}",
+            inside[s]
+        );
+    }
+    assert!(
+        inside.iter().filter(|n| **n >= 30).count() >= 4,
+        "too few bands in view: {inside:?}"
     );
+    assert!(matched.iter().sum::<usize>() >= 200, "{matched:?}");
+}
+
+/// `render --df contours`: a pixel with a 4-neighbour in another band is on a contour
+/// line and has the colour of the line key of the highest band among it and its
+/// neighbours (the threshold the line crosses); every other pixel of the image — labels
+/// and halos included — is grey (R = G = B). The key is read from the PNG: the runs of
+/// pixels other than the background and the black halo on row `KEY_LINE_TOP` of the
+/// strip below the image, one per threshold, left to right.
+#[test]
+fn df_contours_are_the_line_keys_colours_on_grey() {
+    use skylight::render::df::{KEY_LINE_TOP, LEGEND_HEIGHT};
+    let p = df_pictures();
+    let (w, h) = (p.plain.width(), p.plain.height());
+    let img = &p.contours;
+    assert_eq!((img.width(), img.height()), (w, h + LEGEND_HEIGHT));
+    let keys: Vec<[u8; 3]> = runs(img, h + KEY_LINE_TOP, &[[24, 24, 24], [0, 0, 0]])
+        .into_iter()
+        .map(|(x0, x1)| img.get_pixel((x0 + x1) / 2, h + KEY_LINE_TOP).0)
+        .collect();
+    assert_eq!(keys.len(), DEFAULT_THRESHOLDS.len(), "{keys:?}");
+    assert!(
+        keys.iter().all(|c| !(c[0] == c[1] && c[1] == c[2])),
+        "{keys:?}"
+    );
+    let band = clear_bands(&p.df);
+    let mut lines = vec![0usize; keys.len()];
+    let mut grey = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let Some((own, around)) = neighbourhood(&band, x, y, w, h) else {
+                continue;
+            };
+            let px = img.get_pixel(x, y).0;
+            if around.iter().any(|b| *b != own) {
+                let k = around.iter().fold(own, |m, b| m.max(*b)).unwrap();
+                assert_eq!(px, keys[k], "contour pixel ({x}, {y}) of threshold {k}");
+                lines[k] += 1;
+            } else {
+                assert!(
+                    px[0] == px[1] && px[1] == px[2],
+                    "pixel ({x}, {y}) off the lines: {px:?}"
+                );
+                grey += 1;
+            }
+        }
+    }
+    assert!(lines.iter().filter(|n| **n > 0).count() >= 4, "{lines:?}");
+    assert!(grey > 5000, "{grey}");
+    // Off the surfaces (the window) the picture is the plain one.
+    let differs = (0..w * h)
+        .filter(|i| p.df[*i as usize] == 0.0)
+        .filter(|i| {
+            let (x, y) = (i % w, i / w);
+            let c = img.get_pixel(x, y).0;
+            c[0] != c[1] || c[1] != c[2]
+        })
+        .count();
+    assert_eq!(differs, 0, "coloured pixels off the surfaces");
 }
 
 // ---------------------------------------------------------------------------------------
