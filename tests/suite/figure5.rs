@@ -42,11 +42,12 @@ fn figure5_reproduces_the_papers_ceiling_observation() {
         stdout.contains("(b) is darker on the ceiling than (a)"),
         "{stdout}"
     );
+    let banded = 512 + skylight::render::df::LEGEND_HEIGHT;
     for (name, h) in [
         ("fig5a.png", 512),
         ("fig5b.png", 512),
-        ("fig5c.png", 556),
-        ("fig5d.png", 556),
+        ("fig5c.png", banded),
+        ("fig5d.png", banded),
     ] {
         let img = image::open(out.join(name)).unwrap();
         assert_eq!((img.width(), img.height()), (512, h), "{name}");
