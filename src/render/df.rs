@@ -395,7 +395,7 @@ pub fn legend(width: u32, bands: &[f64], style: DfStyle) -> Vec<u8> {
                     fill_rect(&mut out, width, h, row, c);
                 }
                 match b {
-                    0 => below_label(bands[0], inner),
+                    0 => below_label(bands[0], pitch),
                     _ => format_threshold(bands[b as usize - 1]),
                 }
             }
@@ -429,15 +429,15 @@ pub fn legend(width: u32, bands: &[f64], style: DfStyle) -> Vec<u8> {
     out
 }
 
-/// The label of the swatch below the lowest threshold `b0`: `< b0`, or `<` alone where
-/// that would not fit in `room` pixels (so the next swatch's threshold is still written).
-fn below_label(b0: f64, room: u32) -> String {
-    let full = format!("< {}", format_threshold(b0));
-    if crate::output::text::text_width(&full, 1) + 2 <= room {
-        full
-    } else {
-        "<".into()
-    }
+/// The label of the swatch below the lowest threshold `b0` in a box `pitch` pixels wide:
+/// `< b0`, else `<b0`, else `<`, whichever leaves a clear gap before the next box's
+/// threshold (so that one is still written and the two do not read as one number).
+fn below_label(b0: f64, pitch: u32) -> String {
+    let t = format_threshold(b0);
+    [format!("< {t}"), format!("<{t}")]
+        .into_iter()
+        .find(|l| crate::output::text::text_width(l, 1) + 8 <= pitch)
+        .unwrap_or_else(|| "<".into())
 }
 
 /// The image with its [`legend`] appended along the bottom, and the new height.
@@ -520,7 +520,8 @@ mod tests {
         }
         assert_eq!(ramp_grey(0), 255);
         assert_eq!(ramp_grey(RAMP_ROWS - 1), 7);
-        assert_eq!(below_label(0.5, 44), "< 0.5");
+        assert_eq!(below_label(0.5, 48), "< 0.5");
+        assert_eq!(below_label(0.5, 44), "<0.5");
         assert_eq!(below_label(0.5, 20), "<");
     }
 
