@@ -295,6 +295,10 @@ pub struct Figure5Args {
     /// Where to compute.
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
+    /// Luminance (cd/m²) shown as white in all four images; default: the larger of the
+    /// two scenes' automatic whites (99th percentile of the surfaces in view).
+    #[arg(long, value_name = "CD_PER_M2")]
+    pub exposure: Option<f64>,
 }
 
 /// [`Figure5Args`] checked, with both scenes resolved.
@@ -308,6 +312,8 @@ pub(crate) struct Figure5Job {
     pub(crate) out: PathBuf,
     /// Where to compute.
     pub(crate) backend: Backend,
+    /// The one white of the four images (automatic: the larger automatic white).
+    pub(crate) exposure: Exposure,
 }
 
 impl Figure5Args {
@@ -329,6 +335,7 @@ impl Figure5Args {
             b: scene(self.b, "computer-room.toml", "--b SCENE")?,
             out: self.out,
             backend: self.backend,
+            exposure: Exposure::from_arg(self.exposure)?,
         };
         let outputs = job.outputs();
         let refs: Vec<&Path> = outputs.iter().map(|p| p.as_path()).collect();

@@ -548,19 +548,47 @@ pub(crate) fn figure5(args: Figure5Args) -> Result<()> {
     let bar = Bar::new(0, "figure 5");
     let report = |stage: &str, done: u64, total: u64| bar.report(stage, done, total);
     let mut ceiling = Vec::new();
-    for (k, scene) in scenes.iter().enumerate() {
-        let r = pipeline::render_scene(scene, &engine, IndirectMode::Interpolated, &report)?;
+    let rendered = scenes
+        .iter()
+        .map(|scene| pipeline::render_scene(scene, &engine, IndirectMode::Interpolated, &report))
+        .collect::<Result<Vec<_>>>()?;
+    // One white for both, as the paper compares them: exposed separately, (a) and (b)
+    // would look equally bright although (b) receives a quarter of the light.
+    let (white, why) = match args.exposure {
+        tonemap::Exposure::White(w) => (w, "given by --exposure".to_string()),
+        tonemap::Exposure::Auto => {
+            let auto: Vec<f64> = rendered
+                .iter()
+                .map(|r| tonemap::white_luminance(&r.frame, tonemap::Exposure::Auto))
+                .collect();
+            let k = if auto[1] > auto[0] { 1 } else { 0 };
+            (
+                auto[k],
+                format!(
+                    "the larger of the two automatic whites (99th percentile of the surfaces in view), ({})'s; ({})'s own would be {:.2} cd/m²",
+                    ["a", "b"][k],
+                    ["b", "a"][k],
+                    auto[1 - k]
+                ),
+            )
+        }
+    };
+    let exposure = tonemap::Exposure::White(white);
+    // Printed to round-trip, so `render --exposure` can reproduce an image exactly.
+    println!("exposure: all four images show {white} cd/m² as white: {why}");
+    for (k, (scene, r)) in scenes.iter().zip(&rendered).enumerate() {
         let e_h = scene.sky.horizontal_illuminance();
-        let exposure = tonemap::Exposure::Auto;
         let (shaded, h) = job::image(&r.frame, e_h, exposure, None);
         images[k] = tonemap::png_bytes(&paths[k], r.frame.width, h, &shaded)?;
-        let (banded, h) = job::image(
+        // (c) and (d) as the paper draws them: the half-tone image with the band
+        // boundaries as labelled contour lines.
+        let (contoured, h) = job::image(
             &r.frame,
             e_h,
             exposure,
-            Some((df::DEFAULT_BANDS, df::DfStyle::Bands)),
+            Some((df::DEFAULT_BANDS, df::DfStyle::Contours)),
         );
-        images[k + 2] = tonemap::png_bytes(&paths[k + 2], r.frame.width, h, &banded)?;
+        images[k + 2] = tonemap::png_bytes(&paths[k + 2], r.frame.width, h, &contoured)?;
         let mean = job::mean_df(&r.frame, e_h);
         let label = ["a", "b"][k];
         let stats = r.solution.stats();
@@ -571,7 +599,7 @@ pub(crate) fn figure5(args: Figure5Args) -> Result<()> {
             stats.orders
         );
         println!(
-            "({}) daylight-factor bands of ({label}): mean DF {mean:.3} %",
+            "({}) daylight-factor contours of ({label}): mean DF {mean:.3} %",
             ["c", "d"][k]
         );
         ceiling.push(job::mean_ceiling_luminance(scene, &r.frame));

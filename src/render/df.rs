@@ -479,7 +479,7 @@ mod tests {
 
     #[test]
     fn tint_is_the_mean_rounded_down() {
-        // The example: red (225, 30, 30) over white shows pink.
+        // Red (225, 30, 30) over white shows pink: the colour the legend must show too.
         assert_eq!(tint([255; 3], [225, 30, 30]), [240, 142, 142]);
         assert_eq!(tint([100; 3], [225, 31, 30]), [162, 65, 65]);
         assert_eq!(tint([0; 3], [1, 2, 3]), [0, 1, 1]);

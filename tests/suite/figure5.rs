@@ -1,6 +1,7 @@
 //! The seed paper's figure 5 by `skylight figure5`: four images, their mean daylight
 //! factors, and the paper's observation that (b) — with the outdoor building, the eave and
-//! ground reflection — is darker on the ceiling than (a).
+//! ground reflection — is darker on the ceiling than (a); all four exposed with one white,
+//! as the paper compares them.
 
 use std::path::Path;
 use std::process::Command;
@@ -42,6 +43,67 @@ fn figure5_reproduces_the_papers_ceiling_observation() {
         stdout.contains("(b) is darker on the ceiling than (a)"),
         "{stdout}"
     );
+    // One white for all four: the printed one, and (b) is the image `render` makes with it.
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("exposure: all four images show "))
+        .unwrap_or_else(|| panic!("no exposure line: {stdout}"));
+    let white: f64 = line["exposure: all four images show ".len()..]
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        line.contains("the larger of the two automatic whites"),
+        "{line}"
+    );
+    let own = out.join("b-own.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_skylight"))
+        .current_dir(root)
+        .args(["render", "scenes/computer-room.toml", "--backend", "cpu"])
+        .arg("--exposure")
+        .arg(white.to_string())
+        .arg("-o")
+        .arg(&own)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rgb = |p: &Path| image::open(p).unwrap().to_rgb8();
+    assert!(
+        rgb(&own) == rgb(&out.join("fig5b.png")),
+        "fig5b.png is not (b) exposed with the common white {white}"
+    );
+    // With one white, (b) — a quarter of (a)'s daylight — looks darker, as in the paper
+    // (exposed separately the two looked equally bright).
+    let mean_grey = |p: &Path| {
+        let img = rgb(p);
+        img.pixels().map(|px| px[0] as f64).sum::<f64>() / img.pixels().len() as f64
+    };
+    let (ga, gb) = (
+        mean_grey(&out.join("fig5a.png")),
+        mean_grey(&out.join("fig5b.png")),
+    );
+    assert!(gb < 0.8 * ga, "mean grey (a) {ga:.1}, (b) {gb:.1}");
+    // (c) and (d) are the half-tone images with contour lines: mostly grey, some colour.
+    for name in ["fig5c.png", "fig5d.png"] {
+        let img = rgb(&out.join(name));
+        let body = img.pixels().take(512 * 512);
+        let grey = body
+            .clone()
+            .filter(|p| p[0] == p[1] && p[1] == p[2])
+            .count();
+        assert!(
+            grey > 512 * 512 * 8 / 10,
+            "{name}: {grey} grey pixels of 512²"
+        );
+        assert!(grey < 512 * 512, "{name}: no contour line");
+    }
     let banded = 512 + skylight::render::df::LEGEND_HEIGHT;
     for (name, h) in [
         ("fig5a.png", 512),
