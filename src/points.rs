@@ -1,21 +1,28 @@
-//! Sample points: the `points` command's input CSV, the computation at each point and the
-//! output CSV (contract in `docs/SCENE_FORMAT.md`).
+//! Sample points: the input of `points`, `vsc --points` and `sunlight --points`, the
+//! computation at each point and the output CSV (contract in `docs/SCENE_FORMAT.md`,
+//! "Points files").
 //!
-//! Input: a header line `x,y,z,nx,ny,nz` (these six names, in this order; spaces around
-//! them allowed), then one point per line. Whitespace around fields is tolerated, blank
-//! lines are skipped. Every problem is an [`Error::Input`] whose location is
-//! **`line N`: the 1-based line number in the file** (the header is line 1, blank lines
-//! count), so an editor jumps straight to it. A row is rejected for a wrong number of
-//! columns, a field that is not a number, a NaN or infinite value, a zero normal, or a
-//! point outside the room.
+//! Input: a CSV whose header names the columns `x,y,z,nx,ny,nz` (any case, in this
+//! order, spaces around them allowed), optionally an `id` and other columns anywhere
+//! among them ([`columns`]), then one point per line; or, for a file named `.pts`, a
+//! Radiance sensor file: no header, each line `x y z dx dy dz` separated by spaces or
+//! tabs. Whitespace around fields is tolerated, blank lines are skipped. Every problem is
+//! an [`Error::Input`] whose location is **`line N`: the 1-based line number in the
+//! file** (a CSV's header is line 1, blank lines count), so an editor jumps straight to
+//! it. A row is rejected for a wrong number of columns, a field that is not a number, a
+//! NaN or infinite value, a zero normal, a quote, or a point outside the room.
 //!
-//! Output: the input columns echoed as parsed, then `direct_lux,indirect_lux,total_lux,
-//! df_percent`, every number printed with Rust's `{}` for `f64`, the shortest text that
+//! Output: the id (when the input has one), the six input columns echoed as parsed, then
+//! `direct_lux,indirect_lux,total_lux,df_percent`, then the input's other columns as they
+//! were written; every number printed with Rust's `{}` for `f64`, the shortest text that
 //! reads back to the same `f64`.
+
+mod columns;
 
 use crate::direct::{direct_illuminance, Breakdown, DirectScene};
 use crate::scene::Scene;
 use crate::{Error, Result};
+use columns::{Format, Layout, PTS_FIELDS};
 use glam::DVec3;
 use rayon::prelude::*;
 use std::path::Path;
@@ -46,6 +53,36 @@ pub(crate) struct PointsFile {
     pub points: Vec<SamplePoint>,
     /// `lines[i]`: 1-based line number of `points[i]`.
     pub lines: Vec<usize>,
+    /// `passed[i]`: the id and other columns of `points[i]`, to write back; empty when
+    /// the file has none (a plain CSV, a `.pts`, the windows' centres).
+    pub passed: Vec<Passed>,
+}
+
+/// The text an output row writes around its command's columns, taken from the input row.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub(crate) struct Passed {
+    /// `"ID,"` when the file has an `id` column, else empty.
+    pub lead: String,
+    /// `",V1,V2"`: the other columns in file order, else empty.
+    pub tail: String,
+}
+
+impl PointsFile {
+    /// Appends the output row of point `i`: its id, its six input columns as parsed,
+    /// `values` (the command's columns, joined by commas) and its other columns.
+    pub(crate) fn push_row(&self, i: usize, values: std::fmt::Arguments, s: &mut String) {
+        use std::fmt::Write;
+        let (lead, tail) = self
+            .passed
+            .get(i)
+            .map_or(("", ""), |p| (p.lead.as_str(), p.tail.as_str()));
+        let pt = &self.points[i];
+        let _ = writeln!(
+            s,
+            "{lead}{},{},{},{},{},{},{values}{tail}",
+            pt.p.x, pt.p.y, pt.p.z, pt.n.x, pt.n.y, pt.n.z
+        );
+    }
 }
 
 /// The result at one point (lux, and percent for the daylight factor).
@@ -109,17 +146,20 @@ pub(crate) const BATCH_POINTS: usize = 65_536;
 pub(crate) struct PointsReader<R> {
     file: String,
     input: R,
+    format: Format,
     /// 1-based number of the last line read.
     line: usize,
-    header_seen: bool,
+    /// The columns, once known: from the header of a CSV, fixed for `.pts`.
+    layout: Option<Layout>,
     /// Points read so far.
     count: usize,
     buf: Vec<u8>,
 }
 
 impl PointsReader<std::io::BufReader<std::fs::File>> {
-    /// Opens a points file. A file that cannot be opened is an [`Error::Input`] (exit
-    /// status 2: the argument names no readable file), and so is a directory.
+    /// Opens a points file, a Radiance sensor file when it is named `.pts` (any case) and
+    /// a CSV otherwise. A file that cannot be opened is an [`Error::Input`] (exit status
+    /// 2: the argument names no readable file), and so is a directory.
     pub(crate) fn open(path: &Path) -> Result<Self> {
         let file = path.display().to_string();
         let cannot = |e: String| Error::Input {
@@ -131,18 +171,26 @@ impl PointsReader<std::io::BufReader<std::fs::File>> {
             return Err(cannot("it is a directory".into()));
         }
         let f = std::fs::File::open(path).map_err(|e| cannot(e.to_string()))?;
-        Ok(PointsReader::new(std::io::BufReader::new(f), &file))
+        let input = std::io::BufReader::new(f);
+        Ok(PointsReader::with_format(input, &file, Format::of(path)))
     }
 }
 
 impl<R: std::io::BufRead> PointsReader<R> {
-    /// A reader of `input`; `file` names it in messages.
+    /// A reader of the CSV `input`; `file` names it in messages.
+    #[cfg(test)]
     pub(crate) fn new(input: R, file: &str) -> Self {
+        Self::with_format(input, file, Format::Csv)
+    }
+
+    /// A reader of `input` in `format`; `file` names it in messages.
+    pub(crate) fn with_format(input: R, file: &str, format: Format) -> Self {
         PointsReader {
             file: file.to_string(),
             input,
+            format,
             line: 0,
-            header_seen: false,
+            layout: (format == Format::Pts).then(Layout::plain),
             count: 0,
             buf: Vec::new(),
         }
@@ -195,51 +243,67 @@ impl<R: std::io::BufRead> PointsReader<R> {
         }
     }
 
-    /// The next point and its line number, or `None` at the end of the file (an error if
-    /// the header never came).
-    pub(crate) fn next_point(&mut self) -> Result<Option<(SamplePoint, usize)>> {
+    /// The next non-blank line, or `None` at the end of the file.
+    fn next_content(&mut self) -> Result<Option<String>> {
         while let Some(raw) = self.next_line()? {
-            if raw.trim().is_empty() {
-                continue;
+            if !raw.trim().is_empty() {
+                return Ok(Some(raw));
             }
-            let fields: Vec<&str> = raw.split(',').map(str::trim).collect();
-            if !self.header_seen {
-                if fields != INPUT_COLUMNS {
-                    return Err(input_error(
-                        &self.file,
-                        self.line,
-                        format!(
-                            "expected the header `{}`, found `{}`",
-                            INPUT_COLUMNS.join(","),
-                            crate::output::number::printable(
-                                raw.trim(),
-                                crate::output::number::ECHO_CHARS
-                            )
-                        ),
-                    ));
-                }
-                self.header_seen = true;
-                continue;
-            }
-            if self.count == POINTS_MAX {
-                return Err(input_error(
-                    &self.file,
-                    self.line,
-                    format!("more than {POINTS_MAX} points: split the file"),
-                ));
-            }
-            let point = parse_row(&fields, &self.file, self.line)?;
-            self.count += 1;
-            return Ok(Some((point, self.line)));
-        }
-        if !self.header_seen {
-            return Err(input_error(
-                &self.file,
-                1,
-                format!("missing header `{}`", INPUT_COLUMNS.join(",")),
-            ));
         }
         Ok(None)
+    }
+
+    /// The file's columns, reading a CSV's header first if it has not been read (an
+    /// error if the header is bad or never comes).
+    pub(crate) fn layout(&mut self) -> Result<&Layout> {
+        if self.layout.is_none() {
+            let Some(raw) = self.next_content()? else {
+                return Err(input_error(
+                    &self.file,
+                    1,
+                    format!("missing header `{}`", INPUT_COLUMNS.join(",")),
+                ));
+            };
+            let layout = parse_header(&raw).map_err(|m| input_error(&self.file, self.line, m))?;
+            self.layout = Some(layout);
+        }
+        Ok(self.layout.as_ref().expect("just read"))
+    }
+
+    /// The header of the output: `command_header` (which begins `x,y,z,nx,ny,nz`) with
+    /// the input's id in front of it and its other columns after it (see
+    /// [`Layout::output_header`]).
+    pub(crate) fn output_header(&mut self, command_header: &str) -> Result<String> {
+        Ok(self.layout()?.output_header(command_header))
+    }
+
+    /// The next row, or `None` at the end of the file (an error if the header never came).
+    fn next_row(&mut self) -> Result<Option<Row>> {
+        self.layout()?;
+        let Some(raw) = self.next_content()? else {
+            return Ok(None);
+        };
+        if self.count == POINTS_MAX {
+            return Err(input_error(
+                &self.file,
+                self.line,
+                format!("more than {POINTS_MAX} points: split the file"),
+            ));
+        }
+        let layout = self.layout.as_ref().expect("read above");
+        let row = match self.format {
+            Format::Csv => parse_csv_row(&raw, layout, &self.file, self.line)?,
+            Format::Pts => parse_pts_row(&raw, &self.file, self.line)?,
+        };
+        self.count += 1;
+        Ok(Some(row))
+    }
+
+    /// The next point and its line number, or `None` at the end of the file (an error if
+    /// the header never came).
+    #[cfg(test)]
+    pub(crate) fn next_point(&mut self) -> Result<Option<(SamplePoint, usize)>> {
+        Ok(self.next_row()?.map(|r| (r.point, self.line)))
     }
 
     /// Up to `n` more points (empty at the end of the file).
@@ -248,11 +312,15 @@ impl<R: std::io::BufRead> PointsReader<R> {
             file: self.file.clone(),
             ..Default::default()
         };
+        let keep = self.layout()?.passes_through();
         while out.points.len() < n {
-            match self.next_point()? {
-                Some((p, line)) => {
-                    out.points.push(p);
-                    out.lines.push(line);
+            match self.next_row()? {
+                Some(row) => {
+                    out.points.push(row.point);
+                    out.lines.push(self.line);
+                    if keep {
+                        out.passed.push(row.passed);
+                    }
                 }
                 None => break,
             }
@@ -261,20 +329,110 @@ impl<R: std::io::BufRead> PointsReader<R> {
     }
 }
 
-/// One data row's six fields → a point, or the problem with the row.
-fn parse_row(fields: &[&str], file: &str, line: usize) -> Result<SamplePoint> {
+/// One row of a points file: the point and what its output row writes back.
+struct Row {
+    point: SamplePoint,
+    passed: Passed,
+}
+
+/// A CSV header line → its columns, or the message saying why it is not a header (a
+/// line of data in its place says what to do instead).
+fn parse_header(raw: &str) -> std::result::Result<Layout, String> {
     use crate::output::number::{printable, ECHO_CHARS};
-    if fields.len() != INPUT_COLUMNS.len() {
+    let fields: Vec<&str> = raw.split(',').map(str::trim).collect();
+    let why = if let Some(hint) = columns::headerless_hint(raw) {
+        Err(hint.to_string())
+    } else if raw.contains('"') {
+        Err("quoted column names are not supported".to_string())
+    } else {
+        Layout::from_header(&fields)
+    };
+    why.map_err(|why| {
+        format!(
+            "expected the header `{}` (any case, in this order; an `id` and other columns \
+             may be added), found `{}`: {why}",
+            INPUT_COLUMNS.join(","),
+            printable(raw.trim(), ECHO_CHARS)
+        )
+    })
+}
+
+/// One CSV data row → the point and its id and other columns, or the problem with the
+/// row. Quotes are refused rather than read: a quoted field holding a comma would
+/// otherwise be split in two and shift every later column.
+fn parse_csv_row(raw: &str, layout: &Layout, file: &str, line: usize) -> Result<Row> {
+    use crate::output::number::{printable, ECHO_CHARS};
+    if raw.contains('"') {
         return Err(input_error(
             file,
             line,
             format!(
-                "expected {} columns (x,y,z,nx,ny,nz), found {}",
-                INPUT_COLUMNS.len(),
+                "quoted fields are not supported (`{}`): write values without quotes or commas",
+                printable(raw.trim(), ECHO_CHARS)
+            ),
+        ));
+    }
+    let fields: Vec<&str> = raw.split(',').map(str::trim).collect();
+    if fields.len() != layout.width() {
+        return Err(input_error(
+            file,
+            line,
+            format!(
+                "expected {} columns (as the header), found {}",
+                layout.width(),
                 fields.len()
             ),
         ));
     }
+    let point = parse_numbers(layout.coords(&fields), &INPUT_COLUMNS, "column", file, line)?;
+    Ok(Row {
+        point,
+        passed: layout.passed(&fields),
+    })
+}
+
+/// One `.pts` line → the point, or the problem with the line.
+fn parse_pts_row(raw: &str, file: &str, line: usize) -> Result<Row> {
+    if raw.trim_start().starts_with('#') {
+        return Err(input_error(
+            file,
+            line,
+            "a Radiance sensor file has no comments: every non-blank line is `x y z dx dy dz`",
+        ));
+    }
+    let fields: Vec<&str> = raw.split_whitespace().collect();
+    let Ok(six) = <[&str; 6]>::try_from(fields.as_slice()) else {
+        let hint = if raw.contains(',') {
+            " (a file with commas is a CSV: name it `.csv` and give it a header)"
+        } else {
+            ""
+        };
+        return Err(input_error(
+            file,
+            line,
+            format!(
+                "expected 6 numbers `x y z dx dy dz` separated by spaces or tabs, found {} \
+                 fields{hint}",
+                fields.len()
+            ),
+        ));
+    };
+    let point = parse_numbers(six, &PTS_FIELDS, "field", file, line)?;
+    Ok(Row {
+        point,
+        passed: Passed::default(),
+    })
+}
+
+/// Six fields x … nz → a point, or the problem (each field named `what name`).
+fn parse_numbers(
+    fields: [&str; 6],
+    names: &[&str; 6],
+    what: &str,
+    file: &str,
+    line: usize,
+) -> Result<SamplePoint> {
+    use crate::output::number::{printable, ECHO_CHARS};
     let mut v = [0.0f64; 6];
     for (k, f) in fields.iter().enumerate() {
         let x: f64 = f.parse().map_err(|_| {
@@ -282,8 +440,8 @@ fn parse_row(fields: &[&str], file: &str, line: usize) -> Result<SamplePoint> {
                 file,
                 line,
                 format!(
-                    "column {}: `{}` is not a number",
-                    INPUT_COLUMNS[k],
+                    "{what} {}: `{}` is not a number",
+                    names[k],
                     printable(f, ECHO_CHARS)
                 ),
             )
@@ -293,8 +451,8 @@ fn parse_row(fields: &[&str], file: &str, line: usize) -> Result<SamplePoint> {
                 file,
                 line,
                 format!(
-                    "column {}: `{}` is not finite",
-                    INPUT_COLUMNS[k],
+                    "{what} {}: `{}` is not finite",
+                    names[k],
                     printable(f, ECHO_CHARS)
                 ),
             ));
@@ -305,7 +463,14 @@ fn parse_row(fields: &[&str], file: &str, line: usize) -> Result<SamplePoint> {
     let n = DVec3::new(v[3], v[4], v[5]);
     // Any magnitude is a direction (1e300 and 1e-300 too): only all zeros is refused.
     if crate::geometry::unit_direction(n).is_none() {
-        return Err(input_error(file, line, "the normal (nx, ny, nz) is zero"));
+        return Err(input_error(
+            file,
+            line,
+            format!(
+                "the normal ({}, {}, {}) is zero",
+                names[3], names[4], names[5]
+            ),
+        ));
     }
     Ok(SamplePoint { p, n })
 }
@@ -417,34 +582,35 @@ pub(crate) fn add_indirect(
 #[cfg(test)]
 pub(crate) fn format_results(pts: &[SamplePoint], results: &[PointResult], single: bool) -> String {
     let mut s = format!("{OUTPUT_HEADER}\n");
-    format_rows(pts, results, single, &mut s);
+    let batch = PointsFile {
+        points: pts.to_vec(),
+        ..Default::default()
+    };
+    format_rows(&batch, results, single, &mut s);
     s
 }
 
-/// Appends one output line per point to `s` (the rows of [`format_results`]).
+/// Appends one output line per point of `batch` to `s` (the rows of [`format_results`],
+/// with the id and other columns the batch carries).
 pub(crate) fn format_rows(
-    pts: &[SamplePoint],
+    batch: &PointsFile,
     results: &[PointResult],
     single: bool,
     s: &mut String,
 ) {
-    use std::fmt::Write;
-    assert_eq!(pts.len(), results.len(), "one result per point");
-    s.reserve(160 * pts.len());
-    for (pt, r) in pts.iter().zip(results) {
-        let _ = writeln!(
+    assert_eq!(batch.points.len(), results.len(), "one result per point");
+    s.reserve(160 * results.len());
+    for (i, r) in results.iter().enumerate() {
+        batch.push_row(
+            i,
+            format_args!(
+                "{},{},{},{}",
+                Num(r.direct_lux, single),
+                Num(r.indirect_lux, single),
+                Num(r.total_lux, single),
+                Num(r.df_percent, single)
+            ),
             s,
-            "{},{},{},{},{},{},{},{},{},{}",
-            pt.p.x,
-            pt.p.y,
-            pt.p.z,
-            pt.n.x,
-            pt.n.y,
-            pt.n.z,
-            Num(r.direct_lux, single),
-            Num(r.indirect_lux, single),
-            Num(r.total_lux, single),
-            Num(r.df_percent, single)
         );
     }
 }
@@ -645,5 +811,98 @@ mod tests {
                 1e-20
             ]
         );
+    }
+
+    fn pts(text: &str) -> Result<PointsFile> {
+        PointsReader::with_format(text.as_bytes(), "s.pts", Format::Pts).next_batch(usize::MAX)
+    }
+
+    #[test]
+    fn pts_lines_are_six_numbers_split_by_any_whitespace() {
+        let f = pts("1 2\t3  0\t\t0 1\n\n  4.5 5 6 1e0 0 -0.5  \r\n").unwrap();
+        assert_eq!(f.lines, vec![1, 3]);
+        assert_eq!(
+            f.points[1],
+            SamplePoint {
+                p: DVec3::new(4.5, 5.0, 6.0),
+                n: DVec3::new(1.0, 0.0, -0.5)
+            }
+        );
+        assert!(f.passed.is_empty());
+        let mut r = PointsReader::with_format(&b""[..], "s.pts", Format::Pts);
+        assert_eq!(r.output_header(OUTPUT_HEADER).unwrap(), OUTPUT_HEADER);
+        assert!(pts("").unwrap().points.is_empty());
+        // A header is not a point.
+        let e = pts("x y z dx dy dz\n").unwrap_err().to_string();
+        assert!(e.contains("s.pts: line 1") && e.contains("field x"), "{e}");
+    }
+
+    #[test]
+    fn bad_pts_lines_name_their_line() {
+        let e = |t: &str| pts(t).unwrap_err().to_string();
+        let m = e("1 2 3 0 0 1\n1 2 3 0 0\n");
+        assert!(m.contains("line 2") && m.contains("found 5 fields"), "{m}");
+        let m = e("1 2 3 0 0 1 1\n");
+        assert!(m.contains("line 1") && m.contains("found 7 fields"), "{m}");
+        let m = e("1 2 3 0 zero 1\n");
+        assert!(m.contains("field dy: `zero` is not a number"), "{m}");
+        let m = e("1 2 3 0 0 inf\n");
+        assert!(m.contains("field dz") && m.contains("not finite"), "{m}");
+        let m = e("\n# grid\n");
+        assert!(m.contains("line 2") && m.contains("no comments"), "{m}");
+        let m = e("1,2,3,0,0,1\n");
+        assert!(m.contains("`.csv`"), "{m}");
+        let m = e("1 2 3 0 0 0\n");
+        assert!(m.contains("normal (dx, dy, dz) is zero"), "{m}");
+    }
+
+    #[test]
+    fn csv_id_and_other_columns_are_kept_for_the_output() {
+        let text = " Room , ID,X,y,Z,nx,NY,nz, Note\nA,p1,1,2,3,0,0,1,big window\n\nB , p2 ,4,5,6,1,0,0,\n";
+        let mut r = PointsReader::new(text.as_bytes(), "p.csv");
+        assert_eq!(
+            r.output_header("x,y,z,nx,ny,nz,v").unwrap(),
+            "id,x,y,z,nx,ny,nz,v,Room,Note"
+        );
+        let f = r.next_batch(usize::MAX).unwrap();
+        assert_eq!(f.lines, vec![2, 4]);
+        assert_eq!(f.points[1].p, DVec3::new(4.0, 5.0, 6.0));
+        assert_eq!(f.points[1].n, DVec3::X);
+        let passed: Vec<(&str, &str)> = f
+            .passed
+            .iter()
+            .map(|p| (p.lead.as_str(), p.tail.as_str()))
+            .collect();
+        assert_eq!(passed, [("p1,", ",A,big window"), ("p2,", ",B,")]);
+        let mut s = String::new();
+        f.push_row(0, format_args!("7"), &mut s);
+        assert_eq!(s, "p1,1,2,3,0,0,1,7,A,big window\n");
+        // A plain header in any case passes nothing through: the plain output.
+        let f = parse_points("X,Y,Z,NX,NY,NZ\n1,2,3,0,0,1\n", "p.csv").unwrap();
+        assert!(f.passed.is_empty());
+        let mut s = String::new();
+        f.push_row(0, format_args!("7"), &mut s);
+        assert_eq!(s, "1,2,3,0,0,1,7\n");
+    }
+
+    #[test]
+    fn quotes_and_bad_headers_are_refused_by_line() {
+        let (l, m) = err_of("x,y,z,nx,ny,nz,note\n1,2,3,0,0,1,\"a, b\"\n");
+        assert_eq!(l, "line 2");
+        assert!(m.contains("quoted"), "{m}");
+        let (l, m) = err_of("\"x\",y,z,nx,ny,nz\n");
+        assert_eq!(l, "line 1");
+        assert!(m.contains("quoted column names"), "{m}");
+        let (_, m) = err_of("id,x,y,z,nx,ny,nz\n1,2,3,0,0,1\n");
+        assert!(m.contains("expected 7 columns"), "{m}");
+        let (_, m) = err_of("x,y,z,nx,ny,nz,nx\n");
+        assert!(
+            m.contains("header") && m.contains("`nx` appears twice"),
+            "{m}"
+        );
+        let (_, m) = err_of("1,2,3,0,0,1\n");
+        assert!(m.contains("put the header"), "{m}");
+        let (_, m) = err_of("1 2 3 0 0 1\n");
+        assert!(m.contains("`.pts`"), "{m}");
     }
 }

@@ -33,6 +33,8 @@ mod gpu_vs_cpu;
 mod grid;
 #[path = "suite/planning.rs"]
 mod planning;
+#[path = "suite/points_input.rs"]
+mod points_input;
 #[path = "suite/preview.rs"]
 mod preview;
 #[path = "suite/properties.rs"]

@@ -67,7 +67,8 @@ pub(crate) fn points(args: PointsArgs) -> Result<()> {
         Some(o) => o.stream()?,
         None => output::Streamed::stdout(),
     };
-    sink.write(format!("{}\n", points::OUTPUT_HEADER).as_bytes())?;
+    let header = reader.output_header(points::OUTPUT_HEADER)?;
+    sink.write(format!("{header}\n").as_bytes())?;
     let bar = Bar::new(total.unwrap_or(0) as u64, "points");
     let (mut count, mut flagged) = (0usize, 0usize);
     let mut flags = crate::gpu::pack::FlagCounts::default();
@@ -87,7 +88,7 @@ pub(crate) fn points(args: PointsArgs) -> Result<()> {
         let mut values = evaluator.evaluate(&pairs, || bar.inc())?;
         points::add_indirect(&solution, e_h, &pairs, &mut values.results);
         let mut text = String::new();
-        points::format_rows(&batch.points, &values.results, values.single, &mut text);
+        points::format_rows(&batch, &values.results, values.single, &mut text);
         sink.write(text.as_bytes())?;
         count += pairs.len();
         // A pipe's length is unknown: the bar then shows the points done so far.
@@ -116,28 +117,28 @@ pub(crate) fn vsc(args: VscArgs) -> Result<()> {
     let out = prepare(args.output.as_deref())?;
     let scene = pipeline::load(&args.scene)?;
     let site = VscScene::new(&scene)?;
-    let mut batches: Box<dyn FnMut() -> Result<points::PointsFile>> = match &args.points {
+    let (header, mut batches) = match &args.points {
         Some(path) => {
             if is_regular(path) {
                 check_points_file(path, |b| site.check_points(&scene, b))?;
             }
-            let mut reader = points::PointsReader::open(path)?;
-            Box::new(move || reader.next_batch(points::BATCH_POINTS))
+            stream_points(path, OUTPUT_HEADER)?
         }
-        None => {
-            let mut once = Some(points::PointsFile {
+        None => once_points(
+            OUTPUT_HEADER,
+            points::PointsFile {
                 file: "windows".into(),
                 lines: (1..=scene.windows.len()).collect(),
                 points: window_points(&scene),
-            });
-            Box::new(move || Ok(once.take().unwrap_or_default()))
-        }
+                ..Default::default()
+            },
+        ),
     };
     let mut sink = match out {
         Some(o) => o.stream()?,
         None => output::Streamed::stdout(),
     };
-    sink.write(format!("{OUTPUT_HEADER}\n").as_bytes())?;
+    sink.write(format!("{header}\n").as_bytes())?;
     loop {
         let batch = batches()?;
         if batch.points.is_empty() {
@@ -146,11 +147,8 @@ pub(crate) fn vsc(args: VscArgs) -> Result<()> {
         site.check_points(&scene, &batch)?;
         let values = site.evaluate(&batch.points);
         let mut text = String::new();
-        for (pt, v) in batch.points.iter().zip(values) {
-            text.push_str(&format!(
-                "{},{},{},{},{},{},{v}\n",
-                pt.p.x, pt.p.y, pt.p.z, pt.n.x, pt.n.y, pt.n.z
-            ));
+        for (i, v) in values.into_iter().enumerate() {
+            batch.push_row(i, format_args!("{v}"), &mut text);
         }
         sink.write(text.as_bytes())?;
     }
@@ -177,39 +175,28 @@ pub(crate) fn sunlight(args: SunlightArgs) -> Result<()> {
     let samples = day_samples(&site, &job.day);
     let visibility = SunlightScene::new(&scene);
     let by_window = job.points.is_none();
-    let mut batches: Box<dyn FnMut() -> Result<points::PointsFile>> = match &job.points {
+    let (header, mut batches) = match &job.points {
         Some(path) => {
             if is_regular(path) {
                 check_points_file(path, |b| points::check_inside_room(&scene, b))?;
             }
-            let mut reader = points::PointsReader::open(path)?;
-            Box::new(move || reader.next_batch(points::BATCH_POINTS))
+            stream_points(path, POINTS_HEADER)?
         }
-        None => {
-            let mut once = Some(points::PointsFile {
+        None => once_points(
+            WINDOWS_HEADER,
+            points::PointsFile {
                 file: "windows".into(),
                 lines: (0..scene.windows.len()).collect(),
                 points: window_points(&scene),
-            });
-            Box::new(move || Ok(once.take().unwrap_or_default()))
-        }
+                ..Default::default()
+            },
+        ),
     };
     let mut sink = match out {
         Some(o) => o.stream()?,
         None => output::Streamed::stdout(),
     };
-    let header = if by_window {
-        WINDOWS_HEADER
-    } else {
-        POINTS_HEADER
-    };
-    sink.write(
-        format!(
-            "{header}
-"
-        )
-        .as_bytes(),
-    )?;
+    sink.write(format!("{header}\n").as_bytes())?;
     let (mut count, mut reached) = (0usize, 0usize);
     let mut best = 0u32;
     loop {
@@ -219,7 +206,7 @@ pub(crate) fn sunlight(args: SunlightArgs) -> Result<()> {
         }
         points::check_inside_room(&scene, &batch)?;
         let mut text = String::new();
-        for (pt, &line) in batch.points.iter().zip(&batch.lines) {
+        for (i, (pt, &line)) in batch.points.iter().zip(&batch.lines).enumerate() {
             let minutes = visibility.sun_minutes(pt.p, &samples, job.day.step_minutes)?;
             let level = Level::of_minutes(minutes);
             let window = if by_window {
@@ -227,17 +214,12 @@ pub(crate) fn sunlight(args: SunlightArgs) -> Result<()> {
             } else {
                 String::new()
             };
-            text.push_str(&format!(
-                "{},{},{},{},{},{},{window}{},{}\n",
-                pt.p.x,
-                pt.p.y,
-                pt.p.z,
-                pt.n.x,
-                pt.n.y,
-                pt.n.z,
-                minutes as f64 / 60.0,
-                level.name()
-            ));
+            let hours = minutes as f64 / 60.0;
+            batch.push_row(
+                i,
+                format_args!("{window}{hours},{}", level.name()),
+                &mut text,
+            );
             count += 1;
             reached += usize::from(level >= Level::Minimum);
             best = best.max(minutes);
@@ -270,6 +252,29 @@ fn prepare(path: Option<&Path>) -> Result<Option<output::Prepared>> {
 /// True for a regular file (which can be read twice: checked whole, then computed).
 fn is_regular(path: &Path) -> bool {
     std::fs::metadata(path).is_ok_and(|m| m.is_file())
+}
+
+/// A stream of points: the output header, then batches until an empty one.
+type PointBatches = (String, Box<dyn FnMut() -> Result<points::PointsFile>>);
+
+/// The points of the file at `path` in batches of [`points::BATCH_POINTS`], and the output
+/// header `command_header` takes for them (with the file's id and other columns).
+fn stream_points(path: &Path, command_header: &str) -> Result<PointBatches> {
+    let mut reader = points::PointsReader::open(path)?;
+    let header = reader.output_header(command_header)?;
+    Ok((
+        header,
+        Box::new(move || reader.next_batch(points::BATCH_POINTS)),
+    ))
+}
+
+/// The points of `batch` as one batch, with the header `command_header`.
+fn once_points(command_header: &str, batch: points::PointsFile) -> PointBatches {
+    let mut once = Some(batch);
+    (
+        command_header.to_string(),
+        Box::new(move || Ok(once.take().unwrap_or_default())),
+    )
 }
 
 /// Checks every row of a points file without computing anything: the format's rules, then
