@@ -378,8 +378,9 @@ fn parse_csv_row(raw: &str, layout: &Layout, file: &str, line: usize) -> Result<
             file,
             line,
             format!(
-                "expected {} columns (as the header), found {}",
+                "expected {} columns ({}), found {}",
                 layout.width(),
+                layout.names(),
                 fields.len()
             ),
         ));
@@ -894,7 +895,10 @@ mod tests {
         assert_eq!(l, "line 1");
         assert!(m.contains("quoted column names"), "{m}");
         let (_, m) = err_of("id,x,y,z,nx,ny,nz\n1,2,3,0,0,1\n");
-        assert!(m.contains("expected 7 columns"), "{m}");
+        assert!(
+            m.contains("expected 7 columns (id,x,y,z,nx,ny,nz), found 6"),
+            "{m}"
+        );
         let (_, m) = err_of("x,y,z,nx,ny,nz,nx\n");
         assert!(
             m.contains("header") && m.contains("`nx` appears twice"),

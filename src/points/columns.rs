@@ -58,6 +58,8 @@ pub(crate) struct Layout {
     extra_names: Vec<String>,
     /// How many fields every row has.
     width: usize,
+    /// The header's names joined by commas, as written (for messages).
+    names: String,
 }
 
 impl Layout {
@@ -70,6 +72,7 @@ impl Layout {
             extras: Vec::new(),
             extra_names: Vec::new(),
             width: 6,
+            names: super::INPUT_COLUMNS.join(","),
         }
     }
 
@@ -102,12 +105,18 @@ impl Layout {
             extras,
             extra_names,
             width: fields.len(),
+            names: fields.join(","),
         })
     }
 
     /// How many fields each row must have.
     pub(crate) fn width(&self) -> usize {
         self.width
+    }
+
+    /// The header's names joined by commas, as written (`x,y,z,nx,ny,nz` for `.pts`).
+    pub(crate) fn names(&self) -> &str {
+        &self.names
     }
 
     /// True when rows carry an id or other columns to write back.
@@ -240,6 +249,7 @@ mod tests {
         assert_eq!((p.lead.as_str(), p.tail.as_str()), ("p7,", ",r1,n"));
         let plain = Layout::from_header(&super::super::INPUT_COLUMNS).unwrap();
         assert_eq!(plain, Layout::plain());
+        assert_eq!(l.names(), "room,X,Id,y,Z,Note,nX,NY,nz");
         assert!(!plain.passes_through());
         assert_eq!(plain.output_header("x,v"), "x,v");
     }
