@@ -345,12 +345,17 @@ fn parse_header(raw: &str) -> std::result::Result<Layout, String> {
     } else if raw.contains('"') {
         Err("quoted column names are not supported".to_string())
     } else {
-        Layout::from_header(&fields)
+        Layout::from_header(&fields).map_err(|why| {
+            format!(
+                "{why} (the six in this order, in any case; an `id` and other columns may \
+                 stand before, between or after them)"
+            )
+        })
     };
+    // The message begins as it did before the header took other columns.
     why.map_err(|why| {
         format!(
-            "expected the header `{}` (any case, in this order; an `id` and other columns \
-             may be added), found `{}`: {why}",
+            "expected the header `{}`, found `{}`: {why}",
             INPUT_COLUMNS.join(","),
             printable(raw.trim(), ECHO_CHARS)
         )
