@@ -189,11 +189,7 @@ fn check_coords(coords: &[usize; 6]) -> Result<(), String> {
         return Err(format!("no column {}", missing.join(", ")));
     }
     if coords.windows(2).any(|w| w[0] > w[1]) {
-        return Err(
-            "x,y,z,nx,ny,nz out of order: they must come in this order (an id and other \
-             columns may stand before, between or after them)"
-                .into(),
-        );
+        return Err("x,y,z,nx,ny,nz out of order".into());
     }
     Ok(())
 }
