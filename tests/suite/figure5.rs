@@ -59,21 +59,17 @@ fn figure5_reproduces_the_papers_ceiling_observation() {
         "{line}"
     );
     let own = out.join("b-own.png");
-    let o = Command::new(env!("CARGO_BIN_EXE_skylight"))
-        .current_dir(root)
-        .args(["render", "scenes/computer-room.toml", "--backend", "cpu"])
-        .arg("--exposure")
-        .arg(white.to_string())
-        .arg("-o")
-        .arg(&own)
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let white_arg = white.to_string();
+    crate::common::skylight_ok(&[
+        "render".as_ref(),
+        root.join("scenes/computer-room.toml").as_os_str(),
+        "--backend".as_ref(),
+        "cpu".as_ref(),
+        "--exposure".as_ref(),
+        white_arg.as_ref(),
+        "-o".as_ref(),
+        own.as_os_str(),
+    ]);
     let rgb = |p: &Path| image::open(p).unwrap().to_rgb8();
     assert!(
         rgb(&own) == rgb(&out.join("fig5b.png")),

@@ -10,6 +10,7 @@
 //! here. Without the binaries the tests fail when `CI=true` and skip loudly otherwise.
 
 use crate::common::radiance_bin::radiance_or_skip;
+use crate::common::skylight_ok;
 use glam::DVec3;
 use skylight::render::{Frame, IndirectMode, PixelKind};
 use skylight::scene::Camera;
@@ -194,20 +195,21 @@ fn pictures_read_by_radiance_hold_the_frame_at_its_place() {
     let d = scratch("frame");
     let scene_path = small_scene(&d);
     let (l_hdr, e_hdr, df_hdr) = (d.join("L.hdr"), d.join("E.hdr"), d.join("DF.pic"));
-    let o = Command::new(BIN)
-        .arg("render")
-        .arg(&scene_path)
-        .arg("-o")
-        .arg(d.join("room.png"))
-        .args(["--backend", "cpu", "--hdr"])
-        .arg(&l_hdr)
-        .arg("--hdr-illuminance")
-        .arg(&e_hdr)
-        .arg("--hdr-df")
-        .arg(&df_hdr)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = d.join("room.png");
+    skylight_ok(&[
+        "render".as_ref(),
+        scene_path.as_os_str(),
+        "-o".as_ref(),
+        png.as_os_str(),
+        "--backend".as_ref(),
+        "cpu".as_ref(),
+        "--hdr".as_ref(),
+        l_hdr.as_os_str(),
+        "--hdr-illuminance".as_ref(),
+        e_hdr.as_os_str(),
+        "--hdr-df".as_ref(),
+        df_hdr.as_os_str(),
+    ]);
 
     let scene = skylight::pipeline::load(&scene_path).unwrap();
     let cam = scene.camera.unwrap();
@@ -284,16 +286,17 @@ fn evalglare_gives_a_dgp_for_the_luminance_picture() {
     let d = scratch("evalglare");
     let scene_path = small_scene(&d);
     let l_hdr = d.join("L.hdr");
-    let o = Command::new(BIN)
-        .arg("render")
-        .arg(&scene_path)
-        .arg("-o")
-        .arg(d.join("room.png"))
-        .args(["--backend", "cpu", "--hdr"])
-        .arg(&l_hdr)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = d.join("room.png");
+    skylight_ok(&[
+        "render".as_ref(),
+        scene_path.as_os_str(),
+        "-o".as_ref(),
+        png.as_os_str(),
+        "--backend".as_ref(),
+        "cpu".as_ref(),
+        "--hdr".as_ref(),
+        l_hdr.as_os_str(),
+    ]);
     let out = run(&bin, "evalglare", &[&l_hdr]);
     let line = out
         .lines()

@@ -543,21 +543,18 @@ fn df_pictures() -> &'static DfPictures {
             .replace("\nheight = 512\n", "\nheight = 120\n");
         let scene = dir.join("room.toml");
         std::fs::write(&scene, text).unwrap();
+        // Arguments ending in a picture extension are files of `dir`.
         let render = |extra: &[&str]| {
-            let o = std::process::Command::new(env!("CARGO_BIN_EXE_skylight"))
-                .arg("render")
-                .arg(&scene)
-                .args(extra)
-                .args(["--backend", "cpu"])
-                .current_dir(&dir)
-                .output()
-                .unwrap();
-            assert_eq!(
-                o.status.code(),
-                Some(0),
-                "{}",
-                String::from_utf8_lossy(&o.stderr)
-            );
+            let mut args: Vec<std::ffi::OsString> = vec!["render".into(), scene.clone().into()];
+            for a in extra {
+                args.push(if a.ends_with(".png") || a.ends_with(".hdr") {
+                    dir.join(a).into()
+                } else {
+                    a.into()
+                });
+            }
+            args.extend(["--backend".into(), "cpu".into()]);
+            crate::common::skylight_ok(&args);
         };
         // `--df` alone, last and before another option; `--df STYLE` after the scene.
         render(&["-o", "plain.png", "--hdr-df", "df.hdr"]);
