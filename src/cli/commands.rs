@@ -346,7 +346,7 @@ pub(crate) fn check(scene_path: &Path, run_solve: bool) -> Result<()> {
     };
     let mut text = output::verdict::verdict(&scene, &plan);
     text.push('\n');
-    text.push_str(&output::scene_summary(&scene));
+    text.push_str(&output::scene_summary(&scene, &classified.classification));
     if run_solve {
         let solution = solve(&scene)?;
         if solution.is_active() {

@@ -1,6 +1,7 @@
 //! The readable summary printed by `skylight check`: what the scene contains and what the
 //! computation will need and skip.
 
+use crate::classify::Classification;
 use crate::geometry::{polygon_area, ConvexSolid};
 use crate::scene::{Bounces, FaceKind, Scene, SkyModel};
 use glam::DVec3;
@@ -103,8 +104,9 @@ pub(crate) fn estimate_patches(scene: &Scene, size: f64) -> usize {
 }
 
 /// The summary text (several lines, ending with a newline): the scene's contents section
-/// by section, then what the computation will do with them.
-pub fn scene_summary(scene: &Scene) -> String {
+/// by section, then what the computation will do with them, with the scene's
+/// `classification` (the caller has it already: `check` times a reduced render with it).
+pub fn scene_summary(scene: &Scene, classification: &Classification) -> String {
     let mut s = String::new();
     let w = &mut s;
     let _ = writeln!(
@@ -120,7 +122,7 @@ pub fn scene_summary(scene: &Scene) -> String {
     let bounces = bounces_text(scene.interreflection.bounces);
     write_interreflection(w, scene, bounces.as_deref());
     write_camera(w, scene);
-    write_computation(w, scene, bounces.as_deref());
+    write_computation(w, scene, classification, bounces.as_deref());
     s
 }
 
@@ -318,7 +320,12 @@ fn write_camera(w: &mut String, scene: &Scene) {
 /// What the computation will need and skip: the ground split, exterior layers, the
 /// occluder classification and whether interreflection runs (`bounces` from
 /// [`bounces_text`]).
-fn write_computation(w: &mut String, scene: &Scene, bounces: Option<&str>) {
+fn write_computation(
+    w: &mut String,
+    scene: &Scene,
+    classification: &Classification,
+    bounces: Option<&str>,
+) {
     let _ = writeln!(w, "the computation:");
     if scene.windows.is_empty() {
         let _ = writeln!(w, "  no windows: every direct illuminance is 0");
@@ -343,7 +350,7 @@ fn write_computation(w: &mut String, scene: &Scene, bounces: Option<&str>) {
             scene.exteriors.len()
         );
     }
-    write_classification(w, scene);
+    write_classification(w, scene, classification);
     let any_reflectance = scene.room.face_reflectance.iter().any(|&r| r > 0.0)
         || scene.objects.iter().any(|o| o.reflectance > 0.0);
     match (bounces, any_reflectance) {
@@ -359,7 +366,7 @@ fn write_computation(w: &mut String, scene: &Scene, bounces: Option<&str>) {
         (Some(_), true) => {
             let _ = writeln!(
                 w,
-                "  interreflection: on: patches, occluded form factors, bounces (solution below)"
+                "  interreflection: on: patches, occluded form factors, bounces (`check --solve` prints the solution)"
             );
         }
     }
@@ -367,8 +374,7 @@ fn write_computation(w: &mut String, scene: &Scene, bounces: Option<&str>) {
 
 /// The shadow-volume classification of the receiving faces: its summary, then per face
 /// each window's class.
-fn write_classification(w: &mut String, scene: &Scene) {
-    let classification = crate::classify::classify(scene);
+fn write_classification(w: &mut String, scene: &Scene, classification: &Classification) {
     let _ = writeln!(
         w,
         "  occluders: {} interior object(s); shadow-volume classification of the receiving faces:",
