@@ -15,8 +15,7 @@
 
 use super::formfactor::{face_visibility, polygon_factor, row_candidates, window_factor};
 use super::gather::gather_exact;
-use super::{pack, patches, MAX_PATCHES};
-use crate::classify::receiving_faces;
+use super::pack;
 use crate::cputime::CpuClock;
 use crate::scene::Scene;
 use std::time::{Duration, Instant};
@@ -45,14 +44,9 @@ pub fn estimate_solve(scene: &Scene, budget: Duration) -> Option<SolveEstimate> 
         return None;
     }
     let start = Instant::now();
-    let size = scene.interreflection.patch_size;
-    let faces = receiving_faces(scene);
-    if patches::estimate_patch_count(&faces, size) > 4 * MAX_PATCHES {
-        return None;
-    }
-    let patches = patches::build_patches(scene, &faces, size);
+    let patches = super::cut_patches(scene, scene.interreflection.patch_size).ok()?;
     let n = patches.len();
-    if n == 0 || n > MAX_PATCHES {
+    if n == 0 {
         return None;
     }
     let ps = pack::patch_scene(scene, &patches);

@@ -165,15 +165,7 @@ impl Enclosure {
             )));
         }
         let start = Instant::now();
-        let faces = receiving_faces(scene);
-        let estimate = patches::estimate_patch_count(&faces, patch_size);
-        if estimate > 4 * MAX_PATCHES {
-            return Err(too_many(estimate, patch_size));
-        }
-        let patches = patches::build_patches(scene, &faces, patch_size);
-        if patches.len() > MAX_PATCHES {
-            return Err(too_many(patches.len(), patch_size));
-        }
+        let patches = cut_patches(scene, patch_size)?;
         let ps = pack::patch_scene(scene, &patches);
         let patch_time = start.elapsed();
         progress("patches", patches.len() as u64, patches.len() as u64);
@@ -221,6 +213,22 @@ impl Enclosure {
             })
             .collect()
     }
+}
+
+/// The scene's receiving faces cut into patches of at most `patch_size`, refused (before
+/// cutting, from an estimate, when it is far over) when there would be more than
+/// [`MAX_PATCHES`]: the one cut of the solve and of its estimate for `check`.
+pub(crate) fn cut_patches(scene: &Scene, patch_size: f64) -> Result<Patches> {
+    let faces = receiving_faces(scene);
+    let estimate = patches::estimate_patch_count(&faces, patch_size);
+    if estimate > 4 * MAX_PATCHES {
+        return Err(too_many(estimate, patch_size));
+    }
+    let patches = patches::build_patches(scene, &faces, patch_size);
+    if patches.len() > MAX_PATCHES {
+        return Err(too_many(patches.len(), patch_size));
+    }
+    Ok(patches)
 }
 
 fn too_many(n: usize, size: f64) -> Error {
