@@ -41,6 +41,8 @@ mod mesh;
 mod nonconvex;
 #[path = "suite/openings.rs"]
 mod openings;
+#[path = "suite/outside_light.rs"]
+mod outside_light;
 #[path = "suite/planning.rs"]
 mod planning;
 #[path = "suite/points_input.rs"]

@@ -751,35 +751,9 @@ pub fn evaluate_window(
     exteriors: &[u32],
 ) -> Breakdown {
     let win = &scene.windows[w];
-    let Some(frame) = window_frame(scene, w, p) else {
+    let Some((pieces, frame)) = window_pieces(scene, w, p, n, occluders, exteriors) else {
         return Breakdown::default();
     };
-    let Some((mut pieces, pyramid)) = visible_window(scene, w, &frame, n) else {
-        return Breakdown::default();
-    };
-    // The visual cone of solid k, or None when it cannot meet the visible window.
-    let cone = |k: u32| {
-        let hps = (!outside_pyramid(scene, k, p, &pyramid))
-            .then(|| silhouette_halfplanes(scene, k, &frame, p))?;
-        (!hps.is_empty()).then_some(hps)
-    };
-    for &k in occluders {
-        if !scene.hides(k, w) {
-            continue;
-        }
-        let Some(hps) = cone(k) else { continue };
-        pieces = subtract_convex(pieces, &hps, MIN_PIECE_AREA2);
-        if pieces.is_empty() {
-            return Breakdown::default();
-        }
-    }
-    for &j in exteriors {
-        if !scene.hides(j, w) {
-            continue;
-        }
-        let Some(hps) = cone(j) else { continue };
-        pieces = overlay_exterior(scene, pieces, &hps, j, &frame, p, MIN_PIECE_AREA2);
-    }
     let with_ground = scene.ground_luminance > 0.0;
     let mut out = Breakdown::default();
     for piece in &pieces {
@@ -804,6 +778,77 @@ pub fn evaluate_window(
         ground: (k * out.ground).max(0.0),
         exterior: (k * out.exterior).max(0.0),
     }
+}
+
+/// For each exterior solid seen from P through the windows: π τ C, the illuminance at P
+/// (normal `n`) that the solid would give if the side P sees had luminance 1, summed over
+/// the windows, appended to `out` as (solid, value) in window and piece order (a solid
+/// seen through two windows or in two pieces appears more than once). The pieces are
+/// those of [`evaluate_window`], so Σ L_j · value over the list is its `exterior` part.
+/// CPU only: the interreflection's coupling to reflectance exteriors
+/// (`crate::radiosity::outside`).
+pub fn exterior_shares(
+    scene: &DirectScene,
+    p: DVec3,
+    n: DVec3,
+    occluders: &[u32],
+    exteriors: &[u32],
+    out: &mut Vec<(u32, f64)>,
+) {
+    let n = crate::geometry::unit_direction(n).unwrap_or(DVec3::NAN);
+    for w in 0..scene.windows.len() {
+        let Some((pieces, frame)) = window_pieces(scene, w, p, n, occluders, exteriors) else {
+            continue;
+        };
+        let k = PI * scene.windows[w].transmittance;
+        for piece in &pieces {
+            if let Some(j) = piece.owner {
+                let c = configuration_factor(&piece.poly, &frame, n);
+                if c > 0.0 {
+                    out.push((j, k * c));
+                }
+            }
+        }
+    }
+}
+
+/// The visible part of window `w` from P cut into pieces, each owned by the nearest
+/// exterior solid seen through it (or by sky and ground), and P's frame of the window;
+/// `None` when nothing of the window is seen.
+fn window_pieces(
+    scene: &DirectScene,
+    w: usize,
+    p: DVec3,
+    n: DVec3,
+    occluders: &[u32],
+    exteriors: &[u32],
+) -> Option<(Vec<Piece>, ViewFrame)> {
+    let frame = window_frame(scene, w, p)?;
+    let (mut pieces, pyramid) = visible_window(scene, w, &frame, n)?;
+    // The visual cone of solid k, or None when it cannot meet the visible window.
+    let cone = |k: u32| {
+        let hps = (!outside_pyramid(scene, k, p, &pyramid))
+            .then(|| silhouette_halfplanes(scene, k, &frame, p))?;
+        (!hps.is_empty()).then_some(hps)
+    };
+    for &k in occluders {
+        if !scene.hides(k, w) {
+            continue;
+        }
+        let Some(hps) = cone(k) else { continue };
+        pieces = subtract_convex(pieces, &hps, MIN_PIECE_AREA2);
+        if pieces.is_empty() {
+            return None;
+        }
+    }
+    for &j in exteriors {
+        if !scene.hides(j, w) {
+            continue;
+        }
+        let Some(hps) = cone(j) else { continue };
+        pieces = overlay_exterior(scene, pieces, &hps, j, &frame, p, MIN_PIECE_AREA2);
+    }
+    Some((pieces, frame))
 }
 
 /// Direct illuminance at P with every interior and exterior object considered.

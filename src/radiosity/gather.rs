@@ -154,6 +154,7 @@ pub(crate) fn corner_values(
     patches: &Patches,
     ps: &PatchScene,
     exitance: &[f64],
+    returned: Option<&super::Returned>,
     progress: &(dyn Fn(&str, u64, u64) + Sync),
     cancel: Cancel,
 ) -> Corners {
@@ -169,7 +170,8 @@ pub(crate) fn corner_values(
             if cancel.requested() {
                 return 0.0;
             }
-            let v = gather_exact(patches, ps, exitance, *x, *n);
+            let v = gather_exact(patches, ps, exitance, *x, *n)
+                + returned.map_or(0.0, |r| r.at(*x, *n));
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if d.is_multiple_of(64) || d == total {
                 progress("interpolation nodes", d, total);

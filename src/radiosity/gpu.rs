@@ -191,7 +191,8 @@ pub fn raw_factors_gpu(
 /// into blocks of this many patches and summed.
 pub(crate) const GATHER_BLOCK: usize = 64;
 
-/// Exact indirect illuminance at points on the GPU: Σ_j M_j C_j(P) for each (P, n).
+/// Exact indirect illuminance at points on the GPU: Σ_j M_j C_j(P) for each (P, n), plus
+/// the outside's share ([`Solution::returned_at`], f64 on the CPU).
 pub fn gather_gpu(
     ctx: &GpuContext,
     scene: &Scene,
@@ -243,6 +244,17 @@ pub fn gather_gpu(
         .par_iter()
         .map(|&s| (s, solution.indirect_exact(points[s].0, points[s].1)))
         .collect();
+    // The outside's share (a thick wall's reveals lit by the room) is CPU f64; the
+    // redone samples have it already.
+    if solution.outside().is_some() {
+        let back: Vec<f64> = points
+            .par_iter()
+            .map(|(p, n)| solution.returned_at(*p, *n))
+            .collect();
+        for (o, b) in out.iter_mut().zip(back) {
+            *o += b;
+        }
+    }
     for (s, v) in fixed {
         out[s] = v;
     }

@@ -16,6 +16,10 @@
 //! 4. [`solve`]: the Neumann series (fixed bounces or converge) and the flux balance.
 //! 5. [`gather`]: the exact gather E_ind(P) = Σ_j M_j C_j(P) and the interpolated mode.
 //!
+//! [`outside`] couples the patches to the reflectance exteriors that they see through the
+//! windows (a thick wall's reveals, a neighbouring building): the light the room sends
+//! out onto them comes back in as one more reflection in the bounces and in every gather.
+//!
 //! The solution does not depend on the camera; [`Solution::cached`] keeps solutions per
 //! scene content ([`cache_key`]) for the whole process.
 //!
@@ -38,12 +42,14 @@ pub mod estimate;
 pub mod formfactor;
 pub mod gather;
 pub mod gpu;
+pub mod outside;
 pub mod pack;
 pub mod patches;
 pub mod solve;
 
 pub use formfactor::{FormFactorStats, FormFactors};
 pub use gather::Corners;
+pub use outside::{OutsideSide, Returned};
 pub use pack::PatchScene;
 pub use patches::{FaceGrid, Patch, Patches};
 pub use solve::{Bounced, FluxBalance};
@@ -328,6 +334,7 @@ pub struct Solution {
     direct: Vec<f64>,
     bounced: Bounced,
     corners: Vec<[f64; 4]>,
+    returned: Option<Returned>,
     stats: SolveStats,
     key: u64,
 }
@@ -343,6 +350,7 @@ impl Solution {
                 ..Default::default()
             },
             corners: Vec::new(),
+            returned: None,
             stats: SolveStats {
                 converged: true,
                 ..Default::default()
@@ -429,9 +437,11 @@ impl Solution {
     ) -> Solution {
         let t = Instant::now();
         let direct = enc.direct(scene, progress);
+        let outside = outside::Coupling::build(scene, &enc.patches);
         let direct_time = t.elapsed();
         let mut s = Solution::from_enclosure_with(
             enc,
+            outside,
             direct,
             opts.bounces,
             opts.interpolation,
@@ -454,6 +464,7 @@ impl Solution {
     ) -> Solution {
         Self::from_enclosure_with(
             enclosure,
+            None,
             direct,
             bounces,
             interpolation,
@@ -462,10 +473,12 @@ impl Solution {
         )
     }
 
-    /// [`Solution::from_enclosure`], cut short when `cancel` is requested (the values are
-    /// then incomplete: the caller checks `cancel` and drops them).
+    /// [`Solution::from_enclosure`] with the coupling to the outside (if any), cut short
+    /// when `cancel` is requested (the values are then incomplete: the caller checks
+    /// `cancel` and drops them).
     fn from_enclosure_with(
         enclosure: Arc<Enclosure>,
+        outside: Option<outside::Coupling>,
         direct: Vec<f64>,
         bounces: Bounces,
         interpolation: bool,
@@ -481,6 +494,7 @@ impl Solution {
         let rho = enclosure.reflectances();
         let bounced = solve::bounce(
             &enclosure.form_factors,
+            outside.as_ref(),
             &area,
             &rho,
             &direct,
@@ -488,11 +502,16 @@ impl Solution {
             progress,
             cancel,
         );
+        let returned = outside.map(|c| {
+            let lum = c.luminances(&bounced.exitance, &area);
+            c.returned(lum)
+        });
         let corners = if interpolation {
             gather::corner_values(
                 &enclosure.patches,
                 &enclosure.scene,
                 &bounced.exitance,
+                returned.as_ref(),
                 progress,
                 cancel,
             )
@@ -521,6 +540,7 @@ impl Solution {
             direct,
             bounced,
             corners: corners.values,
+            returned,
             stats,
             key: 0,
         }
@@ -629,12 +649,29 @@ impl Solution {
         }
     }
 
-    /// Exact indirect illuminance at P with normal `n`: Σ_j M_j C_j(P) with occlusion.
+    /// Exact indirect illuminance at P with normal `n`: Σ_j M_j C_j(P) with occlusion,
+    /// plus what the reflectance exteriors send back of the room's light
+    /// ([`Solution::returned_at`]).
     pub fn indirect_exact(&self, p: DVec3, n: DVec3) -> f64 {
         match &self.enclosure {
-            Some(e) => gather::gather_exact(&e.patches, &e.scene, &self.bounced.exitance, p, n),
+            Some(e) => {
+                gather::gather_exact(&e.patches, &e.scene, &self.bounced.exitance, p, n)
+                    + self.returned_at(p, n)
+            }
             None => 0.0,
         }
+    }
+
+    /// The part of the indirect illuminance at P that the reflectance exteriors seen
+    /// through the windows send back of the room's own light (0 without any).
+    pub fn returned_at(&self, p: DVec3, n: DVec3) -> f64 {
+        self.returned.as_ref().map_or(0.0, |r| r.at(p, n))
+    }
+
+    /// The outside sides the room lights through its windows and their added luminance
+    /// (`None` without any).
+    pub fn outside(&self) -> Option<&Returned> {
+        self.returned.as_ref()
     }
 
     /// Per patch, the exact indirect illuminance at its cell's corners (a, b), (a+1, b),

@@ -13,13 +13,17 @@
 //! * entered = Σ A_i E_dir,i;
 //! * absorbed = Σ A_i (1 − ρ_i)(E_dir,i + E_ind,i);
 //! * escaped through the windows = Σ A_i M_i F_i→win;
-//! * remainder = Σ A_i ρ_i E_N,i: reflected by the last order and not propagated.
+//! * remainder = Σ A_i ρ_i E_N,i: reflected by the last order and not propagated;
+//! * returned = Σ over orders of Σ A_i (T x)_i: what the reflectance exteriors outside
+//!   the glass (reveals, buildings) send back of the escaped light (`super::outside`).
 //!
-//! entered = absorbed + escaped + remainder holds to round-off because the balanced
-//! factors are reciprocal and closed: Σ_i A_i (F' x)_i = Σ_j A_j x_j (1 − F_j→win).
+//! entered + returned = absorbed + escaped + remainder holds to round-off because the
+//! balanced factors are reciprocal and closed: Σ_i A_i (F' x)_i = Σ_j A_j x_j (1 − F_j→win).
+//! With an outside coupling T each order is E_k = F' x + T x, x = ρ ⊙ E_{k−1}.
 
 use super::cancel::Cancel;
 use super::formfactor::FormFactors;
+use super::outside::Coupling;
 use crate::scene::Bounces;
 use std::time::{Duration, Instant};
 
@@ -42,14 +46,17 @@ pub struct FluxBalance {
     pub escaped: f64,
     /// Reflected by the last order and not propagated, Σ A ρ E_N.
     pub remainder: f64,
+    /// Sent back in through the windows by the reflectance exteriors, Σ over orders of
+    /// Σ A (T x) (0 without any the room can light).
+    pub returned: f64,
     /// Flux incident per order, Σ A E_k for k = 1..N.
     pub order_flux: Vec<f64>,
 }
 
 impl FluxBalance {
-    /// entered − absorbed − escaped − remainder (0 up to round-off).
+    /// entered + returned − absorbed − escaped − remainder (0 up to round-off).
     pub(crate) fn residual(&self) -> f64 {
-        self.entered - self.absorbed - self.escaped - self.remainder
+        self.entered + self.returned - self.absorbed - self.escaped - self.remainder
     }
 
     /// |residual| / entered (0 when nothing entered).
@@ -66,9 +73,14 @@ impl std::fmt::Display for FluxBalance {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "flux: entered {:.6e} lm = absorbed {:.6e} + escaped through windows {:.6e} + \
+            "flux: entered {:.6e} lm{} = absorbed {:.6e} + escaped through windows {:.6e} + \
              not propagated {:.6e} (residual {:.1e} relative) over {} orders",
             self.entered,
+            if self.returned > 0.0 {
+                format!(" + returned from outside {:.6e} lm", self.returned)
+            } else {
+                String::new()
+            },
             self.absorbed,
             self.escaped,
             self.remainder,
@@ -95,10 +107,13 @@ pub struct Bounced {
     pub time: Duration,
 }
 
-/// Runs the bounces over the balanced factors; a requested `cancel` stops them after the
-/// order in progress (the result is then incomplete: the caller drops it).
+/// Runs the bounces over the balanced factors (and the coupling to the outside, when
+/// there is one); a requested `cancel` stops them after the order in progress (the result
+/// is then incomplete: the caller drops it).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn bounce(
     ff: &FormFactors,
+    outside: Option<&Coupling>,
     area: &[f64],
     rho: &[f64],
     e_dir: &[f64],
@@ -114,6 +129,7 @@ pub(crate) fn bounce(
     let mut indirect = vec![0.0; n];
     let mut exitance = vec![0.0; n];
     let mut escaped = 0.0;
+    let mut returned = 0.0;
     let mut order_flux = Vec::new();
     let max_orders = match bounces {
         Bounces::Fixed(k) => k,
@@ -129,6 +145,13 @@ pub(crate) fn bounce(
             escaped += area[i] * x[i] * ff.to_windows[i];
         }
         e_k = ff.apply(&x);
+        if let Some(c) = outside {
+            let back = c.apply(&x, area);
+            returned += flux(&back);
+            for (e, b) in e_k.iter_mut().zip(&back) {
+                *e += b;
+            }
+        }
         for i in 0..n {
             indirect[i] += e_k[i];
         }
@@ -162,6 +185,7 @@ pub(crate) fn bounce(
             absorbed,
             escaped,
             remainder,
+            returned,
             order_flux,
         },
         time: start.elapsed(),

@@ -298,17 +298,27 @@ struct TGroup {
     polys: Vec<usize>,
 }
 
-struct Tracer {
+pub(crate) struct Tracer {
     polys: Vec<TPoly>,
     groups: Vec<TGroup>,
 }
 
 impl Tracer {
-    fn new(sol: &Solution) -> Tracer {
+    pub(crate) fn new(sol: &Solution) -> Tracer {
         let patches = sol.patches().unwrap();
+        let emitters = patches
+            .patches
+            .iter()
+            .zip(sol.exitance())
+            .map(|(p, m)| (p.polygon.clone(), *m));
+        Tracer::of(emitters)
+    }
+
+    /// A tracer over one-sided polygons (vertices anticlockwise seen from the side that
+    /// emits) and what each gives a ray that meets it first (an exitance, lm/m²).
+    pub(crate) fn of(emitters: impl IntoIterator<Item = (Vec<DVec3>, f64)>) -> Tracer {
         let mut polys = Vec::new();
-        for (p, m) in patches.patches.iter().zip(sol.exitance()) {
-            let v = p.polygon.clone();
+        for (v, m) in emitters {
             // Own plane: Newell normal.
             let mut nn = DVec3::ZERO;
             for k in 0..v.len() {
@@ -322,12 +332,7 @@ impl Tracer {
             }
             let n = nn.normalize();
             let d = n.dot(v[0]);
-            polys.push(TPoly {
-                verts: v,
-                n,
-                d,
-                m: *m,
-            });
+            polys.push(TPoly { verts: v, n, d, m });
         }
         // Group polygons by plane (|n − n'| and |d − d'| below 1e-9).
         let mut groups: Vec<TGroup> = Vec::new();
@@ -358,7 +363,7 @@ impl Tracer {
     }
 
     /// Exitance of the first patch hit by the ray (0 when it leaves through a window).
-    fn trace(&self, o: DVec3, dir: DVec3) -> f64 {
+    pub(crate) fn trace(&self, o: DVec3, dir: DVec3) -> f64 {
         let mut best = (f64::INFINITY, 0.0);
         let slack = 1e-9;
         for g in &self.groups {
@@ -394,7 +399,13 @@ impl Tracer {
     }
 
     /// Monte Carlo E_ind(P) = π · mean(M/π) with cosine-weighted rays: (mean, std error).
-    fn estimate(&self, p: DVec3, n: DVec3, rays: usize, rng: &mut impl Rng) -> (f64, f64) {
+    pub(crate) fn estimate(
+        &self,
+        p: DVec3,
+        n: DVec3,
+        rays: usize,
+        rng: &mut impl Rng,
+    ) -> (f64, f64) {
         let t = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
         let t = (t - n * n.dot(t)).normalize();
         let b = n.cross(t);
@@ -416,7 +427,7 @@ impl Tracer {
 }
 
 /// A uniformly random point of a convex polygon (fan triangles weighted by area).
-fn random_point_in(poly: &[DVec3], rng: &mut impl Rng) -> DVec3 {
+pub(crate) fn random_point_in(poly: &[DVec3], rng: &mut impl Rng) -> DVec3 {
     let areas: Vec<f64> = (1..poly.len() - 1)
         .map(|k| 0.5 * (poly[k] - poly[0]).cross(poly[k + 1] - poly[0]).length())
         .collect();
