@@ -313,3 +313,42 @@ fn interpolation_nodes_carry_the_returned_light() {
         );
     }
 }
+
+#[test]
+fn the_gpu_gather_adds_the_returned_light_once() {
+    let Some(ctx) = crate::gpu_support::gpu_or_skip("the_gpu_gather_adds_the_returned_light_once")
+    else {
+        return;
+    };
+    let scene = thick_walled_room();
+    let opts = Options {
+        bounces: Bounces::Fixed(2),
+        patch_size: 0.5,
+        interpolation: false,
+    };
+    let sol = Solution::solve_with(&scene, &opts, &quiet).unwrap();
+    let points = [
+        (v3(2.5, 1.0, 1.6), -DVec3::Y),
+        (v3(2.5, 0.4, 0.0), DVec3::Z),
+        (v3(0.0, 1.0, 2.0), DVec3::X),
+        (v3(4.0, 3.9, 1.0), -DVec3::Y),
+    ];
+    let (gpu, st) = skylight::radiosity::gpu::gather_gpu(&ctx, &scene, &sol, &points).unwrap();
+    for ((p, n), g) in points.iter().zip(&gpu) {
+        let cpu = sol.indirect_exact(*p, *n);
+        let back = sol.returned_at(*p, *n);
+        let rel = (g - cpu).abs() / cpu;
+        println!(
+            "{p}: GPU {g:.6} lx, CPU {cpu:.6} lx (returned {back:.4}), relative {rel:.1e} \
+             ({} redone on the CPU)",
+            st.overflowed
+        );
+        assert!(back > 0.0);
+        // f32 kernel against f64: far below the returned share, which a missing or doubled
+        // term would move it by.
+        assert!(
+            rel < 1e-4 && (g - cpu).abs() < 0.1 * back,
+            "{p}: GPU {g} vs CPU {cpu}"
+        );
+    }
+}
