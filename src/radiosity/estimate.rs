@@ -11,12 +11,15 @@
 //! inflate it); the solve runs both stages on every thread rayon has, so the scaled time is
 //! divided by that count. The result is the solve's time on this machine when it is
 //! otherwise idle. The balancing and the bounces are not sampled: in the scenes of
-//! `scenes/` they took 4–8 % and under 1 % of the solve.
+//! `scenes/` they took 4–8 % and under 1 % of the solve. With reflectance exteriors
+//! (reveals) each gather also evaluates the light they return (`super::outside`), one
+//! direct evaluation at the point, and the sample times it too.
 
 use super::formfactor::{face_visibility, polygon_factor, row_candidates, window_factor};
 use super::gather::gather_exact;
 use super::pack;
 use crate::cputime::CpuClock;
+use crate::direct::{direct_illuminance, DirectScene};
 use crate::scene::Scene;
 use std::time::{Duration, Instant};
 
@@ -55,6 +58,7 @@ pub fn estimate_solve(scene: &Scene, budget: Duration) -> Option<SolveEstimate> 
     // Every patch lit: a patch of exitance 0 is skipped by the gather, so this is the
     // most work a gather can be.
     let exitance = vec![1.0; n];
+    let returned = super::outside::reflects_the_room(scene).then(|| DirectScene::new(scene));
     let (mut rows, mut gathers) = (0usize, 0usize);
     let (mut row_time, mut gather_time) = (Duration::ZERO, Duration::ZERO);
     // An odd stride visits the patches in an order spread over every face.
@@ -79,6 +83,9 @@ pub fn estimate_solve(scene: &Scene, budget: Duration) -> Option<SolveEstimate> 
             let t = CpuClock::start();
             let p = &patches.patches[pick(gathers) % n];
             sink += gather_exact(&patches, &ps, &exitance, p.centroid, p.normal);
+            if let Some(ds) = &returned {
+                sink += direct_illuminance(ds, p.centroid, p.normal).total();
+            }
             gather_time += t.elapsed();
             gathers += 1;
         }

@@ -60,13 +60,7 @@ impl Coupling {
     /// exterior through a window (nothing to do: the common case, and every scene without
     /// reflectance exteriors, costs one test).
     pub fn build(scene: &Scene, patches: &Patches) -> Option<Coupling> {
-        let reflecting: Vec<usize> = (0..scene.exteriors.len())
-            .filter(|&e| {
-                let x = &scene.exteriors[e];
-                x.solid.flat && x.reflectance.is_some_and(|r| r > 0.0)
-            })
-            .collect();
-        if reflecting.is_empty() || scene.windows.is_empty() {
+        if !reflects_the_room(scene) {
             return None;
         }
         let ds = DirectScene::new(scene);
@@ -190,6 +184,17 @@ impl Coupling {
             scene,
         }
     }
+}
+
+/// Whether the scene has windows and a reflectance exterior that could send the room's
+/// light back (a flat polygon, as [`crate::exterior_light::resolve`] leaves every one, of
+/// reflectance > 0).
+pub(crate) fn reflects_the_room(scene: &Scene) -> bool {
+    !scene.windows.is_empty()
+        && scene
+            .exteriors
+            .iter()
+            .any(|x| x.solid.flat && x.reflectance.is_some_and(|r| r > 0.0))
 }
 
 /// Whether P is on the side of flat solid `j` that its first face plane points to (the

@@ -1,6 +1,8 @@
 //! Held-out comparison with an established lighting simulator: Radiance (the binaries in
-//! the PyPI package `pyradiance`) on two small rooms with reflective surfaces under a
-//! uniform sky, no ground and no exterior.
+//! the PyPI package `pyradiance`) on three small rooms with reflective surfaces under a
+//! uniform sky, no ground and no exterior objects; the third has 0.3 m walls, so its
+//! window's reveals (grey `plastic` like the wall in Radiance, exteriors lit by the sky
+//! and by the room's light in skylight) take part in the interreflection.
 //!
 //! The Radiance scene is written from the validated skylight [`Scene`]: the room's faces
 //! (reversed so that they face inward; a face with a window gets the window cut out as a
@@ -32,7 +34,6 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::Arc;
 
 use crate::common::radiance_bin::radiance_or_skip;
 
@@ -72,7 +73,12 @@ fn rad_plastic(out: &mut String, name: &str, rho: f64) {
 /// exterior, clear openings).
 fn radiance_scene(scene: &Scene) -> String {
     assert_eq!(scene.sky.model, skylight::scene::SkyModel::Uniform);
-    assert!(scene.ground_reflectance.is_none() && scene.exteriors.is_empty());
+    // The only exteriors written are a thick wall's reveals (grey like the wall).
+    assert!(scene.ground_reflectance.is_none());
+    assert!(scene
+        .exteriors
+        .iter()
+        .all(|e| e.name.contains(" reveal ") && e.reflectance.is_some()));
     let mut out = String::new();
     let l = scene.sky.luminance / EFFICACY;
     let _ = writeln!(out, "void glow skyglow\n0\n0\n4 {l} {l} {l} 0");
@@ -107,6 +113,17 @@ fn radiance_scene(scene: &Scene) -> String {
             }
         }
         rad_polygon(&mut out, &mat, &format!("room_f{i}"), &pts);
+    }
+    for (r, e) in scene.exteriors.iter().enumerate() {
+        let mat = format!("reveal_m{r}");
+        rad_plastic(&mut out, &mat, e.reflectance.unwrap_or(0.0));
+        let s = &e.solid;
+        let pts: Vec<DVec3> = s.faces[0]
+            .vertices
+            .iter()
+            .map(|&v| s.vertices[v as usize])
+            .collect();
+        rad_polygon(&mut out, &mat, &format!("reveal{r}"), &pts);
     }
     for (o, obj) in scene.objects.iter().enumerate() {
         let mat = format!("obj_m{o}");
@@ -221,13 +238,16 @@ fn skylight_illuminance(
         &quiet,
     )
     .unwrap();
-    let six = Solution::from_enclosure(
-        Arc::clone(fine.enclosure().unwrap()),
-        fine.direct().to_vec(),
-        Bounces::Fixed(6),
-        false,
+    // A fresh solve (not `from_enclosure`): it keeps the coupling to the reveals.
+    let six = Solution::solve_with(
+        scene,
+        &Options {
+            bounces: Bounces::Fixed(6),
+            ..fine_opts
+        },
         &quiet,
-    );
+    )
+    .unwrap();
     eprintln!(
         "  skylight: {} patches at {} m, {} at 0.5 m",
         fine.stats().patches,
@@ -326,12 +346,71 @@ patch_size = 0.25
     ]
 }
 
+/// A room in 0.3 m walls: its window's reveals are lit by the sky, by the room's light
+/// and (in Radiance, not in skylight) by each other.
+fn thick_wall_cases() -> Vec<Case> {
+    let (up, down) = (v(0.0, 0.0, 1.0), v(0.0, 0.0, -1.0));
+    vec![Case {
+        name: "room 4 x 3 x 2.7 in 0.3 m walls",
+        toml: r#"
+[sky]
+luminance = 1000.0
+[room]
+box = { min = [0, 0, 0], max = [4, 3, 2.7] }
+reflectance = { floor = 0.3, ceiling = 0.7, walls = 0.6 }
+wall_thickness = { walls = 0.3 }
+[[window]]
+polygon = [[1, 0, 0.9], [3, 0, 0.9], [3, 0, 2.1], [1, 0, 2.1]]
+[interreflection]
+bounces = "converge"
+patch_size = 0.25
+"#,
+        points: vec![
+            ("floor centre", v(2.0, 1.5, 0.0), up),
+            ("floor near window", v(2.0, 0.5, 0.0), up),
+            ("floor back", v(2.0, 2.6, 0.0), up),
+            ("ceiling near window", v(2.0, 0.4, 2.7), down),
+            ("back wall", v(2.0, 3.0, 1.3), v(0.0, -1.0, 0.0)),
+            (
+                "side wall x=0 near window",
+                v(0.0, 0.6, 1.5),
+                v(1.0, 0.0, 0.0),
+            ),
+            ("air facing the window", v(2.0, 0.8, 1.5), v(0.0, -1.0, 0.0)),
+            ("window wall below sill", v(2.0, 0.0, 0.5), v(0.0, 1.0, 0.0)),
+        ],
+    }]
+}
+
 #[test]
 fn skylight_agrees_with_radiance_on_reflective_rooms() {
-    let Some(dirs) = radiance_or_skip("skylight_agrees_with_radiance_on_reflective_rooms") else {
+    compare_with_radiance("skylight_agrees_with_radiance_on_reflective_rooms", cases());
+}
+
+/// Known to fail (measured December 2026, two runs): at a point in the air facing the
+/// window skylight is 1.4–1.5 % low (654.8 lx against 664.1 ± 1.2 and 665.0 ± 1.1, z −7.9
+/// and −9.1); on the ceiling near the window 3.2 % low in one run (z −5.3, allowance
+/// exceeded) and within the allowance in the other; the six other points agree. The likely
+/// cause is what skylight leaves out: the reveals' exchange with each other (each
+/// reveal's luminance is the first reflection of the sky's light plus the room's; a jamb
+/// lighting the sill is not counted), perhaps also one luminance per reveal where the
+/// light on it varies with depth. Run it with
+/// `cargo test --release --test tests radiance:: -- --ignored`.
+#[test]
+#[ignore = "known discrepancy: reveals do not exchange light with each other (see the doc comment)"]
+fn skylight_agrees_with_radiance_in_a_thick_walled_room() {
+    compare_with_radiance(
+        "skylight_agrees_with_radiance_in_a_thick_walled_room",
+        thick_wall_cases(),
+    );
+}
+
+/// Runs Radiance and skylight on `cases` and asserts the per-point allowance of the module
+/// notes.
+fn compare_with_radiance(test: &str, cases: Vec<Case>) {
+    let Some(dirs) = radiance_or_skip(test) else {
         return;
     };
-    let cases = cases();
     let scenes: Vec<Scene> = cases
         .iter()
         .map(|c| parse_str(c.toml, Path::new(&format!("{}.toml", c.name))).unwrap())
