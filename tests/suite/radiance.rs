@@ -393,8 +393,8 @@ fn skylight_agrees_with_radiance_on_reflective_rooms() {
 /// exceeded) and within the allowance in the other; the six other points agree. The likely
 /// cause is what skylight leaves out: the reveals' exchange with each other (each
 /// reveal's luminance is the first reflection of the sky's light plus the room's; a jamb
-/// lighting the sill is not counted), perhaps also one luminance per reveal where the
-/// light on it varies with depth. Run it with
+/// lighting the sill is not counted): a prototype of that exchange brought every point
+/// within the allowance (`docs/interreflection.md`, "Comparison with Radiance"). Run it with
 /// `cargo test --release --test tests radiance:: -- --ignored`.
 #[test]
 #[ignore = "known discrepancy: reveals do not exchange light with each other (see the doc comment)"]
