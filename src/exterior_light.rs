@@ -4,7 +4,9 @@
 //! model) and from the ground (`Scene::ground_luminance`, seen below the horizontal plane
 //! through the point; 0 without ground), obstructed by the room's solid, by every exterior
 //! object and by the exterior itself (all opaque and black). Light reflected by other
-//! exteriors is not counted: this is the first reflection of sky and ground light only.
+//! exteriors is not counted (the first reflection of sky and ground light only), except
+//! between exterior faces that touch (share a corner), such as the reveals of one thick
+//! wall's opening, which light each other (see "Touching faces' exchange" below).
 //! A non-convex room's facade in its notches (seen through windows in notch walls) is lit
 //! the same way, from `[room] facade_reflectance`.
 //!
@@ -34,6 +36,24 @@
 //! exit status 2), and the refinements, level by level over the faces not yet converged,
 //! stop when [`REFINE_BUDGET`] is spent (a street of many reflectance buildings keeps the
 //! coarser estimates of the faces it could not refine).
+//!
+//! # Touching faces' exchange
+//!
+//! The jambs, head and sill of one opening face each other at close range: the head sees
+//! the sill and the jambs as much as it sees the ground. Exterior faces (sides) that share a
+//! corner, directly or through others, form a group (a thick wall's reveals, the same
+//! reveals typed as polygons, a fin against a canopy, the faces of a mesh building); in a
+//! group of at most [`MAX_EXCHANGE_SIDES`] sides the mean illuminances of the sides that
+//! face each other solve E_a = E¹_a + Σ_b F̄_ab ρ_b E_b (E¹ the first
+//! reflection above, F̄_ab the mean over side a of its configuration factor to side b,
+//! past the site's other solids cut to b's front), iterated to round-off. F̄ comes from the
+//! kernel itself, side b packed as a window under a uniform sky of 1/π, integrated over
+//! a's fan triangles subdivided [`EXCHANGE_LEVEL`] times. Tests: each side's illuminance
+//! against ray casting from it (`the_reveals_of_one_opening_light_each_other`: |z| < 1,
+//! the other reveals giving 10–45 % of it), and the thick-walled room against Radiance
+//! (where skylight was 1.4 % low at a point facing the window without it). Not counted:
+//! exchange between faces that do not touch (two buildings across a street), in larger
+//! groups, or between faces that meet only part-way along an edge (no shared corner).
 //!
 //! # Per-face luminance in the direct computation
 //!
@@ -136,6 +156,8 @@ pub fn resolve(mut scene: Scene) -> Result<Scene> {
     // Every face (side) to light, with the solids that can obstruct it; the first
     // estimates must fit the hard limit, which is checked before any of them is computed.
     let mut faces: Vec<FaceState> = Vec::new();
+    // The exterior each face belongs to (usize::MAX for the room's notch walls).
+    let mut owner: Vec<usize> = Vec::new();
     let mut first_work = 0.0;
     for (i, e) in scene.exteriors.iter().enumerate() {
         if e.reflectance.is_none() {
@@ -145,6 +167,7 @@ pub fn resolve(mut scene: Scene) -> Result<Scene> {
             let face = site.face(i, poly, n);
             first_work += face.work(&face.tris);
             faces.push(face);
+            owner.push(i);
         }
         if faces.len() > MAX_FACES || first_work > FIRST_WORK_LIMIT {
             return Err(Error::scene(
@@ -208,10 +231,16 @@ pub fn resolve(mut scene: Scene) -> Result<Scene> {
             f.tris = finer;
         }
     }
+    let exchanged = site.reveal_exchange(&scene, &owner, &faces);
     let mut lights: Vec<FaceLight> = faces
         .into_iter()
-        .map(|f| FaceLight {
-            illuminance: if f.area > 0.0 { f.total / f.area } else { 0.0 },
+        .zip(exchanged.iter().copied().chain(std::iter::repeat(0.0)))
+        .map(|(f, added)| FaceLight {
+            illuminance: if f.area > 0.0 {
+                f.total / f.area + added
+            } else {
+                0.0
+            },
             last_change: f.last_change,
             points: f.points,
         })
@@ -276,6 +305,8 @@ const RULE_POINTS: usize = 7;
 
 /// One face (side) being averaged.
 struct FaceState {
+    /// The polygon (anticlockwise seen from the side it receives light on).
+    poly: Vec<DVec3>,
     /// The triangles of the current level.
     tris: Vec<[DVec3; 3]>,
     /// The normal it receives light on.
@@ -350,7 +381,15 @@ impl Site {
                     .any(|v| n.dot(*v) - d0 > self.tol)
             })
             .collect();
+        let mut poly = poly;
+        let newell = (1..poly.len() - 1)
+            .map(|k| (poly[k] - poly[0]).cross(poly[k + 1] - poly[0]))
+            .fold(DVec3::ZERO, |a, b| a + b);
+        if newell.dot(n) < 0.0 {
+            poly.reverse();
+        }
         FaceState {
+            poly,
             tris,
             normal: n,
             occluders,
@@ -410,6 +449,248 @@ impl Site {
             })
             .sum()
     }
+}
+
+impl Site {
+    /// The light touching exterior faces add to each other: per face (in `faces` order; 0
+    /// outside the groups of [`touching_groups`] up to [`MAX_EXCHANGE_SIDES`]), the added
+    /// mean illuminance E − E¹ that solves E_a = E¹_a + Σ_b F̄_ab ρ_b E_b over a group,
+    /// where E¹ is the first reflection's (sky and ground) and F̄_ab the mean over side a of
+    /// its configuration factor to side b, past every other solid of the site: the kernel
+    /// with the sides packed as its windows under a uniform sky of 1/π (so a window's
+    /// result is its configuration factor), integrated over a's fan triangles subdivided
+    /// [`EXCHANGE_LEVEL`] times by [`RULE`].
+    fn reveal_exchange(&self, scene: &Scene, owner: &[usize], faces: &[FaceState]) -> Vec<f64> {
+        let mut added = vec![0.0; faces.len()];
+        let groups = touching_groups(owner.len(), |i| &faces[i].poly);
+        // The site's solids: the room's pieces, then one per exterior in scene order.
+        let site_solids: Vec<&ConvexSolid> = scene
+            .room
+            .outside_solids()
+            .into_iter()
+            .chain(scene.exteriors.iter().map(|e| &e.solid))
+            .collect();
+        let first_exterior = site_solids.len() - scene.exteriors.len();
+        for members in groups.iter().filter(|g| g.len() <= MAX_EXCHANGE_SIDES) {
+            let m = members.len();
+            let mut f = vec![0.0; m * m];
+            // A path from one face of the group to another stays in their convex hull: only
+            // solids that reach its bounding box can block one.
+            let (lo, hi) = members.iter().flat_map(|&i| faces[i].poly.iter()).fold(
+                (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+            );
+            let (lo, hi) = (lo - DVec3::splat(self.tol), hi + DVec3::splat(self.tol));
+            let near: Vec<usize> = (0..site_solids.len())
+                .filter(|&k| {
+                    let (a, b) = site_solids[k].bounds();
+                    (a - hi).max_element() <= 0.0 && (lo - b).max_element() <= 0.0
+                })
+                .collect();
+            for (ib, &b) in members.iter().enumerate() {
+                let fb = &faces[b];
+                let db = fb.normal.dot(fb.poly[0]);
+                // Two sides see each other only if each has a vertex in front of the
+                // other's plane (and never two sides of one polygon, or two faces of one
+                // convex solid).
+                let facing: Vec<usize> = (0..m)
+                    .filter(|&ia| {
+                        let fa = &faces[members[ia]];
+                        let d0 = fa.normal.dot(fa.poly[0]);
+                        owner[members[ia]] != owner[b]
+                            && fb.poly.iter().any(|v| fa.normal.dot(*v) - d0 > self.tol)
+                            && fa.poly.iter().any(|v| fb.normal.dot(*v) - db > self.tol)
+                    })
+                    .collect();
+                if facing.is_empty() {
+                    continue;
+                }
+                // Side b as the one window of a scene of uniform sky 1/π (so the kernel's
+                // result is b's configuration factor), whose occluders are the site's
+                // solids cut to b's front: the kernel takes an occluder to lie between the
+                // point and the window, which a solid reaching behind b's plane (the room
+                // behind the glass, beside a jamb) does not.
+                let mut emit = self.packed.clone();
+                emit.windows.clear();
+                emit.window_uv.clear();
+                emit.solids.clear();
+                emit.planes.clear();
+                emit.edges.clear();
+                push_emitter(&mut emit, &fb.poly, fb.normal);
+                emit.sky = crate::sky::Sky {
+                    model: crate::sky::SkyModel::Uniform,
+                    luminance: 1.0 / PI,
+                };
+                emit.ground_luminance = 1.0 / PI;
+                let plane = crate::geometry::Plane {
+                    normal: fb.normal,
+                    offset: db,
+                };
+                // (site solid, index in `emit`) of each occluder kept.
+                let mut kept: Vec<(usize, u32)> = Vec::new();
+                for &k in &near {
+                    let solid = site_solids[k];
+                    if k == first_exterior + owner[b] {
+                        continue;
+                    }
+                    let front = match crate::geometry::split::split(solid, plane, self.tol) {
+                        Ok([_, Some(front)]) => front,
+                        Ok([_, None]) => continue,
+                        // A cut through a near-degenerate corner: keep it whole (it then
+                        // hides at least what it hides; the exchange is a small share).
+                        Err(_) => solid.clone(),
+                    };
+                    kept.push((k, emit.solids.len() as u32));
+                    emit.push_parts(&crate::direct::SolidParts::of(&front, u32::MAX), 0.0);
+                }
+                emit.interior_count = emit.solids.len() as u32;
+                for &ia in &facing {
+                    let a = members[ia];
+                    let fa = &faces[a];
+                    let occ: Vec<u32> = kept
+                        .iter()
+                        .filter(|(k, _)| *k != first_exterior + owner[a])
+                        .map(|(_, i)| *i)
+                        .collect();
+                    let mut tris: Vec<[DVec3; 3]> = (1..fa.poly.len() - 1)
+                        .map(|k| [fa.poly[0], fa.poly[k], fa.poly[k + 1]])
+                        .collect();
+                    for _ in 0..EXCHANGE_LEVEL {
+                        tris = tris.iter().flat_map(subdivide).collect();
+                    }
+                    let integral = integrate_with(&tris, |p| {
+                        crate::direct::evaluate_window(&emit, 0, p, fa.normal, &occ, &[]).total()
+                    });
+                    f[ia * m + ib] = integral / fa.area;
+                }
+            }
+            let e1: Vec<f64> = members
+                .iter()
+                .map(|&i| faces[i].total / faces[i].area)
+                .collect();
+            let rho: Vec<f64> = members
+                .iter()
+                .map(|&i| scene.exteriors[owner[i]].reflectance.unwrap_or(0.0))
+                .collect();
+            // E = E¹ + F (ρ ⊙ E): a contraction (ρ < 1, each row of F at most a
+            // hemisphere), iterated to round-off.
+            let mut e = e1.clone();
+            for _ in 0..EXCHANGE_ITERATIONS {
+                let next: Vec<f64> = (0..m)
+                    .map(|a| e1[a] + (0..m).map(|b| f[a * m + b] * rho[b] * e[b]).sum::<f64>())
+                    .collect();
+                let change = next
+                    .iter()
+                    .zip(&e)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                let scale = next.iter().cloned().fold(0.0, f64::max);
+                e = next;
+                if change <= 1e-15 * scale {
+                    break;
+                }
+            }
+            for (k, &i) in members.iter().enumerate() {
+                added[i] = e[k] - e1[k];
+            }
+        }
+        added
+    }
+}
+
+/// The exterior faces (sides) `0..count` in groups that touch: two are in one group when
+/// they share a corner (the same coordinates), directly or through others. Groups of one
+/// are left out.
+fn touching_groups<'a>(count: usize, poly: impl Fn(usize) -> &'a Vec<DVec3>) -> Vec<Vec<usize>> {
+    let mut parent: Vec<usize> = (0..count).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let mut first_at: std::collections::HashMap<[u64; 3], usize> = Default::default();
+    for i in 0..count {
+        for v in poly(i) {
+            // + 0.0 makes −0 and 0 one key.
+            let key = [
+                (v.x + 0.0).to_bits(),
+                (v.y + 0.0).to_bits(),
+                (v.z + 0.0).to_bits(),
+            ];
+            match first_at.get(&key) {
+                Some(&j) => {
+                    let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+                    parent[a] = b;
+                }
+                None => {
+                    first_at.insert(key, i);
+                }
+            }
+        }
+    }
+    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for i in 0..count {
+        let r = root(&mut parent, i);
+        groups.entry(r).or_default().push(i);
+    }
+    groups.into_values().filter(|g| g.len() > 1).collect()
+}
+
+/// The most sides a group of touching exterior faces may have for their exchange to be
+/// computed (a thick wall's opening has 8; a larger group, such as a mesh building's
+/// faces, keeps the first reflection).
+pub const MAX_EXCHANGE_SIDES: usize = 64;
+
+/// Subdivision levels of a side's fan triangles for the reveals' exchange (4^k triangles
+/// each, 7 points per triangle).
+pub const EXCHANGE_LEVEL: u32 = 2;
+
+/// Most iterations of the reveals' exchange (it converges geometrically, by ρ · F per
+/// iteration: a few dozen suffice).
+const EXCHANGE_ITERATIONS: usize = 1000;
+
+/// ∫ g dA over the triangles by [`RULE`], the triangles in parallel.
+fn integrate_with(tris: &[[DVec3; 3]], g: impl Fn(DVec3) -> f64 + Sync) -> f64 {
+    use rayon::prelude::*;
+    tris.par_iter()
+        .map(|t| {
+            let mut sum = 0.0;
+            for &(a, b, w) in &RULE {
+                for (ca, cb, cc) in [(a, b, b), (b, a, b), (b, b, a)] {
+                    sum += w * g(t[0] * ca + t[1] * cb + t[2] * cc);
+                    if a == b {
+                        break;
+                    }
+                }
+            }
+            sum * tri_area(t)
+        })
+        .sum()
+}
+
+/// Appends the convex polygon `poly` (anticlockwise seen from `n`) as a window of `ds`
+/// that faces `n`, transmittance 1.
+fn push_emitter(ds: &mut DirectScene, poly: &[DVec3], n: DVec3) {
+    let origin = crate::geometry::centroid(poly);
+    let e1 = (poly[1] - poly[0]).normalize();
+    let e2 = n.cross(e1).normalize();
+    let first = ds.window_uv.len() as u32;
+    for v in poly {
+        let d = *v - origin;
+        ds.window_uv.push(glam::DVec2::new(d.dot(e1), d.dot(e2)));
+    }
+    ds.windows.push(crate::direct::PackedWindow {
+        origin,
+        e1,
+        e2,
+        normal: n,
+        first_vertex: first,
+        vertex_count: poly.len() as u32,
+        transmittance: 1.0,
+        notch_wall: None,
+    });
 }
 
 /// The area of a triangle.

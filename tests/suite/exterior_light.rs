@@ -572,3 +572,109 @@ fn reveals_touching_the_room_face_work() {
         }
     }
 }
+
+/// The reveals of a thick wall's opening light each other: each side's luminance is ρ/π
+/// times its mean illuminance from the sky and the ground and from the other reveals'
+/// luminances, against ray casting from the side (own ray–quadrilateral tests: a ray meets
+/// another reveal, or the glass — the room is black in this light, its own share comes
+/// with the interreflection — or leaves to the sky or the ground).
+#[test]
+fn the_reveals_of_one_opening_light_each_other() {
+    let text = format!(
+        "{UNIFORM}\n[ground]\nreflectance = 0.2\n[room]\n\
+         box = {{ min = [0, 0, 0], max = [6, 4, 3] }}\nreflectance = 0.7\nwall_thickness = 0.4\n\
+         [[window]]\npolygon = [[1, 0, 0.9], [3, 0, 0.9], [3, 0, 2.1], [1, 0, 2.1]]\n"
+    );
+    let s = scene("reveal-exchange", &text);
+    assert_eq!(s.exteriors.len(), 4);
+    let ground = 0.2 * 1000.0; // ρ_g E_h / π with E_h = π L0.
+                               // Each reveal's inner side: its polygon, normal (into the opening) and luminance.
+    let centre = v3(2.0, -0.2, 1.5);
+    let sides: Vec<(Vec<DVec3>, DVec3, f64)> = s
+        .exteriors
+        .iter()
+        .map(|e| {
+            let v = e.solid.vertices.clone();
+            let n = e.solid.faces[0].plane.normal;
+            let c = v.iter().fold(DVec3::ZERO, |a, b| a + *b) / v.len() as f64;
+            if n.dot(centre - c) > 0.0 {
+                (v, n, e.luminance)
+            } else {
+                (v, -n, e.luminance_back)
+            }
+        })
+        .collect();
+    let hits_quad = |q: &[DVec3], n: DVec3, o: DVec3, d: DVec3| -> Option<f64> {
+        let den = n.dot(d);
+        if den.abs() < 1e-12 {
+            return None;
+        }
+        let t = n.dot(q[0] - o) / den;
+        if t <= 1e-9 {
+            return None;
+        }
+        let x = o + d * t;
+        let signs: Vec<f64> = (0..q.len())
+            .map(|k| (q[(k + 1) % q.len()] - q[k]).cross(x - q[k]).dot(n))
+            .collect();
+        (signs.iter().all(|s| *s >= 0.0) || signs.iter().all(|s| *s <= 0.0)).then_some(t)
+    };
+    let glass = &s.windows[0].polygon;
+    let glass_n = DVec3::Y;
+    let mut rng = rng(20261227);
+    let rays = 80_000;
+    for (a, (poly, n, lum)) in sides.iter().enumerate() {
+        let t = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+        let t = (t - *n * n.dot(t)).normalize();
+        let b = n.cross(t);
+        let (mut sum, mut sum2) = (0.0, 0.0);
+        let mut from_reveals = 0.0;
+        for _ in 0..rays {
+            let (u, w) = (rng.gen::<f64>(), rng.gen::<f64>());
+            // The reveals are parallelograms: p0 + u (p1 − p0) + w (p3 − p0).
+            let o = poly[0] + (poly[1] - poly[0]) * u + (poly[3] - poly[0]) * w + *n * 1e-9;
+            let phi = 2.0 * PI * rng.gen::<f64>();
+            let r2 = rng.gen::<f64>();
+            let d =
+                t * (r2.sqrt() * phi.cos()) + b * (r2.sqrt() * phi.sin()) + *n * (1.0 - r2).sqrt();
+            let mut best = (f64::INFINITY, None);
+            for (k, (q, qn, l)) in sides.iter().enumerate() {
+                if k == a || qn.dot(d) >= 0.0 {
+                    continue;
+                }
+                if let Some(tk) = hits_quad(q, *qn, o, d) {
+                    if tk < best.0 {
+                        best = (tk, Some(PI * l));
+                    }
+                }
+            }
+            let v = match best.1 {
+                Some(e) => e,
+                None if hits_quad(glass, glass_n, o, d).is_some() => 0.0,
+                None if d.z > 0.0 => PI * 1000.0,
+                None => PI * ground,
+            };
+            sum += v;
+            sum2 += v * v;
+            if best.1.is_some() {
+                from_reveals += v;
+            }
+        }
+        let from_reveals = from_reveals / rays as f64;
+        let mean = sum / rays as f64;
+        let se = ((sum2 / rays as f64 - mean * mean).max(0.0) / rays as f64).sqrt();
+        let computed = PI * lum / 0.7;
+        let z = (computed - mean) / se;
+        println!(
+            "{}: E from its luminance {computed:.3} lx, ray casting {mean:.3} ± {se:.3} (z = \
+             {z:+.2}), of which from the other reveals {from_reveals:.3} lx",
+            s.exteriors[a].name
+        );
+        assert!(from_reveals > 0.05 * mean, "the other reveals light it");
+        assert!(
+            z.abs() < 4.0,
+            "{}: {computed} vs {mean} ± {se}",
+            s.exteriors[a].name
+        );
+    }
+}

@@ -387,17 +387,10 @@ fn skylight_agrees_with_radiance_on_reflective_rooms() {
     compare_with_radiance("skylight_agrees_with_radiance_on_reflective_rooms", cases());
 }
 
-/// Known to fail (measured December 2026, two runs): at a point in the air facing the
-/// window skylight is 1.4–1.5 % low (654.8 lx against 664.1 ± 1.2 and 665.0 ± 1.1, z −7.9
-/// and −9.1); on the ceiling near the window 3.2 % low in one run (z −5.3, allowance
-/// exceeded) and within the allowance in the other; the six other points agree. The likely
-/// cause is what skylight leaves out: the reveals' exchange with each other (each
-/// reveal's luminance is the first reflection of the sky's light plus the room's; a jamb
-/// lighting the sill is not counted): a prototype of that exchange brought every point
-/// within the allowance (`docs/interreflection.md`, "Comparison with Radiance"). Run it with
-/// `cargo test --release --test tests radiance:: -- --ignored`.
+/// The thick-walled room: its reveals light each other and the room, and the room lights
+/// them (before the reveals' exchange was computed, skylight was 1.4–1.5 % low at the point
+/// facing the window, z −7.9 and −9.1; see `docs/interreflection.md`).
 #[test]
-#[ignore = "known discrepancy: reveals do not exchange light with each other (see the doc comment)"]
 fn skylight_agrees_with_radiance_in_a_thick_walled_room() {
     compare_with_radiance(
         "skylight_agrees_with_radiance_in_a_thick_walled_room",
