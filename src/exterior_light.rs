@@ -456,10 +456,11 @@ impl Site {
     /// outside the groups of [`touching_groups`] up to [`MAX_EXCHANGE_SIDES`]), the added
     /// mean illuminance E − E¹ that solves E_a = E¹_a + Σ_b F̄_ab ρ_b E_b over a group,
     /// where E¹ is the first reflection's (sky and ground) and F̄_ab the mean over side a of
-    /// its configuration factor to side b, past every other solid of the site: the kernel
-    /// with the sides packed as its windows under a uniform sky of 1/π (so a window's
-    /// result is its configuration factor), integrated over a's fan triangles subdivided
-    /// [`EXCHANGE_LEVEL`] times by [`RULE`].
+    /// its configuration factor to side b, past the site's other solids cut to b's front:
+    /// the kernel with side b as its one window under a uniform sky of 1/π (so its result
+    /// is b's configuration factor), integrated over a's fan triangles subdivided
+    /// [`EXCHANGE_LEVEL`] times by [`RULE`]. Groups are computed in order while their work
+    /// fits what is left of [`EXCHANGE_BUDGET`]; a group past it keeps the first reflection.
     fn reveal_exchange(&self, scene: &Scene, owner: &[usize], faces: &[FaceState]) -> Vec<f64> {
         let mut added = vec![0.0; faces.len()];
         let groups = touching_groups(owner.len(), |i| &faces[i].poly);
@@ -471,6 +472,8 @@ impl Site {
             .chain(scene.exteriors.iter().map(|e| &e.solid))
             .collect();
         let first_exterior = site_solids.len() - scene.exteriors.len();
+        let mut budget = EXCHANGE_BUDGET;
+        let points = RULE_POINTS as f64 * 4f64.powi(EXCHANGE_LEVEL as i32);
         for members in groups.iter().filter(|g| g.len() <= MAX_EXCHANGE_SIDES) {
             let m = members.len();
             let mut f = vec![0.0; m * m];
@@ -487,13 +490,12 @@ impl Site {
                     (a - hi).max_element() <= 0.0 && (lo - b).max_element() <= 0.0
                 })
                 .collect();
-            for (ib, &b) in members.iter().enumerate() {
+            // Two sides see each other only if each has a vertex in front of the other's
+            // plane (and never two sides of one polygon, or two faces of one convex solid).
+            let facing_of = |b: usize| -> Vec<usize> {
                 let fb = &faces[b];
                 let db = fb.normal.dot(fb.poly[0]);
-                // Two sides see each other only if each has a vertex in front of the
-                // other's plane (and never two sides of one polygon, or two faces of one
-                // convex solid).
-                let facing: Vec<usize> = (0..m)
+                (0..m)
                     .filter(|&ia| {
                         let fa = &faces[members[ia]];
                         let d0 = fa.normal.dot(fa.poly[0]);
@@ -501,7 +503,30 @@ impl Site {
                             && fb.poly.iter().any(|v| fa.normal.dot(*v) - d0 > self.tol)
                             && fa.poly.iter().any(|v| fb.normal.dot(*v) - db > self.tol)
                     })
-                    .collect();
+                    .collect()
+            };
+            let facing: Vec<Vec<usize>> = members.iter().map(|&b| facing_of(b)).collect();
+            // The work, counted as the first reflection's is: points × (occluders + 1).
+            let work: f64 = facing
+                .iter()
+                .zip(members)
+                .map(|(fs, _)| {
+                    fs.iter()
+                        .map(|&ia| {
+                            let fan = (faces[members[ia]].poly.len() - 2) as f64;
+                            fan * points * (near.len() + 1) as f64
+                        })
+                        .sum::<f64>()
+                })
+                .sum();
+            if work > budget {
+                continue;
+            }
+            budget -= work;
+            for (ib, &b) in members.iter().enumerate() {
+                let fb = &faces[b];
+                let db = fb.normal.dot(fb.poly[0]);
+                let facing = &facing[ib];
                 if facing.is_empty() {
                     continue;
                 }
@@ -544,7 +569,7 @@ impl Site {
                     emit.push_parts(&crate::direct::SolidParts::of(&front, u32::MAX), 0.0);
                 }
                 emit.interior_count = emit.solids.len() as u32;
-                for &ia in &facing {
+                for &ia in facing {
                     let a = members[ia];
                     let fa = &faces[a];
                     let occ: Vec<u32> = kept
@@ -646,6 +671,12 @@ pub const MAX_EXCHANGE_SIDES: usize = 64;
 /// Subdivision levels of a side's fan triangles for the reveals' exchange (4^k triangles
 /// each, 7 points per triangle).
 pub const EXCHANGE_LEVEL: u32 = 2;
+
+/// The most work the exchange of touching faces may take in one load, counted as
+/// [`FIRST_WORK_LIMIT`] is (points × (occluders + 1); about two seconds on one core here):
+/// an opening's reveals take about 2e4, so a scene with more than about a hundred openings,
+/// or with large concave mesh buildings, keeps the first reflection for the groups past it.
+pub const EXCHANGE_BUDGET: f64 = 2e6;
 
 /// Most iterations of the reveals' exchange (it converges geometrically, by ρ · F per
 /// iteration: a few dozen suffice).
