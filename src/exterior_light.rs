@@ -53,7 +53,9 @@
 //! the other reveals giving 10–45 % of it), and the thick-walled room against Radiance
 //! (where skylight was 1.4 % low at a point facing the window without it). Not counted:
 //! exchange between faces that do not touch (two buildings across a street), in larger
-//! groups, or between faces that meet only part-way along an edge (no shared corner).
+//! groups, or between faces that meet only part-way along an edge (no shared corner). The
+//! work is bounded per load ([`EXCHANGE_BUDGET`]); groups past it keep the first
+//! reflection.
 //!
 //! # Per-face luminance in the direct computation
 //!
