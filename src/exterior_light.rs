@@ -384,10 +384,7 @@ impl Site {
             })
             .collect();
         let mut poly = poly;
-        let newell = (1..poly.len() - 1)
-            .map(|k| (poly[k] - poly[0]).cross(poly[k + 1] - poly[0]))
-            .fold(DVec3::ZERO, |a, b| a + b);
-        if newell.dot(n) < 0.0 {
+        if crate::geometry::newell_normal(&poly).dot(n) < 0.0 {
             poly.reverse();
         }
         FaceState {
@@ -433,23 +430,9 @@ impl Site {
     /// ∫ E dA over the triangles by [`RULE`] with the given obstructions, the triangles
     /// in parallel.
     fn integrate(&self, tris: &[[DVec3; 3]], n: DVec3, occluders: &[u32]) -> f64 {
-        use rayon::prelude::*;
-        tris.par_iter()
-            .map(|t| {
-                let mut sum = 0.0;
-                for &(a, b, w) in &RULE {
-                    for (ca, cb, cc) in [(a, b, b), (b, a, b), (b, b, a)] {
-                        let p = t[0] * ca + t[1] * cb + t[2] * cc;
-                        sum += w * evaluate_sample(&self.packed, p, n, occluders, &[]).total();
-                        // The centroid appears once.
-                        if a == b {
-                            break;
-                        }
-                    }
-                }
-                sum * tri_area(t)
-            })
-            .sum()
+        integrate_with(tris, |p| {
+            evaluate_sample(&self.packed, p, n, occluders, &[]).total()
+        })
     }
 }
 
@@ -543,7 +526,7 @@ impl Site {
                 emit.solids.clear();
                 emit.planes.clear();
                 emit.edges.clear();
-                push_emitter(&mut emit, &fb.poly, fb.normal);
+                emit.push_window(&fb.poly, fb.normal, 1.0, None);
                 emit.sky = crate::sky::Sky {
                     model: crate::sky::SkyModel::Uniform,
                     luminance: 1.0 / PI,
@@ -693,6 +676,7 @@ fn integrate_with(tris: &[[DVec3; 3]], g: impl Fn(DVec3) -> f64 + Sync) -> f64 {
             for &(a, b, w) in &RULE {
                 for (ca, cb, cc) in [(a, b, b), (b, a, b), (b, b, a)] {
                     sum += w * g(t[0] * ca + t[1] * cb + t[2] * cc);
+                    // The centroid appears once.
                     if a == b {
                         break;
                     }
@@ -701,29 +685,6 @@ fn integrate_with(tris: &[[DVec3; 3]], g: impl Fn(DVec3) -> f64 + Sync) -> f64 {
             sum * tri_area(t)
         })
         .sum()
-}
-
-/// Appends the convex polygon `poly` (anticlockwise seen from `n`) as a window of `ds`
-/// that faces `n`, transmittance 1.
-fn push_emitter(ds: &mut DirectScene, poly: &[DVec3], n: DVec3) {
-    let origin = crate::geometry::centroid(poly);
-    let e1 = (poly[1] - poly[0]).normalize();
-    let e2 = n.cross(e1).normalize();
-    let first = ds.window_uv.len() as u32;
-    for v in poly {
-        let d = *v - origin;
-        ds.window_uv.push(glam::DVec2::new(d.dot(e1), d.dot(e2)));
-    }
-    ds.windows.push(crate::direct::PackedWindow {
-        origin,
-        e1,
-        e2,
-        normal: n,
-        first_vertex: first,
-        vertex_count: poly.len() as u32,
-        transmittance: 1.0,
-        notch_wall: None,
-    });
 }
 
 /// The area of a triangle.

@@ -183,32 +183,9 @@ impl SolidParts {
 impl DirectScene {
     /// Packs a validated scene.
     pub fn new(scene: &Scene) -> Self {
-        let mut windows = Vec::new();
-        let mut window_uv = Vec::new();
-        for w in &scene.windows {
-            let origin = crate::geometry::centroid(&w.polygon);
-            let normal = w.plane.normal;
-            let e1 = (w.polygon[1] - w.polygon[0]).normalize();
-            let e2 = normal.cross(e1).normalize();
-            let first = window_uv.len() as u32;
-            for v in &w.polygon {
-                let d = *v - origin;
-                window_uv.push(DVec2::new(d.dot(e1), d.dot(e2)));
-            }
-            windows.push(PackedWindow {
-                origin,
-                e1,
-                e2,
-                normal,
-                first_vertex: first,
-                vertex_count: w.polygon.len() as u32,
-                transmittance: w.transmittance,
-                notch_wall: w.notch_wall.map(|k| k as u32),
-            });
-        }
         let mut out = DirectScene {
-            windows,
-            window_uv,
+            windows: Vec::new(),
+            window_uv: Vec::new(),
             solids: Vec::new(),
             planes: Vec::new(),
             edges: Vec::new(),
@@ -218,6 +195,14 @@ impl DirectScene {
             ground_luminance: scene.ground_luminance(),
             scale: scene.scale().max(f64::MIN_POSITIVE),
         };
+        for w in &scene.windows {
+            out.push_window(
+                &w.polygon,
+                w.plane.normal,
+                w.transmittance,
+                w.notch_wall.map(|k| k as u32),
+            );
+        }
         let mut face_base = scene.room.solid.faces.len() as u32;
         let blocks = scene.notch_blocks();
         let windowed = scene.windowed_notch_walls();
@@ -253,6 +238,36 @@ impl DirectScene {
             }
         }
         out
+    }
+
+    /// Appends a window: the convex polygon `polygon` (anticlockwise seen from `normal`,
+    /// the side it gives light to) in a frame at its centroid with `e1` along its first
+    /// edge.
+    pub(crate) fn push_window(
+        &mut self,
+        polygon: &[DVec3],
+        normal: DVec3,
+        transmittance: f64,
+        notch_wall: Option<u32>,
+    ) {
+        let origin = crate::geometry::centroid(polygon);
+        let e1 = (polygon[1] - polygon[0]).normalize();
+        let e2 = normal.cross(e1).normalize();
+        let first = self.window_uv.len() as u32;
+        for v in polygon {
+            let d = *v - origin;
+            self.window_uv.push(DVec2::new(d.dot(e1), d.dot(e2)));
+        }
+        self.windows.push(PackedWindow {
+            origin,
+            e1,
+            e2,
+            normal,
+            first_vertex: first,
+            vertex_count: polygon.len() as u32,
+            transmittance,
+            notch_wall,
+        });
     }
 
     /// Whether solid `s` can be met by what comes through window `w`: not for a window in

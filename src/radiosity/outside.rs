@@ -85,8 +85,7 @@ impl Coupling {
                     .into_iter()
                     .filter_map(|(j, c)| {
                         let e = j.checked_sub(first)? as usize;
-                        let x = scene.exteriors.get(e)?;
-                        (x.solid.flat && x.reflectance.is_some_and(|r| r > 0.0))
+                        reflects(scene.exteriors.get(e)?)
                             .then(|| (e, front_of(&ds, j, p.centroid), c))
                     })
                     .collect()
@@ -190,11 +189,12 @@ impl Coupling {
 /// light back (a flat polygon, as [`crate::exterior_light::resolve`] leaves every one, of
 /// reflectance > 0).
 pub(crate) fn reflects_the_room(scene: &Scene) -> bool {
-    !scene.windows.is_empty()
-        && scene
-            .exteriors
-            .iter()
-            .any(|x| x.solid.flat && x.reflectance.is_some_and(|r| r > 0.0))
+    !scene.windows.is_empty() && scene.exteriors.iter().any(reflects)
+}
+
+/// Whether an exterior can send light back: a flat polygon of reflectance > 0.
+fn reflects(x: &crate::scene::Exterior) -> bool {
+    x.solid.flat && x.reflectance.is_some_and(|r| r > 0.0)
 }
 
 /// Whether P is on the side of flat solid `j` that its first face plane points to (the
