@@ -28,12 +28,16 @@ struct Solid {
     flat: u32,              // 1 for a two-sided polygon
     face_base: u32,         // receiving-face id of its first face (interior objects)
     luminance_back: f32,    // flat polygon: luminance of the side its second plane faces
-    unseen_by: u32,         // bit k: hides no window in notch wall k; NOTCH_BLOCK_BIT: a notch block
+    unseen_by: u32,         // bit k: hides no window of the k-th windowed notch wall; FACADE_BIT: the room's facade; NOTCH_BLOCK_BIT: a notch block
 }
 
 // The bit of Solid.unseen_by that marks a block filling a non-convex room's notch
 // (gpu::pack::NOTCH_BLOCK_BIT).
 const NOTCH_BLOCK_BIT: u32 = 0x80000000u;
+
+// The bit of Solid.unseen_by that marks the room's own facade, met only through windows
+// in notch walls (direct::FACADE_BIT).
+const FACADE_BIT: u32 = 0x40000000u;
 
 // The luminance solid si shows to the point p: for a flat polygon, that of the side of
 // its plane p is on (a ray from p meets only that side); otherwise inner.w. Mirrors

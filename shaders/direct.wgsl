@@ -779,9 +779,10 @@ fn horizon_split(n: u32, nrm: vec3<f32>, with_ground: bool, lum_tau: f32) -> vec
 // The contribution of window wi: (sky, ground, exterior) in lux.
 // Whether solid si can be met by what comes through window w: not for a window in a
 // notch wall the solid is unseen by (an interior notch block or object wholly beyond the
-// wall's plane, the facade of the window's own wall). Mirrors DirectScene::hides.
+// wall's plane, the facade of the window's own wall and behind it), nor, for a window in
+// a hull face, the room's facade. Mirrors DirectScene::hides.
 fn hides(si: u32, w: Window) -> bool {
-    if (w.notch_wall == 0xffffffffu) { return true; }
+    if (w.notch_wall == 0xffffffffu) { return (solids[si].unseen_by & FACADE_BIT) == 0u; }
     return ((solids[si].unseen_by >> w.notch_wall) & 1u) == 0u;
 }
 

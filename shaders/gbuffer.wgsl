@@ -195,7 +195,9 @@ fn outside_luminance(wi: u32, x: vec3<f32>, d: vec3<f32>) -> f32 {
     var lum = 0.0;
     let w = windows[wi];
     for (var si = camera.interior_count; si < camera.solid_count; si++) {
-        // The facade of a window's own notch wall is not seen through it (DirectScene::hides).
+        // The facade of a window's own notch wall is not seen through it, and none through a
+        // window in a hull face (DirectScene::hides).
+        if (w.notch_wall == 0xffffffffu && (solids[si].unseen_by & FACADE_BIT) != 0u) { continue; }
         if (w.notch_wall != 0xffffffffu && ((solids[si].unseen_by >> w.notch_wall) & 1u) != 0u) { continue; }
         let hit = ray_enter(si, x, d);
         if (hit.x < t_best) { t_best = hit.x; lum = solid_luminance(si, x); }

@@ -636,7 +636,7 @@ fn classify_with(scene: &Scene, fast: bool) -> Classification {
         .iter()
         .map(|o| &o.solid)
         .chain(scene.exteriors.iter().map(|e| &e.solid))
-        .chain(scene.facade().into_iter().map(|(s, _)| s))
+        .chain(scene.facade().into_iter().map(|(_, s, _)| s))
         .map(|s| SolidData {
             solid: s,
             set: ConvexSet::solid(s),

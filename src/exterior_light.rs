@@ -189,7 +189,7 @@ pub fn resolve(mut scene: Scene) -> Result<Scene> {
     // (the room's own facade seen through it).
     let exterior_faces = faces.len();
     if let Some((_, walls)) = &facade {
-        for (poly, n) in walls {
+        for (_, (poly, n)) in walls {
             let face = site.face(usize::MAX, poly.clone(), *n);
             first_work += face.work(&face.tris);
             faces.push(face);
@@ -247,9 +247,9 @@ pub fn resolve(mut scene: Scene) -> Result<Scene> {
             points: f.points,
         })
         .collect();
-    if let (Some((rho, _)), Some(plan)) = (facade, scene.room.plan.as_mut()) {
-        for (wall, light) in plan.walls.iter_mut().zip(&lights[exterior_faces..]) {
-            wall.luminance = rho * light.illuminance / PI;
+    if let (Some((rho, walls)), Some(plan)) = (facade, scene.room.plan.as_mut()) {
+        for ((k, _), light) in walls.iter().zip(&lights[exterior_faces..]) {
+            plan.walls[*k].luminance = rho * light.illuminance / PI;
         }
     }
     lights.truncate(exterior_faces);
@@ -290,13 +290,14 @@ pub fn resolve(mut scene: Scene) -> Result<Scene> {
 /// A face (or side) to light: its polygon and the normal it receives light on.
 type Side = (Vec<DVec3>, DVec3);
 
-/// The facade reflectance and the notch walls (outer sides: polygon and outward normal) of a
-/// non-convex room with a window in a notch wall; None when no window lies in one.
-fn facade_to_light(scene: &Scene) -> Option<(f64, Vec<Side>)> {
-    let walls: Vec<Side> = scene
+/// The facade reflectance and the notch walls that can be seen through a window in one
+/// (their index in `RoomPlan::walls`, outer side: polygon and outward normal, see
+/// [`Scene::facade`]); None when none can.
+fn facade_to_light(scene: &Scene) -> Option<(f64, Vec<(usize, Side)>)> {
+    let walls: Vec<(usize, Side)> = scene
         .facade()
         .iter()
-        .map(|(s, _)| (s.face_points(0), s.faces[0].plane.normal))
+        .map(|(k, s, _)| (*k, (s.face_points(0), s.faces[0].plane.normal)))
         .collect();
     let rho = scene.room.plan.as_ref()?.facade_reflectance.unwrap_or(0.0);
     (!walls.is_empty()).then_some((rho, walls))

@@ -22,8 +22,9 @@ pub struct PackedWindow {
     pub vertex_count: u32,
     /// Transmittance.
     pub transmittance: f64,
-    /// For a window in a notch wall of a non-convex room, the wall's index (below
-    /// [`MAX_WINDOWED_WALL`]): the interior solids with that bit in
+    /// For a window in a notch wall of a non-convex room, its bit (the wall's place among
+    /// the notch walls that hold windows, below [`MAX_WINDOWED_WALL`]): the interior
+    /// solids with that bit in
     /// [`PackedSolid::unseen_by`] do not hide it, and its light comes through the notch
     /// (the room's facade there is an exterior, see [`Scene::facade`]).
     pub notch_wall: Option<u32>,
@@ -80,15 +81,25 @@ pub struct PackedSolid {
     /// One of the opaque blocks that fill a non-convex room's notches: it hides the
     /// windows in the hull's faces, not those in notch walls.
     pub notch_block: bool,
-    /// Bit k: this solid is not met by the light of the windows in notch wall k (an
-    /// interior notch block or object wholly beyond the wall's plane, the exterior facade
-    /// of that wall); see [`DirectScene::hides`].
+    /// Bit k: this solid is not met by the light of the windows in the k-th notch wall
+    /// that holds windows (an interior notch block or object wholly beyond the wall's
+    /// plane, the facade of that wall and behind it); [`FACADE_BIT`]: not by the light of
+    /// the windows in the hull's faces either (the room's facade); see
+    /// [`DirectScene::hides`].
     pub unseen_by: u32,
 }
 
-/// Notch walls with windows are numbered below this (their bits in
-/// [`PackedSolid::unseen_by`]; the shaders keep bit 31 for [`PackedSolid::notch_block`]).
-pub const MAX_WINDOWED_WALL: usize = 31;
+/// At most this many notch walls hold windows (their bits in
+/// [`PackedSolid::unseen_by`]; bit 30 is [`FACADE_BIT`], and the shaders keep bit 31 for
+/// [`PackedSolid::notch_block`]).
+pub const MAX_WINDOWED_WALL: usize = 30;
+
+/// The bit of [`PackedSolid::unseen_by`] that marks the room's own facade: met only through
+/// windows in notch walls. It lies inside the hull, on the room's side of every hull face,
+/// so through a window in one nothing of it can be seen; without the bit the kernel would
+/// overlay it where its cone meets the window (the blocks in front hide those directions,
+/// but only up to round-off). `FACADE_BIT` in shaders/common.wgsl.
+pub const FACADE_BIT: u32 = 1 << 30;
 
 /// A face plane `normal · x = offset`, outward normal.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -195,17 +206,20 @@ impl DirectScene {
             ground_luminance: scene.ground_luminance(),
             scale: scene.scale().max(f64::MIN_POSITIVE),
         };
+        // The notch walls that hold windows, in order: a window's bit in `unseen_by` is
+        // its wall's place in this list (a room may have more walls than bits).
+        let windowed = scene.windowed_notch_walls();
+        let bit = |wall: usize| windowed.iter().position(|&k| k == wall).unwrap_or(0) as u32;
         for w in &scene.windows {
             out.push_window(
                 &w.polygon,
                 w.plane.normal,
                 w.transmittance,
-                w.notch_wall.map(|k| k as u32),
+                w.notch_wall.map(bit),
             );
         }
         let mut face_base = scene.room.solid.faces.len() as u32;
         let blocks = scene.notch_blocks();
-        let windowed = scene.windowed_notch_walls();
         for (k, o) in scene.objects.iter().enumerate() {
             out.push_solid(&o.solid, 0.0, face_base);
             face_base += o.solid.faces.len() as u32;
@@ -214,7 +228,7 @@ impl DirectScene {
                 last.unseen_by = windowed
                     .iter()
                     .filter(|&&wall| !scene.object_hides_notch_wall(k, wall))
-                    .fold(0, |m, wall| m | 1 << wall);
+                    .fold(0, |m, &wall| m | 1 << bit(wall));
             }
         }
         for e in &scene.exteriors {
@@ -223,18 +237,19 @@ impl DirectScene {
                 last.luminance_back = e.luminance_back;
             }
         }
-        // The room's facade in its notches, seen through windows in notch walls: the outer
-        // side (the first plane's) shows its luminance, the inner side (the room's wall)
-        // none.
-        for (wall, (solid, luminance)) in scene.facade().into_iter().enumerate() {
+        // The room's facade inside its hull, seen through windows in notch walls: the
+        // outer side (the first plane's) shows its luminance, the inner side (the room's
+        // wall) none.
+        for (face, solid, luminance) in scene.facade() {
             out.push_solid(solid, luminance, u32::MAX);
             if let Some(last) = out.solids.last_mut() {
                 last.luminance_back = 0.0;
-                // A window's own wall (or one in its plane) is not seen through it.
+                // A window's own wall, one in its plane or behind it, is not seen through
+                // it; nor is any through the windows in the hull's faces.
                 last.unseen_by = windowed
                     .iter()
-                    .filter(|&&k| scene.notch_walls_coplanar(k, wall))
-                    .fold(0, |m, k| m | 1 << k);
+                    .filter(|&&k| scene.facade_unseen_through(face, k))
+                    .fold(FACADE_BIT, |m, &k| m | 1 << bit(k));
             }
         }
         out
@@ -275,9 +290,10 @@ impl DirectScene {
     /// object wholly beyond the wall's plane: see [`Scene::object_hides_notch_wall`]; the
     /// facade of the window's own wall). `shaders/direct.wgsl`'s `hides` mirrors it.
     pub fn hides(&self, s: u32, w: usize) -> bool {
+        let unseen_by = self.solids[s as usize].unseen_by;
         match self.windows[w].notch_wall {
-            None => true,
-            Some(k) => self.solids[s as usize].unseen_by >> k & 1 == 0,
+            None => unseen_by & FACADE_BIT == 0,
+            Some(k) => unseen_by >> k & 1 == 0,
         }
     }
 

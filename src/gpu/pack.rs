@@ -58,7 +58,8 @@ pub struct GpuSolid {
     pub face_base: u32,
     /// For a flat polygon, the luminance of the side its second plane points to.
     pub luminance_back: f32,
-    /// Bits 0…30: [`crate::direct::PackedSolid::unseen_by`]; bit 31: a block filling a
+    /// Bits 0…30: [`crate::direct::PackedSolid::unseen_by`] (bit 30 its
+    /// [`crate::direct::FACADE_BIT`]); bit 31: a block filling a
     /// non-convex room's notch ([`NOTCH_BLOCK_BIT`]).
     pub unseen_by: u32,
 }

@@ -201,11 +201,17 @@ fn write_room(w: &mut String, scene: &Scene) {
     // Through windows in notch walls the room's own facade is seen.
     if let (Some(plan), false) = (&room.plan, scene.facade().is_empty()) {
         for (k, wall) in plan.walls.iter().enumerate() {
+            let normal = wall.solid.faces[0].plane.normal;
             let _ = writeln!(
                 w,
-                "  notch wall {k}: outward normal {}, {} m²; its outer side (the facade seen \
+                "  notch wall {k}{}: outward normal {}, {} m²; its outer side (the facade seen \
                  through windows in notch walls) {} cd/m² (facade reflectance {})",
-                direction(wall.solid.faces[0].plane.normal),
+                if normal.z.abs() > crate::scene::VERTICAL_TOL {
+                    " (a ceiling face: the roof over it)"
+                } else {
+                    ""
+                },
+                direction(normal),
                 num(crate::geometry::polygon_area(&wall.solid.face_points(0))),
                 num(wall.luminance),
                 num(plan.facade_reflectance.unwrap_or(0.0))
@@ -275,7 +281,7 @@ fn write_windows(w: &mut String, scene: &Scene) {
         let place = match (win.notch_wall, &room.plan) {
             (Some(k), Some(plan)) => format!(
                 "{} {k} (outward normal {})",
-                if plan.roof.is_empty() {
+                if plan.walls[k].solid.faces[0].plane.normal.z.abs() <= crate::scene::VERTICAL_TOL {
                     "in notch wall"
                 } else {
                     "a roof light, in the ceiling's roof-light face"

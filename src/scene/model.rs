@@ -66,16 +66,18 @@ pub struct RoomPlan {
     /// [`RoomPlan::ceiling_slope`]); then the hull's top is that plane, otherwise it is
     /// level at the highest ceiling point and `ceiling` is that height.
     pub roof: Vec<Vec<DVec3>>,
-    /// The walls that bound the notches (the plan's edges off the hull), each a flat
-    /// polygon from the floor up to the ceiling plane whose first plane's normal points
-    /// out of the room, into the notch: seen from inside they are sides of the notch
-    /// blocks, seen through a window in a notch wall they are the room's own facade.
-    /// Under a ceiling in several planes ([`RoomPlan::roof`]) they are instead the
-    /// ceiling faces that may hold a roof light: those below the hull's top whose plane
-    /// has the whole room behind it (no facade is seen through them).
+    /// The room's faces inside its hull, each a flat convex polygon whose first plane's
+    /// normal points out of the room: seen from inside they are faces of the blocks that
+    /// fill the hull outside the room, seen through a window in one of them they are the
+    /// room's own facade. Under a ceiling in one plane, the walls that bound the notches
+    /// (the plan's edges off the hull, floor to ceiling); under a ceiling in several
+    /// planes ([`RoomPlan::roof`]) also the ceiling faces below the hull's top and the
+    /// steps' faces, and the walls reach up to the ceiling over their edge (see
+    /// `plan::facade_faces`). The "notch walls" of windows and messages.
     pub walls: Vec<NotchWall>,
     /// `[room] facade_reflectance`: the reflectance of the walls' outer sides (required
-    /// when a window lies in a notch wall, unused otherwise).
+    /// when some of the facade can be seen through a window in a notch wall, unused
+    /// otherwise).
     pub facade_reflectance: Option<f64>,
 }
 
@@ -98,6 +100,20 @@ pub(crate) fn windowed_notch_walls(windows: &[Window]) -> Vec<usize> {
     walls.sort_unstable();
     walls.dedup();
     walls
+}
+
+/// [`Scene::facade_unseen_through`] for `room` (true for a convex room).
+pub(crate) fn facade_unseen_through(room: &Room, face: usize, wall: usize) -> bool {
+    let Some(plan) = &room.plan else {
+        return true;
+    };
+    let plane = plan.walls[wall].solid.faces[0].plane;
+    let reach = room.notch_plane_reach();
+    plan.walls[face]
+        .solid
+        .vertices
+        .iter()
+        .all(|v| plane.distance(*v) <= reach)
 }
 
 /// A wall of a non-convex room that bounds one of its hull's notches.
@@ -604,35 +620,42 @@ impl Scene {
             .any(|v| plane.distance(*v) < -tol)
     }
 
-    /// Whether notch walls `a` and `b` lie in one plane (facing the same way).
-    pub fn notch_walls_coplanar(&self, a: usize, b: usize) -> bool {
+    /// The room's own facade inside its hull as exterior flat polygons with the luminance
+    /// of their outer side (their first plane's), each with its index in
+    /// [`RoomPlan::walls`]: the notch walls that can be seen through a window in one of
+    /// them (some of it beyond the plane of a notch wall that holds a window; through the
+    /// windows in the hull's faces nothing outside the hull is seen). Empty when no window
+    /// lies in a notch wall.
+    pub fn facade(&self) -> Vec<(usize, &ConvexSolid, f64)> {
         let Some(plan) = &self.room.plan else {
-            return false;
+            return Vec::new();
         };
-        let (pa, pb) = (
-            plan.walls[a].solid.faces[0].plane,
-            plan.walls[b].solid.faces[0].plane,
-        );
-        a == b
-            || (pa.normal.dot(pb.normal) > 1.0 - 1e-12
-                && (pa.offset - pb.offset).abs() <= self.room.notch_plane_reach())
+        let windowed = self.windowed_notch_walls();
+        plan.walls
+            .iter()
+            .enumerate()
+            .filter(|&(face, _)| {
+                windowed
+                    .iter()
+                    .any(|&wall| !self.facade_unseen_through(face, wall))
+            })
+            .map(|(face, w)| (face, &w.solid, w.luminance))
+            .collect()
     }
 
-    /// The room's own facade in its notches as exterior flat polygons with the luminance
-    /// of their outer side (their first plane's): a non-convex room's notch walls, when
-    /// some window lies in one (through the others nothing outside the hull is seen, so
-    /// none is needed then).
-    pub fn facade(&self) -> Vec<(&ConvexSolid, f64)> {
-        match &self.room.plan {
-            // Under a ceiling in several planes the walls are roof-light faces, whose
-            // planes have the whole room behind them: nothing of it is seen through them.
-            Some(plan)
-                if plan.roof.is_empty() && self.windows.iter().any(|w| w.notch_wall.is_some()) =>
-            {
-                plan.walls.iter().map(|w| (&w.solid, w.luminance)).collect()
-            }
-            _ => Vec::new(),
-        }
+    /// Whether notch wall `face`, as the room's facade, cannot be seen through a window in
+    /// notch wall `wall`: nothing of it lies beyond that wall's plane (by more than
+    /// [`Room::notch_plane_reach`]): the wall itself, a wall in its plane, and every face
+    /// behind it (a roof light's own slope's neighbours under a ridge). Through the
+    /// window only what lies beyond its plane is met.
+    pub fn facade_unseen_through(&self, face: usize, wall: usize) -> bool {
+        facade_unseen_through(&self.room, face, wall)
+    }
+
+    /// Whether some of the room's facade can be seen through a window in a notch wall
+    /// (then `[room] facade_reflectance` is needed).
+    pub fn facade_seen(&self) -> bool {
+        !self.facade().is_empty()
     }
 
     /// A length scale of the scene (the room's diameter), for tolerances.

@@ -345,21 +345,22 @@ fn convert_windows(
         } else if room
             .plan
             .as_ref()
-            .is_some_and(|p| p.roof.is_empty() && p.facade_reflectance.is_none())
+            .is_some_and(|p| p.facade_reflectance.is_none())
+            && facade_seen_through(room, opening.notch_wall)
         {
             return Err(err(
                 &entry,
                 "lies in a notch wall of the non-convex room, so through it the room's own \
-                 facade in the notch is seen: give its reflectance as `[room] \
-                 facade_reflectance` (the luminance is then computed from the sky and ground \
-                 light the facade receives)"
+                 facade is seen: give its reflectance as `[room] facade_reflectance` (the \
+                 luminance is then computed from the sky and ground light the facade \
+                 receives)"
                     .into(),
             ));
         }
         opening.opening = i;
         opening.depth = match opening.notch_wall {
             None => face_thickness[opening.room_face],
-            Some(_) => block_face_value(room, face_thickness),
+            Some(k) => block_face_value(room, k, face_thickness),
         };
         openings.push(opening);
         frames.push(frame);
@@ -389,7 +390,7 @@ fn convert_windows(
                 .map_err(|m| err(&entry, m))?;
             let reflectance = match opening.notch_wall {
                 None => room.face_reflectance[opening.room_face],
-                Some(_) => block_face_value(room, &room.face_reflectance),
+                Some(k) => block_face_value(room, k, &room.face_reflectance),
             };
             for (k, solid) in solids.into_iter().enumerate() {
                 reveals.push(Exterior {
@@ -1136,14 +1137,19 @@ fn check_notch_window_walls(
     if room.plan.is_none() {
         return Ok(());
     }
+    let mut walls: Vec<usize> = Vec::new();
     for w in windows {
         let Some(wall) = w.notch_wall else { continue };
-        if wall >= crate::direct::MAX_WINDOWED_WALL {
+        if !walls.contains(&wall) {
+            walls.push(wall);
+        }
+        if walls.len() > crate::direct::MAX_WINDOWED_WALL {
             return Err(err(
                 &format!("window[{}]", w.opening),
                 format!(
-                    "lies in notch wall {wall} of the plan; windows may lie in the first {} \
-                     notch walls only",
+                    "lies in notch wall {wall}, and the windows lie in {} of the room's faces \
+                     inside its hull; at most {} are allowed",
+                    walls.len(),
                     crate::direct::MAX_WINDOWED_WALL
                 ),
             ));
@@ -1167,13 +1173,29 @@ fn kind_value(room: &Room, per_face: &[f64], kind: FaceKind) -> Option<f64> {
         .map(|(_, v)| *v)
 }
 
-/// The value of `per_face` (one per room face) for a window in a block's face: a notch
-/// wall's (the walls' value), or under a ceiling in several planes a roof light's (the
-/// ceiling's).
-fn block_face_value(room: &Room, per_face: &[f64]) -> f64 {
+/// The value of `per_face` (one per room face) for a window in notch wall `wall` (a
+/// block's face): a vertical one's is the walls' value (a notch wall, a step's face), a
+/// ceiling face's (a roof light) the ceiling's.
+fn block_face_value(room: &Room, wall: usize, per_face: &[f64]) -> f64 {
     match &room.plan {
-        Some(plan) if !plan.roof.is_empty() => ceiling_value(room, per_face),
+        Some(plan)
+            if plan.walls[wall].solid.faces[0].plane.normal.z.abs()
+                > super::model::VERTICAL_TOL =>
+        {
+            ceiling_value(room, per_face)
+        }
         _ => wall_value(room, per_face),
+    }
+}
+
+/// Whether some of the room's facade lies beyond the plane of notch wall `wall` (a
+/// window there sees it).
+fn facade_seen_through(room: &Room, wall: Option<usize>) -> bool {
+    match (&room.plan, wall) {
+        (Some(plan), Some(k)) => {
+            (0..plan.walls.len()).any(|f| !super::model::facade_unseen_through(room, f, k))
+        }
+        _ => false,
     }
 }
 
@@ -1392,11 +1414,9 @@ fn convert_window(w: RawWindow, room: &Room, tol: f64) -> Msg<Window> {
             Some((polygon, plane, wall)) => (polygon, plane, usize::MAX, Some(wall)),
             None if !plan.roof.is_empty() => {
                 return Err(format!(
-                    "{m}; in a non-convex room whose ceiling is in more than one plane, \
-                     windows may lie only in the faces of its hull (its outer walls and gable \
-                     ends) and, as roof lights, in ceiling faces whose plane has the whole room \
-                     below it (not in a notch wall, nor in a slope from which the room's own \
-                     roof would be seen): not supported yet"
+                    "{m}, nor in one of the room's faces inside its hull (a wall of a notch \
+                     of the plan, a step's face, a ceiling face below the highest point; a \
+                     window must lie in one of them, not across two)"
                 ))
             }
             None => {

@@ -20,10 +20,11 @@
 //! (a dormer's flat roof above a slope): the step's face is then the exposed part of the
 //! lower face's attic block's side, which has the walls' reflectance.
 //!
-//! Windows in a notch wall see the room's own facade (see [`cut_notches`]); windows over a
-//! notch or over an attic block are refused, as are split levels and overhangs, and,
-//! under a ceiling in several planes, windows anywhere but in the hull's faces and (roof
-//! lights) in the ceiling faces whose plane has the whole room behind it.
+//! Windows in a notch wall see the room's own facade (see [`cut_notches`]). Under a ceiling
+//! in several planes the "notch walls" are all the room's faces inside its hull (see
+//! [`facade_faces`]: ceiling faces below the top, walls up to the ceiling, steps' faces),
+//! and a window in one of them sees the others from outside. Windows over a notch or over
+//! an attic block are refused, as are split levels and overhangs.
 
 use super::mesh::{self, ClosedMesh};
 use super::model::{NotchWall, Object, RoomPlan, VERTICAL_TOL};
@@ -166,31 +167,9 @@ pub(super) fn from_roof(
     for notch in notch_polygons(&ring, &hull, tol) {
         notches.extend(prisms(&notch, floor, &level).map_err(|m| format!("plan: a notch: {m}"))?);
     }
-    // The faces that may hold a roof light: below the top (a face at the top lies in the
-    // hull's), with every piece of the room behind the face's plane, so that through a
-    // window there nothing of the room itself is seen. Windows in notch walls under such
-    // a ceiling are refused (see `parse`).
-    // Within the reach an object may have across a windowed plane (1e-9 of the room, not
-    // the length tolerance): a sliver of the room beyond would be seen.
-    let reach = crate::scene::NOTCH_PLANE_TOL * crate::geometry::diameter(&hull_prism.vertices);
-    let mut walls = Vec::new();
-    for face in &faces {
-        if !face.iter().any(|v| top - v.z > tol) {
-            continue;
-        }
-        let solid =
-            ConvexSolid::from_polygon(face.clone()).map_err(|p| format!("ceiling: {p:?}"))?;
-        let plane = solid.faces[0].plane;
-        let behind = pieces
-            .iter()
-            .all(|p| p.vertices.iter().all(|v| plane.distance(*v) <= reach));
-        if behind && plane.normal.z > 0.0 {
-            walls.push(NotchWall {
-                solid,
-                luminance: 0.0,
-            });
-        }
-    }
+    // The room's faces inside the hull: its facade there, and the faces that may hold a
+    // window besides the hull's own.
+    let walls = facade_faces(&hull, &faces, floor, top, tol)?;
     Ok(PlanShape {
         hull: hull_prism,
         plan: Some(RoomPlan {
@@ -255,6 +234,176 @@ fn attic_over(face: &[DVec3], top: f64, tol: f64) -> Msg<ConvexSolid> {
         }
     }
     ConvexSolid::from_faces(vertices, faces).map_err(|e| e.to_string())
+}
+
+/// Under a ceiling in several planes: the room's faces that lie inside its hull (in no
+/// face of the hull `hull`), each a convex polygon wound anticlockwise seen from outside
+/// the room (its first plane's normal points out of the room): the ceiling faces `faces`
+/// below the hull's level `top`, the walls on the plan's edges off the hull (from `floor`
+/// up to the ceiling over the edge) and the steps' faces (the part of a ceiling face's
+/// side above the lower ceiling beside it). Parts in one plane that share an edge are
+/// merged where their union is convex (a wall under a gable's ridge is one pentagon).
+/// These are the room's own facade seen through a window in one of them, and the faces
+/// such windows may lie in.
+fn facade_faces(
+    hull: &[DVec2],
+    faces: &[Vec<DVec3>],
+    floor: f64,
+    top: f64,
+    tol: f64,
+) -> Msg<Vec<NotchWall>> {
+    let on_line = |a: DVec2, b: DVec2, q: DVec2| {
+        let e = (b - a).normalize_or_zero();
+        e.perp_dot(q - a).abs() <= tol
+    };
+    let on_hull = |a: DVec2, b: DVec2| {
+        (0..hull.len()).any(|k| {
+            let (h0, h1) = (hull[k], hull[(k + 1) % hull.len()]);
+            on_line(h0, h1, a) && on_line(h0, h1, b)
+        })
+    };
+    // A ceiling face's height over the plan point q (its plane; faces are not vertical).
+    let height = |face: &[DVec3], q: DVec2| {
+        let n = crate::geometry::newell_normal(face);
+        let o = face[0];
+        o.z - (n.x * (q.x - o.x) + n.y * (q.y - o.y)) / n.z
+    };
+    let mut parts: Vec<Vec<DVec3>> = faces
+        .iter()
+        .filter(|f| f.iter().any(|v| top - v.z > tol))
+        .cloned()
+        .collect();
+    for (i, face) in faces.iter().enumerate() {
+        for e in 0..face.len() {
+            let (a, b) = (face[e], face[(e + 1) % face.len()]);
+            let (pa, pb) = (a.truncate(), b.truncate());
+            let len = (pb - pa).length();
+            if len <= tol || on_hull(pa, pb) {
+                continue;
+            }
+            let u = (pb - pa) / len;
+            // The stretches of the edge that other ceiling faces' edges run along, with
+            // the face whose edge it is.
+            let mut beside: Vec<(f64, f64, usize)> = Vec::new();
+            for (j, other) in faces.iter().enumerate().filter(|&(j, _)| j != i) {
+                for k in 0..other.len() {
+                    let (c, d) = (other[k].truncate(), other[(k + 1) % other.len()].truncate());
+                    if !(on_line(pa, pb, c) && on_line(pa, pb, d)) {
+                        continue;
+                    }
+                    let (tc, td) = (u.dot(c - pa) / len, u.dot(d - pa) / len);
+                    let (lo, hi) = (tc.min(td).max(0.0), tc.max(td).min(1.0));
+                    if (hi - lo) * len > tol {
+                        beside.push((lo, hi, j));
+                    }
+                }
+            }
+            let mut cuts: Vec<f64> = vec![0.0, 1.0];
+            cuts.extend(beside.iter().flat_map(|&(lo, hi, _)| [lo, hi]));
+            cuts.sort_by(f64::total_cmp);
+            cuts.dedup_by(|x, y| (*x - *y) * len <= tol);
+            let at = |t: f64| pa + (pb - pa) * t;
+            for w in cuts.windows(2) {
+                let mid = 0.5 * (w[0] + w[1]);
+                // Below the face's side: the floor on the plan's boundary, the lower
+                // ceiling beside it inside the plan.
+                let below = beside
+                    .iter()
+                    .find(|&&(lo, hi, _)| lo <= mid && mid <= hi)
+                    .map(|&(_, _, j)| j);
+                let lower = |t: f64| below.map_or(floor, |j| height(&faces[j], at(t)));
+                let upper = |t: f64| a.z + (b.z - a.z) * t;
+                let (mut t0, mut t1) = (w[0], w[1]);
+                let (d0, d1) = (upper(t0) - lower(t0), upper(t1) - lower(t1));
+                if d0 <= tol && d1 <= tol {
+                    continue;
+                }
+                // Where the two cross, only the part with the face above.
+                if d0 < 0.0 {
+                    t0 += (t1 - t0) * d0 / (d0 - d1);
+                } else if d1 < 0.0 {
+                    t1 = t0 + (t1 - t0) * d0 / (d0 - d1);
+                }
+                let mut poly = vec![
+                    at(t0).extend(lower(t0)),
+                    at(t1).extend(lower(t1)),
+                    at(t1).extend(upper(t1)),
+                    at(t0).extend(upper(t0)),
+                ];
+                poly.dedup_by(|x, y| (*x - *y).length() <= tol);
+                if poly.len() > 2 && (poly[0] - poly[poly.len() - 1]).length() <= tol {
+                    poly.pop();
+                }
+                if poly.len() >= 3 {
+                    parts.push(poly);
+                }
+            }
+        }
+    }
+    merge_coplanar(&mut parts, tol);
+    parts
+        .into_iter()
+        .map(|poly| {
+            let solid = ConvexSolid::from_polygon(poly)
+                .map_err(|p| format!("ceiling: a face of the room inside its hull: {p:?}"))?;
+            Ok(NotchWall {
+                solid,
+                luminance: 0.0,
+            })
+        })
+        .collect()
+}
+
+/// Merges the convex polygons `parts` (each anticlockwise seen from its normal) that lie
+/// in one plane, facing the same way, and share an edge, wherever their union is convex
+/// (its convex hull has the two areas' sum), until no two can be merged. Corners are
+/// kept as they are (the hull is taken over their indices).
+fn merge_coplanar(parts: &mut Vec<Vec<DVec3>>, tol: f64) {
+    let plane = |p: &[DVec3]| {
+        let n = crate::geometry::newell_normal(p).normalize();
+        (n, n.dot(p[0]))
+    };
+    'again: loop {
+        for i in 0..parts.len() {
+            for j in i + 1..parts.len() {
+                let ((ni, ci), (nj, cj)) = (plane(&parts[i]), plane(&parts[j]));
+                if ni.dot(nj) < 1.0 - 1e-9 || (ci - cj).abs() > tol {
+                    continue;
+                }
+                let shared = parts[i]
+                    .iter()
+                    .filter(|v| parts[j].iter().any(|w| (**v - *w).length() <= tol))
+                    .count();
+                if shared < 2 {
+                    continue;
+                }
+                let pts: Vec<DVec3> = parts[i].iter().chain(&parts[j]).copied().collect();
+                let e1 = (pts[1] - pts[0]).normalize();
+                let e2 = ni.cross(e1);
+                let flat: Vec<DVec2> = pts
+                    .iter()
+                    .map(|v| DVec2::new((*v - pts[0]).dot(e1), (*v - pts[0]).dot(e2)))
+                    .collect();
+                let straight = |o: DVec2, a: DVec2, b: DVec2| {
+                    (a - o).perp_dot(b - o) <= tol * (b - o).length()
+                };
+                let hull: Vec<DVec3> =
+                    crate::geometry::polygon::convex_hull_indices(&flat, straight)
+                        .into_iter()
+                        .map(|k| pts[k])
+                        .collect();
+                let sum = crate::geometry::polygon_area(&parts[i])
+                    + crate::geometry::polygon_area(&parts[j]);
+                let scale = crate::geometry::diameter(&pts);
+                if hull.len() >= 3 && crate::geometry::polygon_area(&hull) <= sum + tol * scale {
+                    parts[i] = hull;
+                    parts.remove(j);
+                    continue 'again;
+                }
+            }
+        }
+        return;
+    }
 }
 
 /// The walls of the notch `notch` (anticlockwise; its last edge, back to its first
@@ -810,6 +959,156 @@ mod tests {
         .iter()
         .map(|&(x, y)| DVec2::new(x, y))
         .collect()
+    }
+
+    fn v(x: f64, y: f64, z: f64) -> DVec3 {
+        DVec3::new(x, y, z)
+    }
+
+    /// The gabled L of the integration tests (south wing x 0…10, y 0…4, ridge y = 2 at
+    /// 4 m, eaves at 3 m; west wing level at 3 m), its slopes each cut in two at x = 7.
+    fn gabled_l_cut_at_7() -> Vec<Vec<DVec3>> {
+        let mut roof = Vec::new();
+        for (x0, x1) in [(0.0, 7.0), (7.0, 10.0)] {
+            roof.push(vec![
+                v(x0, 0.0, 3.0),
+                v(x1, 0.0, 3.0),
+                v(x1, 2.0, 4.0),
+                v(x0, 2.0, 4.0),
+            ]);
+            let north = if x0 == 0.0 {
+                // Its eave runs along the notch wall (x 4…7) and on along the west wing.
+                vec![
+                    v(0.0, 2.0, 4.0),
+                    v(7.0, 2.0, 4.0),
+                    v(7.0, 4.0, 3.0),
+                    v(0.0, 4.0, 3.0),
+                ]
+            } else {
+                vec![
+                    v(7.0, 2.0, 4.0),
+                    v(10.0, 2.0, 4.0),
+                    v(10.0, 4.0, 3.0),
+                    v(7.0, 4.0, 3.0),
+                ]
+            };
+            roof.push(north);
+        }
+        roof.push(vec![
+            v(0.0, 4.0, 3.0),
+            v(4.0, 4.0, 3.0),
+            v(4.0, 10.0, 3.0),
+            v(0.0, 10.0, 3.0),
+        ]);
+        roof
+    }
+
+    #[test]
+    fn the_faces_inside_the_hull_are_the_facade_merged_where_convex() {
+        let shape = from_roof(&l_plan(), 0.0, gabled_l_cut_at_7(), 1e-9).unwrap();
+        let walls = shape.plan.unwrap().walls;
+        let faces: Vec<(DVec3, f64)> = walls
+            .iter()
+            .map(|w| {
+                let pts = w.solid.face_points(0);
+                (
+                    w.solid.faces[0].plane.normal,
+                    crate::geometry::polygon_area(&pts),
+                )
+            })
+            .collect();
+        // Both slopes (each merged from its two halves), the west wing's ceiling, and
+        // the notch walls y = 4 (merged from the parts under the two halves) and x = 4.
+        assert_eq!(faces.len(), 5, "{faces:?}");
+        let slope = 10.0 * 5f64.sqrt();
+        let north = DVec3::new(0.0, 1.0, 2.0).normalize();
+        let south = DVec3::new(0.0, -1.0, 2.0).normalize();
+        for (n, area) in [
+            (south, slope),
+            (north, slope),
+            (DVec3::Z, 24.0),
+            (DVec3::Y, 18.0),
+            (DVec3::X, 18.0),
+        ] {
+            assert!(
+                faces
+                    .iter()
+                    .any(|(m, a)| m.dot(n) > 1.0 - 1e-12 && (a - area).abs() < 1e-9),
+                "no face facing {n} of {area} m²: {faces:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_step_in_the_ceiling_is_a_face_of_the_facade() {
+        let plan = [(0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0)].map(|(x, y)| DVec2::new(x, y));
+        let roof = vec![
+            vec![
+                v(0.0, 0.0, 3.0),
+                v(3.0, 0.0, 3.0),
+                v(3.0, 4.0, 3.0),
+                v(0.0, 4.0, 3.0),
+            ],
+            vec![
+                v(3.0, 0.0, 4.0),
+                v(6.0, 0.0, 4.0),
+                v(6.0, 4.0, 4.0),
+                v(3.0, 4.0, 4.0),
+            ],
+        ];
+        let walls = from_roof(&plan, 0.0, roof, 1e-9)
+            .unwrap()
+            .plan
+            .unwrap()
+            .walls;
+        // The low ceiling (the high one is the hull's top) and the step, facing the low
+        // part: 4 m long, 1 m high.
+        assert_eq!(walls.len(), 2);
+        let step = &walls[1].solid;
+        assert_eq!(step.faces[0].plane.normal, -DVec3::X);
+        assert!((crate::geometry::polygon_area(&step.face_points(0)) - 4.0).abs() < 1e-12);
+        assert!(step.vertices.iter().all(|p| p.x == 3.0 && p.z >= 3.0));
+    }
+
+    #[test]
+    fn coplanar_parts_merge_only_into_convex_polygons() {
+        let square = vec![
+            v(0.0, 0.0, 0.0),
+            v(1.0, 0.0, 0.0),
+            v(1.0, 1.0, 0.0),
+            v(0.0, 1.0, 0.0),
+        ];
+        let beside = vec![
+            v(1.0, 0.0, 0.0),
+            v(2.0, 0.0, 0.0),
+            v(2.0, 1.0, 0.0),
+            v(1.0, 1.0, 0.0),
+        ];
+        let mut parts = vec![square.clone(), beside];
+        merge_coplanar(&mut parts, 1e-9);
+        assert_eq!(parts.len(), 1);
+        assert_eq!(
+            parts[0].len(),
+            4,
+            "the straight corners are dropped: {:?}",
+            parts[0]
+        );
+        assert!((crate::geometry::polygon_area(&parts[0]) - 2.0).abs() < 1e-12);
+        // A reflex union stays in two; so do parts facing the other way.
+        let spur = vec![v(1.0, 0.0, 0.0), v(3.0, -1.0, 0.0), v(1.0, 1.0, 0.0)];
+        let mut parts = vec![square.clone(), spur];
+        merge_coplanar(&mut parts, 1e-9);
+        assert_eq!(parts.len(), 2);
+        let back: Vec<DVec3> = [
+            v(1.0, 0.0, 0.0),
+            v(1.0, 1.0, 0.0),
+            v(2.0, 1.0, 0.0),
+            v(2.0, 0.0, 0.0),
+        ]
+        .to_vec();
+        let mut parts = vec![square, back];
+        merge_coplanar(&mut parts, 1e-9);
+        assert_eq!(parts.len(), 2);
     }
 
     #[test]

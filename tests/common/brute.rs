@@ -79,6 +79,12 @@ pub struct BruteScene {
     /// With `plan`: a ceiling in several planes as triangles (the test's own), met by rays
     /// going up instead of the ceiling plane; empty: the plane.
     roof: Vec<[DVec3; 3]>,
+    /// With `plan` and `roof`: the luminance of the room's outer surfaces by where they
+    /// are met (each a polygon with the luminance of its outer side, which the test takes
+    /// from the scene: only the values, the rays meet the test's own walls and ceiling
+    /// triangles): rays that leave through a window meet the walls and, from outside, the
+    /// ceiling's triangles. A point met that no polygon holds panics. Empty: `facade`.
+    outer: Vec<(BPolygon, f64)>,
 }
 
 pub fn mean(pts: &[DVec3]) -> DVec3 {
@@ -225,6 +231,7 @@ impl BruteScene {
             plan: None,
             facade: Vec::new(),
             roof: Vec::new(),
+            outer: Vec::new(),
         }
     }
 
@@ -278,12 +285,37 @@ impl BruteScene {
         self
     }
 
+    /// The same oracle with the room's outer surfaces (walls and ceiling seen from outside)
+    /// of the luminances of `faces` (polygon, luminance of the side its right-hand normal
+    /// points to), looked up where a ray meets them.
+    pub fn with_outer_surfaces(mut self, faces: &[(Vec<DVec3>, f64)]) -> Self {
+        self.outer = faces
+            .iter()
+            .map(|(poly, l)| (make_polygon(poly), *l))
+            .collect();
+        self
+    }
+
+    /// The luminance of the room's outer surface at `x` (on a wall or a ceiling triangle),
+    /// from [`BruteScene::with_outer_surfaces`].
+    fn outer_luminance(&self, x: DVec3) -> f64 {
+        let tol = 1e-7 * (1.0 + x.length());
+        self.outer
+            .iter()
+            .find(|(poly, _)| {
+                (poly.plane.n.dot(x) - poly.plane.d).abs() <= tol
+                    && poly.edges.iter().all(|e| e.n.dot(x) >= e.d - tol)
+            })
+            .map(|(_, l)| *l)
+            .unwrap_or_else(|| panic!("no outer surface of the scene holds {x}"))
+    }
+
     /// With a plan: the nearest wall the ray p + t·d meets from outside beyond `t_min`
     /// (a wall's face is met where the ray's trace crosses its edge in plan between the
     /// floor and the ceiling plane), as (t, the edge's facade luminance).
     fn facade_hit(&self, p: DVec3, d: DVec3, t_min: f64) -> Option<(f64, f64)> {
         let (corners, floor, (ceiling, slope)) = self.plan.as_ref()?;
-        let mut best: Option<(f64, f64)> = None;
+        let mut best: Option<(f64, usize)> = None;
         for (i, t) in wall_crossings(corners, p, d) {
             if t <= t_min {
                 continue;
@@ -298,10 +330,42 @@ impl BruteScene {
                 continue;
             }
             if best.is_none_or(|(bt, _)| t < bt) {
-                best = Some((t, self.facade.get(i).copied().unwrap_or(0.0)));
+                best = Some((t, i));
             }
         }
-        best
+        let mut best: Option<(f64, Option<usize>)> = best.map(|(t, i)| (t, Some(i)));
+        if !self.outer.is_empty() {
+            // The ceiling's triangles from outside (Möller–Trumbore): from the space above
+            // it, only their outer sides can be met.
+            for [a, b, c] in &self.roof {
+                let (e1, e2) = (*b - *a, *c - *a);
+                let q = d.cross(e2);
+                let det = e1.dot(q);
+                if det == 0.0 {
+                    continue;
+                }
+                let s = p - *a;
+                let (u, r) = (s.dot(q) / det, s.cross(e1));
+                let v = d.dot(r) / det;
+                let t = e2.dot(r) / det;
+                if u >= 0.0
+                    && v >= 0.0
+                    && u + v <= 1.0
+                    && t > t_min
+                    && best.is_none_or(|(bt, _)| t < bt)
+                {
+                    best = Some((t, None));
+                }
+            }
+        }
+        // The luminance of the nearest surface met: its wall's, or where it is met.
+        best.map(|(t, wall)| {
+            let l = match wall {
+                Some(i) if self.outer.is_empty() => self.facade.get(i).copied().unwrap_or(0.0),
+                _ => self.outer_luminance(p + d * t),
+            };
+            (t, l)
+        })
     }
 
     /// The height of the test's ceiling triangles over the plan point of `x` (the highest

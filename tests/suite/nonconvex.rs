@@ -1105,8 +1105,11 @@ fn a_window_looking_into_a_non_convex_notch_against_the_brute_force() {
     );
     let s = scene("z-room", &toml);
     let facade = facade_per_edge(&s, &z);
+    // Lit where the window sees it: the wall y = 3 beyond the window's plane x = 6. The
+    // window's own wall and those behind its plane cannot be seen through it and are not
+    // computed (0).
     assert!(
-        facade.iter().filter(|l| **l > 0.0).count() >= 3,
+        facade[2] > 0.0 && facade.iter().enumerate().all(|(i, l)| i == 2 || *l == 0.0),
         "{facade:?}"
     );
     let pts = [
@@ -1439,19 +1442,25 @@ fn gabled_l_rules_are_kept() {
             Err(e) => e.to_string(),
         }
     };
-    // A roof light in the north slope: through it the west wing's roof would be seen.
-    let msg = refused_with(
+    // A roof light in the north slope (through it the west wing's roof is seen) and a
+    // window in the notch wall y = 4 (the west wing's wall) see the room's own facade:
+    // they need its reflectance.
+    for window in [
         "\n[[window]]\npolygon = [[6, 2.5, 3.75], [8, 2.5, 3.75], [8, 3.5, 3.25], [6, 3.5, 3.25]]\n",
-    );
-    assert!(
-        msg.contains("window[4]") && msg.contains("roof would be seen"),
-        "{msg}"
-    );
-    // A window in the notch wall y = 4.
+        "\n[[window]]\npolygon = [[6, 4, 1], [8, 4, 1], [8, 4, 2], [6, 4, 2]]\n",
+    ] {
+        let msg = refused_with(window);
+        assert!(
+            msg.contains("window[4]") && msg.contains("facade_reflectance"),
+            "{msg}"
+        );
+    }
+    // A window in the plane y = 4 reaching past the notch wall's end, over the opening
+    // into the west wing: in no face of the room.
     let msg =
-        refused_with("\n[[window]]\npolygon = [[6, 4, 1], [8, 4, 1], [8, 4, 2], [6, 4, 2]]\n");
+        refused_with("\n[[window]]\npolygon = [[3, 4, 1], [5, 4, 1], [5, 4, 2], [3, 4, 2]]\n");
     assert!(
-        msg.contains("window[4]") && msg.contains("faces of its hull"),
+        msg.contains("window[4]") && msg.contains("faces inside its hull"),
         "{msg}"
     );
     // A window in the gable end reaching above the ceiling's slope.
@@ -2108,8 +2117,9 @@ fn a_step_in_the_ceiling_reflects_as_a_wall() {
         brighter.indirect_exact(step_view, -DVec3::X),
     );
     assert!(e < e_bright * (1.0 - 1e-3), "{e} lx against {e_bright} lx");
-    // A window in the step's face (a set-back dormer's front) would look out over the
-    // lower roof: refused.
+    // A window in the step's face (a set-back dormer's front) looks out over the lower
+    // roof, the room's own facade: without its reflectance, refused (with it, see
+    // `a_clerestory_in_a_step_sees_the_lower_roof`).
     let path = d.join("step-window.toml");
     std::fs::write(
         &path,
@@ -2122,8 +2132,499 @@ fn a_step_in_the_ceiling_reflects_as_a_wall() {
     .unwrap();
     let msg = skylight::scene::load(&path).err().unwrap().to_string();
     assert!(
-        msg.contains("window[3]") && msg.contains("faces of its hull"),
+        msg.contains("window[3]") && msg.contains("facade_reflectance"),
         "{msg}"
     );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+// Windows under a ceiling in several planes that see the room's own facade: in a notch
+// wall, in a step's face (a clerestory) and in a slope facing another wing. Each against
+// a twin (the wing the window lights as a convex room, and the room's outer surfaces it
+// sees through the window as flat exterior polygons of the scene's facade luminances) and
+// against the brute force, whose rays leave through the test's own walls and ceiling
+// triangles and meet them from outside.
+
+/// The room's faces inside its hull (its facade there) as polygons with the luminance of
+/// their outer side, for the brute force and the twins.
+fn outer_surfaces(s: &Scene) -> Vec<(Vec<DVec3>, f64)> {
+    s.room
+        .plan
+        .as_ref()
+        .unwrap()
+        .walls
+        .iter()
+        .map(|w| (first_face(&w.solid), w.luminance))
+        .collect()
+}
+
+/// The luminance of the facade face of `s` whose plane has outward normal `n` and holds
+/// the point `x` (on its polygon).
+fn facade_at(s: &Scene, x: DVec3, n: DVec3) -> f64 {
+    let walls = &s.room.plan.as_ref().unwrap().walls;
+    let found: Vec<f64> = walls
+        .iter()
+        .filter(|w| {
+            let pl = w.solid.faces[0].plane;
+            let fp = first_face(&w.solid);
+            pl.normal.dot(n) > 1.0 - 1e-9
+                && pl.distance(x).abs() < 1e-9
+                && (0..fp.len()).all(|i| {
+                    let (a, b) = (fp[i], fp[(i + 1) % fp.len()]);
+                    (b - a).cross(x - a).dot(pl.normal) >= -1e-9
+                })
+        })
+        .map(|w| w.luminance)
+        .collect();
+    assert_eq!(found.len(), 1, "facade faces at {x} facing {n}: {found:?}");
+    found[0]
+}
+
+/// The first face of `solid` (a flat polygon's own) from its raw vertex and index lists.
+fn first_face(solid: &skylight::geometry::ConvexSolid) -> Vec<DVec3> {
+    solid.faces[0]
+        .vertices
+        .iter()
+        .map(|&i| solid.vertices[i as usize])
+        .collect()
+}
+
+/// The area of the planar polygon `poly`.
+fn area_of(poly: &[DVec3]) -> f64 {
+    let mut n = DVec3::ZERO;
+    for i in 0..poly.len() {
+        n += poly[i].cross(poly[(i + 1) % poly.len()]);
+    }
+    0.5 * n.length()
+}
+
+/// A flat exterior polygon of luminance `l` (both sides), as TOML.
+fn flat_exterior(name: &str, poly: &[DVec3], l: f64) -> String {
+    let pts: Vec<String> = poly
+        .iter()
+        .map(|v| format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z))
+        .collect();
+    format!(
+        "\n[[exterior]]\nname = \"{name}\"\npolygon = [{}]\nluminance = {l:?}\n",
+        pts.join(", ")
+    )
+}
+
+/// The gabled L's west wing lit through a window in its east wall x = 4 (a notch wall,
+/// facing the notch): through it the south wing's north wall and, over its eave, its north
+/// slope are seen from outside. Windows only in the west wing, so that the south wing is
+/// dark inside and the west wing alone is the twin's room.
+const WEST_WING_WINDOWS: &str = "\
+     reflectance = { floor = 0.3, ceiling = 0.8, walls = 0.5 }\n\n\
+     [[window]]\npolygon = [[4, 5, 0.8], [4, 8, 0.8], [4, 8, 2.6], [4, 5, 2.6]]\ntransmittance = 0.8\n\n\
+     [[window]]\npolygon = [[0.5, 10, 1], [3, 10, 1], [3, 10, 2.5], [0.5, 10, 2.5]]\n\n\
+     [[object]]\nname = \"desk\"\nbox = { min = [1, 6, 0], max = [2.5, 7, 0.75] }\nreflectance = 0.4\n\n\
+     [[exterior]]\nname = \"tower\"\nbox = { min = [15, -4, 0], max = [19, 6, 14] }\nluminance = 90\n\n\
+     [[exterior]]\nname = \"house\"\nbox = { min = [-3, 14, 0], max = [6, 18, 6] }\nluminance = 250\n";
+
+/// A window in the south wing's north wall y = 4 (the other notch wall, facing the west
+/// wing's east wall). It gives no light in the west wing (whose points lie behind its
+/// plane), so the west wing's twin does without it; through each of the two notch
+/// windows the other's wall is seen.
+const SOUTH_WING_NOTCH_WINDOW: &str =
+    "\n[[window]]\npolygon = [[6, 4, 1], [8, 4, 1], [8, 4, 2.2], [6, 4, 2.2]]\n";
+
+/// Random points in the west wing (x < 4, y > 4), clear of the desk by 1 cm.
+fn west_wing_points(count: usize, seed: u64) -> Vec<(DVec3, DVec3)> {
+    let mut r = rng(seed);
+    let mut out = Vec::new();
+    while out.len() < count {
+        let (x, y) = (0.01 + 3.98 * r.gen::<f64>(), 4.01 + 5.98 * r.gen::<f64>());
+        if (0.99..=2.51).contains(&x) && (5.99..=7.01).contains(&y) {
+            continue;
+        }
+        let floor = out.len() % 4 == 0;
+        let z = if floor {
+            0.0
+        } else {
+            0.01 + 2.98 * r.gen::<f64>()
+        };
+        out.push((
+            v3(x, y, z),
+            if floor { DVec3::Z } else { unit_vector(&mut r) },
+        ));
+    }
+    out
+}
+
+#[test]
+fn a_window_in_a_notch_wall_under_a_gabled_roof_sees_the_roof() {
+    let d = dir("gabled-notch-window");
+    let l = mesh_room(
+        &d,
+        "gabled",
+        GABLED_L_OBJ,
+        &format!("facade_reflectance = 0.35\n{WEST_WING_WINDOWS}{SOUTH_WING_NOTCH_WINDOW}"),
+    );
+    assert!(l.windows[0].notch_wall.is_some(), "the east window's wall");
+    assert!(l.windows[2].notch_wall.is_some(), "the north window's wall");
+    let plan = l.room.plan.as_ref().unwrap();
+    // The faces inside the hull (whose top is level at the ridge): the two notch walls,
+    // both slopes and the west wing's lower ceiling.
+    let area: f64 = plan
+        .walls
+        .iter()
+        .map(|w| area_of(&first_face(&w.solid)))
+        .sum();
+    // Walls 6 × 3 and 6 × 3, slopes 10 × √5 each, the west wing's ceiling 4 × 6.
+    let expected = 18.0 + 18.0 + 2.0 * 10.0 * 5f64.sqrt() + 24.0;
+    assert!(
+        (area - expected).abs() < 1e-9,
+        "{area} m² against {expected}"
+    );
+    // The south wing's north wall and north slope, as seen through the window.
+    let wall = facade_at(&l, v3(7.0, 4.0, 1.5), DVec3::Y);
+    let slope_n = unit(0.0, 1.0, 2.0);
+    let slope = facade_at(&l, v3(7.0, 3.0, 3.5), slope_n);
+    // The slope sees more sky than the wall below it, which faces the west wing's wall.
+    assert!(slope > wall && wall > 0.0, "slope {slope}, wall {wall}");
+    let twin = scene(
+        "gabled-notch-window-twin",
+        &format!(
+            "{}box = {{ min = [0, 4, 0], max = [4, 10, 3] }}\n{WEST_WING_WINDOWS}{}{}",
+            header(),
+            flat_exterior(
+                "north wall",
+                &[
+                    v3(10.0, 4.0, 0.0),
+                    v3(4.0, 4.0, 0.0),
+                    v3(4.0, 4.0, 3.0),
+                    v3(10.0, 4.0, 3.0)
+                ],
+                wall
+            ),
+            flat_exterior(
+                "north slope",
+                &[
+                    v3(0.0, 2.0, 4.0),
+                    v3(10.0, 2.0, 4.0),
+                    v3(10.0, 4.0, 3.0),
+                    v3(0.0, 4.0, 3.0)
+                ],
+                slope
+            ),
+        ),
+    );
+    let pts = west_wing_points(300, 61);
+    let lit = same_direct_light(&l, &twin, &pts);
+    assert!(lit > 200, "only {lit} points lit");
+    // Against the brute force: rays out through the window meet the south wing's wall,
+    // and over its eave its slope, from outside.
+    let corners: Vec<DVec2> = L_PLAN.iter().map(|&(x, y)| DVec2::new(x, y)).collect();
+    let brute = BruteScene::with_roof(&l, &corners, 0.0, gabled_l_roof())
+        .with_outer_surfaces(&outer_surfaces(&l));
+    let ds = DirectScene::new(&l);
+    let probe = [
+        (v3(3.5, 6.5, 1.0), unit(1.0, -0.8, 0.0)),
+        (v3(2.0, 9.0, 0.5), unit(1.0, -1.0, 0.4)),
+        (v3(1.0, 5.0, 0.0), DVec3::Z),
+        // Low in the far corner: rays through the window's top clear the eave y = 4 and
+        // rise more slowly than the north slope, so they meet it.
+        (v3(0.2, 9.8, 0.5), unit(3.8, -4.8, 2.1)),
+        // In the south wing, facing its notch window: the west wing's wall beyond it.
+        (v3(8.0, 2.0, 1.0), unit(-0.6, 1.0, 0.2)),
+    ];
+    let exact = agrees_with_brute(&ds, &brute, &probe, 400_000, 62, "");
+    // The roof is seen: with the slopes black the light at the last point drops (by
+    // 0.7 %: exact values, no noise).
+    let mut dark = l.clone();
+    for w in &mut dark.room.plan.as_mut().unwrap().walls {
+        if w.solid.faces[0].plane.normal.z > 0.1 {
+            w.luminance = 0.0;
+        }
+    }
+    let (p, n) = probe[3];
+    let without = direct_illuminance(&DirectScene::new(&dark), p, n).total();
+    assert!(
+        exact[3] - without > 0.004 * exact[3],
+        "the roof adds nothing at {p}: {} lx, {without} lx with it black",
+        exact[3]
+    );
+    // The facade lies inside the hull: the window in the north wall (a hull face) never
+    // meets it (the kernel leaves it out there rather than rely on the blocks in front of
+    // it to hide it up to round-off), the notch window meets the faces beyond its plane.
+    let first = ds.interior_count as usize + l.exteriors.len();
+    // Beyond x = 4: the wall y = 4 and both slopes; beyond y = 4: the wall x = 4 and the
+    // west wing's ceiling.
+    assert_eq!(ds.solids.len() - first, 5);
+    for s in first..ds.solids.len() {
+        let beyond = |axis: usize| (ds.solids[s].bbox_max[axis] - 4.0) > 1e-9;
+        assert!(
+            !ds.hides(s as u32, 1),
+            "facade solid {s} through the north window"
+        );
+        assert_eq!(
+            ds.hides(s as u32, 0),
+            beyond(0),
+            "facade solid {s}, window x = 4"
+        );
+        assert_eq!(
+            ds.hides(s as u32, 2),
+            beyond(1),
+            "facade solid {s}, window y = 4"
+        );
+    }
+    // Moved and scaled, the facade moves with the room.
+    moved_and_scaled_agree(&l, &pts[..60]);
+    form_factors_close(&l, "");
+    let text = skylight::output::summary::scene_summary(&l, &skylight::classify::classify(&l));
+    assert!(
+        text.contains("window[0]: 4 vertices, 5.4 m², in notch wall"),
+        "{text}"
+    );
+    if let Some(ctx) = gpu_or_skip("nonconvex::a_window_in_a_notch_wall_under_a_gabled_roof") {
+        gpu_matches_f64(&ctx, &l, &pts);
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The stepped room lit through a clerestory in its step's face (x = 3, facing the low
+/// part's roof) and through windows in its tall part only, so that the low part is dark
+/// inside and the tall part alone is the twin's room.
+const CLERESTORY_WINDOWS: &str = "\
+     reflectance = { floor = 0.3, ceiling = 0.8, walls = 0.5 }\n\n\
+     [[window]]\npolygon = [[3, 3, 3.2], [3, 1, 3.2], [3, 1, 3.8], [3, 3, 3.8]]\ntransmittance = 0.8\n\n\
+     [[window]]\npolygon = [[3.5, 0, 1], [5.5, 0, 1], [5.5, 0, 3.6], [3.5, 0, 3.6]]\n\n\
+     [[window]]\npolygon = [[4, 1.5, 4], [5, 1.5, 4], [5, 2.5, 4], [4, 2.5, 4]]\n\n\
+     [[exterior]]\nname = \"tower\"\nbox = { min = [-2, -9, 0], max = [8, -6, 9] }\nluminance = 120\n\n\
+     [[exterior]]\nname = \"shed\"\nbox = { min = [-6, 0, 0], max = [-4, 4, 5] }\nluminance = 60\n";
+
+/// The stepped room's ceiling and step as triangles, for the brute force.
+fn stepped_roof() -> Vec<[DVec3; 3]> {
+    let quads = [
+        [
+            v3(0.0, 0.0, 3.0),
+            v3(3.0, 0.0, 3.0),
+            v3(3.0, 4.0, 3.0),
+            v3(0.0, 4.0, 3.0),
+        ],
+        [
+            v3(3.0, 0.0, 4.0),
+            v3(6.0, 0.0, 4.0),
+            v3(6.0, 4.0, 4.0),
+            v3(3.0, 4.0, 4.0),
+        ],
+        [
+            v3(3.0, 0.0, 3.0),
+            v3(3.0, 4.0, 3.0),
+            v3(3.0, 4.0, 4.0),
+            v3(3.0, 0.0, 4.0),
+        ],
+    ];
+    quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect()
+}
+
+#[test]
+fn a_clerestory_in_a_step_sees_the_lower_roof() {
+    let d = dir("clerestory");
+    std::fs::write(d.join("stepped.obj"), STEPPED_OBJ).unwrap();
+    let path = d.join("clerestory.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "{}mesh = \"stepped.obj\"\nfacade_reflectance = 0.3\n{CLERESTORY_WINDOWS}",
+            header()
+        ),
+    )
+    .unwrap();
+    let s = skylight::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.windows[0].notch_wall.is_some(), "the clerestory's face");
+    let plan = s.room.plan.as_ref().unwrap();
+    // Inside the hull: the low ceiling (seen from above, the low part's roof) and the
+    // step's face.
+    assert_eq!(plan.walls.len(), 2, "{:?}", outer_surfaces(&s));
+    let roof = facade_at(&s, v3(1.5, 2.0, 3.0), DVec3::Z);
+    // The low roof sees the sky above the step's plane and the step below it: more than
+    // none, less than an open roof's ρ E_h / π.
+    let e_h = s.sky.horizontal_illuminance();
+    assert!(
+        roof > 0.3 * 0.5 * e_h / std::f64::consts::PI && roof < 0.3 * e_h / std::f64::consts::PI,
+        "low roof {roof} cd/m²"
+    );
+    let twin = scene(
+        "clerestory-twin",
+        &format!(
+            "{}box = {{ min = [3, 0, 0], max = [6, 4, 4] }}\n{CLERESTORY_WINDOWS}{}",
+            header(),
+            flat_exterior(
+                "low roof",
+                &[
+                    v3(0.0, 0.0, 3.0),
+                    v3(3.0, 0.0, 3.0),
+                    v3(3.0, 4.0, 3.0),
+                    v3(0.0, 4.0, 3.0)
+                ],
+                roof
+            ),
+        ),
+    );
+    let mut r = rng(71);
+    let pts: Vec<(DVec3, DVec3)> = (0..300)
+        .map(|k| {
+            let p = v3(
+                3.01 + 2.98 * r.gen::<f64>(),
+                0.01 + 3.98 * r.gen::<f64>(),
+                if k % 4 == 0 {
+                    0.0
+                } else {
+                    0.01 + 3.98 * r.gen::<f64>()
+                },
+            );
+            (
+                p,
+                if k % 4 == 0 {
+                    DVec3::Z
+                } else {
+                    unit_vector(&mut r)
+                },
+            )
+        })
+        .collect();
+    let lit = same_direct_light(&s, &twin, &pts);
+    assert!(lit > 200, "only {lit} points lit");
+    let brute = BruteScene::with_roof(
+        &s,
+        &[
+            DVec2::new(0.0, 0.0),
+            DVec2::new(6.0, 0.0),
+            DVec2::new(6.0, 4.0),
+            DVec2::new(0.0, 4.0),
+        ],
+        0.0,
+        stepped_roof(),
+    )
+    .with_outer_surfaces(&outer_surfaces(&s));
+    let ds = DirectScene::new(&s);
+    // Facing the clerestory from below and across: each sees the low roof through it.
+    let probe = [
+        (v3(5.5, 2.0, 2.0), unit(-1.0, 0.0, 0.5)),
+        (v3(4.0, 3.5, 3.0), unit(-1.0, -0.3, 0.1)),
+        (v3(5.9, 1.0, 3.7), unit(-1.0, 0.2, -0.2)),
+    ];
+    let exact = agrees_with_brute(&ds, &brute, &probe, 400_000, 72, "");
+    let mut dark = s.clone();
+    dark.room.plan.as_mut().unwrap().walls[0].luminance = 0.0;
+    dark.room.plan.as_mut().unwrap().walls[1].luminance = 0.0;
+    let (p, n) = probe[2];
+    let without = direct_illuminance(&DirectScene::new(&dark), p, n).total();
+    assert!(
+        exact[2] - without > 0.02 * exact[2],
+        "the low roof adds nothing at {p}: {} lx, {without} lx with it black",
+        exact[2]
+    );
+    // The clerestory is a hole in the low part's attic block's side: the factors close.
+    form_factors_close(&s, "");
+    if let Some(ctx) = gpu_or_skip("nonconvex::a_clerestory_in_a_step_sees_the_lower_roof") {
+        gpu_matches_f64(&ctx, &s, &pts);
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A roof light in the gabled L's north slope: through it the west wing's lower roof and
+/// its east wall are seen from outside.
+const NORTH_SLOPE_LIGHT: &str = "\n[[window]]\npolygon = [[6, 2.5, 3.75], [8, 2.5, 3.75], [8, 3.5, 3.25], [6, 3.5, 3.25]]\ntransmittance = 0.7\n";
+
+#[test]
+fn a_roof_light_facing_another_wing_sees_its_roof() {
+    let d = dir("north-slope-light");
+    let l = mesh_room(
+        &d,
+        "gabled",
+        GABLED_L_OBJ,
+        &format!("facade_reflectance = 0.35\n{ROOF_LIGHT_FURNISHINGS}{NORTH_SLOPE_LIGHT}"),
+    );
+    assert!(l.windows[2].notch_wall.is_some(), "the roof light's slope");
+    let west_roof = facade_at(&l, v3(2.0, 7.0, 3.0), DVec3::Z);
+    let east_wall = facade_at(&l, v3(4.0, 7.0, 1.5), DVec3::X);
+    assert!(
+        west_roof > east_wall && east_wall > 0.0,
+        "{west_roof}, {east_wall}"
+    );
+    // The twin: the south wing as a convex gabled room, the west wing's roof and east
+    // wall as flat exteriors.
+    let wing = [
+        v3(0.0, 0.0, 0.0),
+        v3(10.0, 0.0, 0.0),
+        v3(10.0, 4.0, 0.0),
+        v3(0.0, 4.0, 0.0),
+        v3(0.0, 0.0, 3.0),
+        v3(10.0, 0.0, 3.0),
+        v3(10.0, 4.0, 3.0),
+        v3(0.0, 4.0, 3.0),
+        v3(0.0, 2.0, 4.0),
+        v3(10.0, 2.0, 4.0),
+    ];
+    let faces = vec![
+        vec![0, 3, 2, 1],
+        vec![0, 1, 5, 4],
+        vec![2, 3, 7, 6],
+        vec![4, 5, 9, 8],
+        vec![8, 9, 6, 7],
+        vec![1, 2, 6, 9, 5],
+        vec![3, 0, 4, 8, 7],
+    ];
+    let twin = scene(
+        "north-slope-light-twin",
+        &format!(
+            "{}polyhedron = {}\n{ROOF_LIGHT_FURNISHINGS}{NORTH_SLOPE_LIGHT}{}{}",
+            header(),
+            tpolyhedron(&wing, &faces),
+            flat_exterior(
+                "west roof",
+                &[
+                    v3(0.0, 4.0, 3.0),
+                    v3(4.0, 4.0, 3.0),
+                    v3(4.0, 10.0, 3.0),
+                    v3(0.0, 10.0, 3.0)
+                ],
+                west_roof
+            ),
+            flat_exterior(
+                "west wing's east wall",
+                &[
+                    v3(4.0, 4.0, 0.0),
+                    v3(4.0, 10.0, 0.0),
+                    v3(4.0, 10.0, 3.0),
+                    v3(4.0, 4.0, 3.0)
+                ],
+                east_wall
+            ),
+        ),
+    );
+    let mut pts = south_wing_points(300, 81);
+    let probe = [
+        (v3(7.0, 1.5, 1.0), unit(0.0, 1.0, 1.0)),
+        // High under the ridge, looking down through it onto the west wing's east wall.
+        (v3(9.0, 2.1, 3.8), unit(-1.0, 0.5, -0.2)),
+        (v3(9.0, 0.5, 0.0), DVec3::Z),
+    ];
+    pts.extend(probe);
+    let lit = same_direct_light(&l, &twin, &pts);
+    assert!(lit > 200, "only {lit} points lit");
+    let corners: Vec<DVec2> = L_PLAN.iter().map(|&(x, y)| DVec2::new(x, y)).collect();
+    let brute = BruteScene::with_roof(&l, &corners, 0.0, gabled_l_roof())
+        .with_outer_surfaces(&outer_surfaces(&l));
+    let ds = DirectScene::new(&l);
+    let exact = agrees_with_brute(&ds, &brute, &probe, 400_000, 82, "");
+    let mut dark = l.clone();
+    for w in &mut dark.room.plan.as_mut().unwrap().walls {
+        w.luminance = 0.0;
+    }
+    let (p, n) = probe[1];
+    let without = direct_illuminance(&DirectScene::new(&dark), p, n).total();
+    assert!(
+        exact[1] - without > 0.01 * exact[1],
+        "the west wing adds nothing at {p}: {} lx, {without} lx with it black",
+        exact[1]
+    );
+    form_factors_close(&l, "");
     let _ = std::fs::remove_dir_all(&d);
 }
