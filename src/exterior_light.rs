@@ -55,7 +55,10 @@
 //! exchange between faces that do not touch (two buildings across a street), in larger
 //! groups, or between faces that meet only part-way along an edge (no shared corner). The
 //! work is bounded per load ([`EXCHANGE_BUDGET`]); groups past it keep the first
-//! reflection.
+//! reflection. Groups left out (larger, or past the bound) with two sides that face each
+//! other are said: one sentence in [`crate::scene::Scene::warnings`], which `check` lists
+//! and every command prints on standard error (`an_exchange_past_its_work_bound_is_said`,
+//! `exterior_light::a_group_too_large_to_exchange_is_said`).
 //!
 //! # Per-face luminance in the direct computation
 //!
@@ -139,7 +142,13 @@ struct Site {
 /// `[room] facade_reflectance` ([`crate::scene::NotchWall::luminance`]). Scenes with
 /// neither are returned unchanged. Errors (exit status 2) name the first exterior over the
 /// limits (or the room, when its notch walls pass them).
-pub fn resolve(mut scene: Scene) -> Result<Scene> {
+pub fn resolve(scene: Scene) -> Result<Scene> {
+    resolve_within(scene, EXCHANGE_BUDGET)
+}
+
+/// [`resolve`] with the touching faces' exchange bounded by `exchange_budget` (point ×
+/// occluder evaluations, as [`EXCHANGE_BUDGET`]).
+fn resolve_within(mut scene: Scene, exchange_budget: f64) -> Result<Scene> {
     let facade = facade_to_light(&scene);
     if scene.exteriors.iter().all(|e| e.reflectance.is_none()) && facade.is_none() {
         return Ok(scene);
@@ -233,7 +242,10 @@ pub fn resolve(mut scene: Scene) -> Result<Scene> {
             f.tris = finer;
         }
     }
-    let exchanged = site.reveal_exchange(&scene, &owner, &faces);
+    let (exchanged, left_out) = site.reveal_exchange(&scene, &owner, &faces, exchange_budget);
+    if let Some(w) = left_out_warning(&scene, &owner, &left_out) {
+        scene.warnings.push(w);
+    }
     let mut lights: Vec<FaceLight> = faces
         .into_iter()
         .zip(exchanged.iter().copied().chain(std::iter::repeat(0.0)))
@@ -301,6 +313,38 @@ fn facade_to_light(scene: &Scene) -> Option<(f64, Vec<(usize, Side)>)> {
         .collect();
     let rho = scene.room.plan.as_ref()?.facade_reflectance.unwrap_or(0.0);
     (!walls.is_empty()).then_some((rho, walls))
+}
+
+/// A group of touching exterior faces whose exchange was left out (they keep the first
+/// reflection).
+struct LeftOut {
+    /// Its number of sides.
+    sides: usize,
+    /// Its first face (index in the faces being lit).
+    first: usize,
+    /// More than [`MAX_EXCHANGE_SIDES`] sides; otherwise past the work bound.
+    too_many: bool,
+}
+
+/// The warning for the groups `left_out` (faces owned by `owner`'s exteriors of `scene`),
+/// or None when every group was exchanged.
+fn left_out_warning(scene: &Scene, owner: &[usize], left_out: &[LeftOut]) -> Option<String> {
+    let first = left_out.first()?;
+    let too_many = left_out.iter().filter(|g| g.too_many).count();
+    let sides: usize = left_out.iter().map(|g| g.sides).sum();
+    let name = crate::output::number::printable(
+        &scene.exteriors[owner[first.first]].name,
+        crate::output::number::ECHO_CHARS,
+    );
+    Some(format!(
+        "exterior light: {} group(s) of touching exterior faces ({sides} sides in all, the \
+         first \"{name}\") keep the first reflection of their sky and ground light: the \
+         light they send each other is left out, so their luminances are too low ({too_many} \
+         group(s) of more than {MAX_EXCHANGE_SIDES} sides, {} past the exchange's work bound \
+         of {EXCHANGE_BUDGET:e} point evaluations per load)",
+        left_out.len(),
+        left_out.len() - too_many
+    ))
 }
 
 /// Points per triangle of [`RULE`].
@@ -446,9 +490,18 @@ impl Site {
     /// the kernel with side b as its one window under a uniform sky of 1/π (so its result
     /// is b's configuration factor), integrated over a's fan triangles subdivided
     /// [`EXCHANGE_LEVEL`] times by [`RULE`]. Groups are computed in order while their work
-    /// fits what is left of [`EXCHANGE_BUDGET`]; a group past it keeps the first reflection.
-    fn reveal_exchange(&self, scene: &Scene, owner: &[usize], faces: &[FaceState]) -> Vec<f64> {
+    /// fits what is left of `budget` ([`EXCHANGE_BUDGET`]); a group past it, or of more than
+    /// [`MAX_EXCHANGE_SIDES`] sides, keeps the first reflection and is returned as left out
+    /// (when two of its sides face each other: otherwise there is nothing to exchange).
+    fn reveal_exchange(
+        &self,
+        scene: &Scene,
+        owner: &[usize],
+        faces: &[FaceState],
+        mut budget: f64,
+    ) -> (Vec<f64>, Vec<LeftOut>) {
         let mut added = vec![0.0; faces.len()];
+        let mut left_out = Vec::new();
         let groups = touching_groups(owner.len(), |i| &faces[i].poly);
         // The site's solids: the room's pieces, then one per exterior in scene order.
         let site_solids: Vec<&ConvexSolid> = scene
@@ -458,10 +511,29 @@ impl Site {
             .chain(scene.exteriors.iter().map(|e| &e.solid))
             .collect();
         let first_exterior = site_solids.len() - scene.exteriors.len();
-        let mut budget = EXCHANGE_BUDGET;
         let points = RULE_POINTS as f64 * 4f64.powi(EXCHANGE_LEVEL as i32);
-        for members in groups.iter().filter(|g| g.len() <= MAX_EXCHANGE_SIDES) {
+        // Whether sides a and b (of different exteriors) see each other: each has a vertex
+        // in front of the other's plane (never two sides of one polygon, or two faces of
+        // one convex solid).
+        let sees = |a: usize, b: usize| {
+            let (fa, fb) = (&faces[a], &faces[b]);
+            let (da, db) = (fa.normal.dot(fa.poly[0]), fb.normal.dot(fb.poly[0]));
+            owner[a] != owner[b]
+                && fb.poly.iter().any(|v| fa.normal.dot(*v) - da > self.tol)
+                && fa.poly.iter().any(|v| fb.normal.dot(*v) - db > self.tol)
+        };
+        for members in &groups {
             let m = members.len();
+            if m > MAX_EXCHANGE_SIDES {
+                if members.iter().any(|&a| members.iter().any(|&b| sees(a, b))) {
+                    left_out.push(LeftOut {
+                        sides: m,
+                        first: members[0],
+                        too_many: true,
+                    });
+                }
+                continue;
+            }
             let mut f = vec![0.0; m * m];
             // A path from one face of the group to another stays in their convex hull: only
             // solids that reach its bounding box can block one.
@@ -476,21 +548,8 @@ impl Site {
                     (a - hi).max_element() <= 0.0 && (lo - b).max_element() <= 0.0
                 })
                 .collect();
-            // Two sides see each other only if each has a vertex in front of the other's
-            // plane (and never two sides of one polygon, or two faces of one convex solid).
-            let facing_of = |b: usize| -> Vec<usize> {
-                let fb = &faces[b];
-                let db = fb.normal.dot(fb.poly[0]);
-                (0..m)
-                    .filter(|&ia| {
-                        let fa = &faces[members[ia]];
-                        let d0 = fa.normal.dot(fa.poly[0]);
-                        owner[members[ia]] != owner[b]
-                            && fb.poly.iter().any(|v| fa.normal.dot(*v) - d0 > self.tol)
-                            && fa.poly.iter().any(|v| fb.normal.dot(*v) - db > self.tol)
-                    })
-                    .collect()
-            };
+            let facing_of =
+                |b: usize| -> Vec<usize> { (0..m).filter(|&ia| sees(members[ia], b)).collect() };
             let facing: Vec<Vec<usize>> = members.iter().map(|&b| facing_of(b)).collect();
             // The work, counted as the first reflection's is: points × (occluders + 1).
             let work: f64 = facing
@@ -506,6 +565,11 @@ impl Site {
                 })
                 .sum();
             if work > budget {
+                left_out.push(LeftOut {
+                    sides: m,
+                    first: members[0],
+                    too_many: false,
+                });
                 continue;
             }
             budget -= work;
@@ -605,7 +669,7 @@ impl Site {
                 added[i] = e[k] - e1[k];
             }
         }
-        added
+        (added, left_out)
     }
 }
 
@@ -729,6 +793,38 @@ mod tests {
             .map(|&(a, b, w)| if a == b { w } else { 3.0 * w })
             .sum();
         assert!((s - 1.0).abs() < 1e-12, "{s}");
+    }
+
+    #[test]
+    fn an_exchange_past_its_work_bound_is_said() {
+        // A window in a 0.3 m wall: its four reveals touch and light each other.
+        let text = "[room]\nbox = { min = [0, 0, 0], max = [6, 4, 3] }\nreflectance = 0.5\n\
+             wall_thickness = 0.3\n\
+             [[window]]\npolygon = [[2, 0, 1], [4, 0, 1], [4, 0, 2], [2, 0, 2]]\n";
+        let s = crate::scene::parse_str(text, std::path::Path::new("x.toml")).unwrap();
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+        let lit = resolve_within(s.clone(), EXCHANGE_BUDGET).unwrap();
+        let total = |s: &Scene| {
+            s.exteriors
+                .iter()
+                .map(|e| e.luminance + e.luminance_back)
+                .sum::<f64>()
+        };
+        // With no work allowed the group keeps its first reflection, darker, and says so.
+        let bounded = resolve_within(s, 0.0).unwrap();
+        assert!(
+            total(&bounded) < total(&lit),
+            "{} {}",
+            total(&bounded),
+            total(&lit)
+        );
+        assert_eq!(bounded.warnings.len(), 1, "{:?}", bounded.warnings);
+        let w = &bounded.warnings[0];
+        assert!(
+            w.contains("1 group(s) of touching exterior faces (8 sides in all, the first \"window[0] reveal 0\")")
+                && w.contains("0 group(s) of more than 64 sides, 1 past the exchange's work bound"),
+            "{w}"
+        );
     }
 
     #[test]

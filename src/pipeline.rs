@@ -60,6 +60,9 @@ pub fn load(path: &Path) -> Result<Scene> {
         e => e,
     })?;
     scene.check_precision()?;
+    for w in &scene.warnings {
+        eprintln!("skylight: warning: {}: {w}", path.display());
+    }
     Ok(scene)
 }
 

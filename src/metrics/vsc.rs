@@ -138,6 +138,7 @@ pub(crate) fn site_in_sky_cube(
             patch_size: 1.0,
         },
         site: scene.site,
+        warnings: Vec::new(),
     })
 }
 

@@ -39,9 +39,10 @@ fn duration(s: f64) -> String {
     }
 }
 
-/// The warnings: things that will refuse, or take long.
+/// The warnings: what the scene's light leaves out ([`Scene::warnings`]), then things that
+/// will refuse, or take long.
 pub fn warnings(scene: &Scene, plan: &CheckPlan) -> Vec<String> {
-    let mut w = Vec::new();
+    let mut w = scene.warnings.clone();
     if scene.camera.is_none() {
         w.push(
             "no [camera]: render, preview and figure5 refuse this scene (points, grid, vsc \

@@ -569,6 +569,10 @@ pub struct Scene {
     pub interreflection: Interreflection,
     /// Where the scene is on the Earth, if a `[site]` section is given.
     pub site: Option<Site>,
+    /// What the computation leaves out for this scene, found at load, one sentence each
+    /// (touching exterior faces whose exchange was not computed): `check` lists them as
+    /// warnings, the commands print them on standard error.
+    pub warnings: Vec<String>,
 }
 
 impl Scene {

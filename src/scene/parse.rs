@@ -317,6 +317,7 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
         camera,
         interreflection,
         site,
+        warnings: Vec::new(),
     })
 }
 

@@ -678,3 +678,51 @@ fn the_reveals_of_one_opening_light_each_other() {
         );
     }
 }
+
+/// A row of twelve touching blocks, 3 m and 5 m high in turn: one group of 72 touching
+/// faces (the low roofs face the tall neighbours' sides), more than the exchange takes.
+/// Its faces keep the first reflection, and the scene says so: `check` lists it as a
+/// warning, and every command prints it on standard error.
+#[test]
+fn a_group_too_large_to_exchange_is_said() {
+    let mut text = String::from(
+        "[room]\nbox = { min = [0, 0, 0], max = [6, 4, 3] }\nreflectance = 0.5\n\n\
+         [[window]]\npolygon = [[2, 4, 1], [4, 4, 1], [4, 4, 2], [2, 4, 2]]\n",
+    );
+    for k in 0..12 {
+        let (x, h) = (2.0 * k as f64 - 6.0, if k % 2 == 0 { 3.0 } else { 5.0 });
+        text.push_str(&format!(
+            "\n[[exterior]]\nname = \"row {k}\"\nbox = {{ min = [{x:?}, 20, 0], max = [{:?}, 24, {h:?}] }}\nreflectance = 0.3\n",
+            x + 2.0
+        ));
+    }
+    let s = scene("row", &text);
+    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
+    let w = &s.warnings[0];
+    assert!(
+        w.contains("1 group(s) of touching exterior faces (72 sides in all, the first \"row 0\")")
+            && w.contains("1 group(s) of more than 64 sides, 0 past"),
+        "{w}"
+    );
+    let dir = scratch_dir("exterior_light", "row-too-large");
+    let path = dir.join("row.toml");
+    std::fs::write(&path, &text).unwrap();
+    let o = skylight_ok(&[std::ffi::OsStr::new("check"), path.as_os_str()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.starts_with("OK, 2 warning(s)") && out.contains("warning: exterior light: 1 group(s)"),
+        "{out}"
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("skylight: warning: ") && err.contains("72 sides"),
+        "{err}"
+    );
+    // (The other warning: no camera.) A row of ten blocks (60 sides) is exchanged.
+    let ten: String = text
+        .split("\n[[exterior]]")
+        .take(11)
+        .collect::<Vec<_>>()
+        .join("\n[[exterior]]");
+    assert!(scene("row of ten", &ten).warnings.is_empty());
+}
