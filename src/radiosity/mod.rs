@@ -49,7 +49,7 @@ pub mod solve;
 
 pub use formfactor::{FormFactorStats, FormFactors};
 pub use gather::Corners;
-pub use outside::{OutsideSide, Returned};
+pub use outside::{OutsideSide, Returned, SideOwner};
 pub use pack::PatchScene;
 pub use patches::{FaceGrid, Patch, Patches};
 pub use solve::{Bounced, FluxBalance};

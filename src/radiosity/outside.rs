@@ -2,8 +2,10 @@
 //! wall's reveals, a building across the street) and what they send back in.
 //!
 //! Each side of a reflectance exterior (after [`crate::exterior_light::resolve`], every
-//! one is a flat polygon with a luminance per side) is one more surface of the exchange,
-//! with one luminance, as its sky and ground light is (per face, not per patch):
+//! one is a flat polygon with a luminance per side), and the outer side of each face of the
+//! room's own facade seen through a window in a notch wall (`facade_reflectance`), is one
+//! more surface of the exchange, with one luminance, as its sky and ground light is (per
+//! face, not per patch):
 //!
 //! * the **coupling** c_is: the illuminance at patch i's centroid through the glass (τ),
 //!   past the interior objects and behind nearer exteriors, from side s at luminance 1,
@@ -15,10 +17,10 @@
 //!
 //! In the bounces this is one more reflection: each order's exitance x gives
 //! (T x)_i = Σ_s c_is ΔL_s(x), added to F' x. T is reciprocal (A_i T_ij = A_j T_ji) and,
-//! since Σ_s C_is ≤ F_i→win, it returns at most τ² max ρ_s of what escapes. What it does
-//! not count: the light the exteriors exchange with each other (as for the sky's light),
-//! and light that leaves by one window and returns by another over the room's own facade
-//! (the notch walls' luminance stays the sky's).
+//! since Σ_s C_is ≤ F_i→win, it returns at most τ² max ρ_s of what escapes: also light
+//! that leaves by a window in a notch wall and comes back by it or another over the room's
+//! own facade. What it does not count: the light the exteriors and the facade's faces
+//! exchange with each other (as for the sky's light).
 
 use super::patches::Patches;
 use crate::direct::{direct_illuminance, exterior_shares, DirectScene};
@@ -28,11 +30,23 @@ use glam::DVec3;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
-/// One lit side of a reflectance exterior.
+/// What an outside side belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SideOwner {
+    /// A reflectance exterior (index into the scene's exteriors).
+    Exterior(usize),
+    /// The room's own facade: a notch wall's outer side (index into
+    /// [`crate::scene::RoomPlan::walls`]), seen through a window in a notch wall.
+    Facade(usize),
+}
+
+/// One lit side of a reflectance exterior or of the room's facade.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OutsideSide {
-    /// Index into the scene's exteriors.
-    pub exterior: usize,
+    /// What it belongs to.
+    pub owner: SideOwner,
+    /// Its solid's index in the packed scene ([`DirectScene::solids`]).
+    pub solid: u32,
     /// The side its first face plane points to (`Exterior::luminance`), else the other
     /// (`Exterior::luminance_back`).
     pub front: bool,
@@ -51,8 +65,6 @@ pub struct Coupling {
     pub per_patch: Vec<Vec<(u32, f64)>>,
     /// The packed scene with sky, ground and every solid dark, for the return gather.
     dark: DirectScene,
-    /// Solid index in the packed scene of each exterior.
-    exterior_solid: u32,
 }
 
 impl Coupling {
@@ -67,8 +79,33 @@ impl Coupling {
         let first = ds.interior_count;
         let occluders = ds.all_interior();
         let exteriors = ds.all_exterior();
-        // Raw shares per patch, keyed by (exterior, front).
-        let raw: Vec<Vec<(usize, bool, f64)>> = patches
+        // What each packed exterior solid is, with its reflectance: the scene's exteriors,
+        // then the facade (in `Scene::facade` order, as `DirectScene::new` packs them).
+        let facade_rho = scene
+            .room
+            .plan
+            .as_ref()
+            .and_then(|p| p.facade_reflectance)
+            .unwrap_or(0.0);
+        let owners: Vec<Option<(SideOwner, f64, &crate::geometry::ConvexSolid)>> = scene
+            .exteriors
+            .iter()
+            .enumerate()
+            .map(|(e, x)| {
+                reflects(x).then(|| {
+                    (
+                        SideOwner::Exterior(e),
+                        x.reflectance.unwrap_or(0.0),
+                        &x.solid,
+                    )
+                })
+            })
+            .chain(scene.facade().into_iter().map(|(k, solid, _)| {
+                (facade_rho > 0.0).then_some((SideOwner::Facade(k), facade_rho, solid))
+            }))
+            .collect();
+        // Raw shares per patch, keyed by (packed solid, front).
+        let raw: Vec<Vec<(u32, bool, f64)>> = patches
             .patches
             .par_iter()
             .map(|p| {
@@ -84,9 +121,9 @@ impl Coupling {
                 shares
                     .into_iter()
                     .filter_map(|(j, c)| {
-                        let e = j.checked_sub(first)? as usize;
-                        reflects(scene.exteriors.get(e)?)
-                            .then(|| (e, front_of(&ds, j, p.centroid), c))
+                        let k = j.checked_sub(first)? as usize;
+                        owners.get(k)?.as_ref()?;
+                        Some((j, front_of(&ds, j, p.centroid), c))
                     })
                     .collect()
             })
@@ -97,14 +134,17 @@ impl Coupling {
             .into_iter()
             .map(|shares| {
                 let mut row: Vec<(u32, f64)> = Vec::new();
-                for (e, front, c) in shares {
-                    let s = *index.entry((e, front)).or_insert_with(|| {
-                        let x = &scene.exteriors[e];
+                for (j, front, c) in shares {
+                    let s = *index.entry((j, front)).or_insert_with(|| {
+                        // Present: the shares were filtered on it.
+                        let (owner, reflectance, solid) =
+                            owners[(j - first) as usize].expect("a reflecting side");
                         sides.push(OutsideSide {
-                            exterior: e,
+                            owner,
+                            solid: j,
                             front,
-                            area: polygon_area(&x.solid.face_points(0)),
-                            reflectance: x.reflectance.unwrap_or(0.0),
+                            area: polygon_area(&solid.face_points(0)),
+                            reflectance,
                         });
                         sides.len() as u32 - 1
                     });
@@ -130,7 +170,6 @@ impl Coupling {
             sides,
             per_patch,
             dark,
-            exterior_solid: first,
         })
     }
 
@@ -170,7 +209,7 @@ impl Coupling {
     pub fn returned(&self, lum: Vec<f64>) -> Returned {
         let mut scene = self.dark.clone();
         for (side, l) in self.sides.iter().zip(&lum) {
-            let solid = &mut scene.solids[(self.exterior_solid as usize) + side.exterior];
+            let solid = &mut scene.solids[side.solid as usize];
             if side.front {
                 solid.luminance = *l;
             } else {
@@ -187,9 +226,16 @@ impl Coupling {
 
 /// Whether the scene has windows and a reflectance exterior that could send the room's
 /// light back (a flat polygon, as [`crate::exterior_light::resolve`] leaves every one, of
-/// reflectance > 0).
+/// reflectance > 0), or a facade seen through a window in a notch wall, of
+/// `facade_reflectance` > 0.
 pub(crate) fn reflects_the_room(scene: &Scene) -> bool {
-    !scene.windows.is_empty() && scene.exteriors.iter().any(reflects)
+    let facade = scene
+        .room
+        .plan
+        .as_ref()
+        .is_some_and(|p| p.facade_reflectance.is_some_and(|r| r > 0.0))
+        && scene.facade_seen();
+    !scene.windows.is_empty() && (facade || scene.exteriors.iter().any(reflects))
 }
 
 /// Whether an exterior can send light back: a flat polygon of reflectance > 0.

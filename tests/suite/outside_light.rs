@@ -8,7 +8,7 @@ use crate::common::*;
 use crate::radiosity::{random_point_in, Tracer};
 use glam::DVec3;
 use rand::Rng;
-use skylight::radiosity::{Options, OutsideSide, Solution};
+use skylight::radiosity::{Options, OutsideSide, SideOwner, Solution};
 use skylight::scene::{Bounces, Scene};
 use std::f64::consts::PI;
 
@@ -45,9 +45,20 @@ fn solved(scene: &Scene) -> Solution {
     Solution::solve_with(scene, &opts, &quiet).unwrap()
 }
 
+/// The exterior a side belongs to (panics for a facade side).
+fn exterior_of(side: &OutsideSide) -> usize {
+    match side.owner {
+        SideOwner::Exterior(e) => e,
+        SideOwner::Facade(k) => panic!("notch wall {k} is no exterior"),
+    }
+}
+
 /// A side's polygon, anticlockwise seen from the side, and its normal.
 fn side_polygon(scene: &Scene, side: &OutsideSide) -> (Vec<DVec3>, DVec3) {
-    let solid = &scene.exteriors[side.exterior].solid;
+    let solid = match side.owner {
+        SideOwner::Exterior(e) => &scene.exteriors[e].solid,
+        SideOwner::Facade(k) => &scene.room.plan.as_ref().unwrap().walls[k].solid,
+    };
     let n = solid.faces[0].plane.normal * if side.front { 1.0 } else { -1.0 };
     let mut v: Vec<DVec3> = solid.faces[0]
         .vertices
@@ -139,7 +150,7 @@ fn each_sides_light_from_the_room_against_ray_casting_through_the_glass() {
     let reveals: Vec<usize> = (0..out.sides.len())
         .filter(|&s| {
             lit(s)
-                && scene.exteriors[out.sides[s].exterior]
+                && scene.exteriors[exterior_of(&out.sides[s])]
                     .name
                     .contains("reveal")
         })
@@ -162,7 +173,7 @@ fn each_sides_light_from_the_room_against_ray_casting_through_the_glass() {
             let x = random_point_in(&poly, &mut rng) + n * 1e-9;
             let d = cosine_direction(n, &mut rng);
             let v = match through_glass(&scene, x, d) {
-                Some((g, tau)) if !blocked_outside(&scene, side.exterior, x, g) => {
+                Some((g, tau)) if !blocked_outside(&scene, exterior_of(side), x, g) => {
                     tau * room.trace(g, d)
                 }
                 _ => 0.0,
@@ -176,7 +187,7 @@ fn each_sides_light_from_the_room_against_ray_casting_through_the_glass() {
         println!(
             "{} ({}): computed {computed:.4} lx, ray casting {mean:.4} ± {se:.4} \
              (relative {rel:.2e})",
-            scene.exteriors[side.exterior].name,
+            scene.exteriors[exterior_of(side)].name,
             if side.front { "front" } else { "back" }
         );
         if !lit(s) {
@@ -187,7 +198,7 @@ fn each_sides_light_from_the_room_against_ray_casting_through_the_glass() {
         assert!(
             z.abs() < 4.0,
             "{}: computed {computed} vs ray casting {mean} ± {se}",
-            scene.exteriors[side.exterior].name
+            scene.exteriors[exterior_of(side)].name
         );
         worst = worst.max(rel);
     }
@@ -351,4 +362,71 @@ fn the_gpu_gather_adds_the_returned_light_once() {
             "{p}: GPU {g} vs CPU {cpu}"
         );
     }
+}
+
+/// A small L (5 × 5 m less a 3 × 3 m notch, 2.5 m high) lit only through a window in its
+/// notch wall y = 2 (τ = 0.8): through it the notch wall x = 2 is seen from outside, the
+/// room's own facade (`facade_reflectance` 0.4).
+fn notch_window_l() -> Scene {
+    scene(
+        "outside-light-notch",
+        &format!(
+            "[sky]\nluminance = 1000\n[ground]\nreflectance = 0.2\n[room]\n\
+             plan = [[0, 0], [5, 0], [5, 2], [2, 2], [2, 5], [0, 5]]\nheight = 2.5\n\
+             reflectance = {{ floor = 0.3, ceiling = 0.85, walls = 0.7 }}\nfacade_reflectance = 0.4\n\
+             [[window]]\npolygon = [[3, 2, 0.8], [4.5, 2, 0.8], [4.5, 2, 2], [3, 2, 2]]\n\
+             transmittance = {TAU}\n"
+        ),
+    )
+}
+
+/// The room's light that leaves through a window in a notch wall falls on its own facade
+/// (the other notch wall) and comes back: the facade's side is one more outside side,
+/// against ray casting from that wall through the glass into the room, and the flux
+/// balance counts it.
+#[test]
+fn the_facade_seen_through_a_notch_window_sends_the_rooms_light_back() {
+    let scene = notch_window_l();
+    let sol = solved(&scene);
+    let out = sol.outside().expect("the facade sees the room");
+    assert_eq!(out.sides.len(), 1, "{:?}", out.sides);
+    let side = &out.sides[0];
+    let SideOwner::Facade(k) = side.owner else {
+        panic!("{side:?}")
+    };
+    let wall = &scene.room.plan.as_ref().unwrap().walls[k];
+    assert_eq!(wall.solid.faces[0].plane.normal, DVec3::X, "the wall x = 2");
+    assert!(side.front && side.reflectance == 0.4, "{side:?}");
+    // Ray casting from the wall through the glass: the notch is open air, and the only
+    // window is the glass (every ray that crosses its plane elsewhere meets the wall).
+    let room = Tracer::new(&sol);
+    let mut rng = rng(20261226);
+    let (poly, n) = side_polygon(&scene, side);
+    let rays = 400_000;
+    let (mut sum, mut sum2) = (0.0, 0.0);
+    for _ in 0..rays {
+        let x = random_point_in(&poly, &mut rng) + n * 1e-9;
+        let d = cosine_direction(n, &mut rng);
+        let v = match through_glass(&scene, x, d) {
+            Some((g, tau)) => tau * room.trace(g, d),
+            None => 0.0,
+        };
+        sum += v;
+        sum2 += v * v;
+    }
+    let mean = sum / rays as f64;
+    let se = ((sum2 / rays as f64 - mean * mean).max(0.0) / rays as f64).sqrt();
+    let computed = PI * out.luminance[0] / side.reflectance;
+    println!("facade x = 2: computed {computed:.4} lx, ray casting {mean:.4} ± {se:.4}");
+    assert!(mean > 0.0);
+    assert!(
+        ((computed - mean) / se).abs() < 4.0,
+        "computed {computed} lx vs ray casting {mean} ± {se}"
+    );
+    // What comes back is counted: the balance closes, and it is at most τ² ρ of what
+    // escapes.
+    let f = sol.flux();
+    assert!(f.returned > 0.0, "{f:?}");
+    assert!(f.relative_residual() < 1e-12, "{f:?}");
+    assert!(f.returned <= TAU * TAU * 0.4 * f.escaped, "{f:?}");
 }
