@@ -128,11 +128,16 @@ fn dark_floor(scene: &Scene) -> f64 {
 /// `attic.toml` (a ceiling in six planes: five attic blocks, occluders of nearly every
 /// sample, with reveals and a reflectance terrace: 18 exterior pieces) measured 0.32, 0.26
 /// of it for the loop budget (issue 12 again).
+///
+/// `clerestory.toml` (a stepped ceiling: one attic block, the facade seen through the
+/// clerestory, 18 exterior pieces: three windows' reveals and a reflectance block)
+/// measured 0.154, for the loop budget (issue 12).
 fn max_flagged_fraction(scene: &str) -> f64 {
     match scene {
         "computer-room.toml" => 0.30,
         "office.toml" => 0.85,
         "attic.toml" => 0.40,
+        "clerestory.toml" => 0.25,
         _ => 0.10,
     }
 }
@@ -342,9 +347,12 @@ fn rendered_frames_flag_little() {
         // attic.toml: 0.103 measured (its five attic blocks occlude nearly every sample;
         // 0.021 with a terrace of given luminance, one solid, instead of six reflectance
         // pieces).
+        // clerestory.toml: 0.343 measured, 0.338 of it for the loop budget (its
+        // reflectance pieces, as the office's).
         let most = match name.as_str() {
             "office.toml" => 0.45,
             "attic.toml" => 0.13,
+            "clerestory.toml" => 0.45,
             _ => 0.02,
         };
         assert!(

@@ -4,6 +4,7 @@
 use crate::common;
 use crate::common::{rect, RoomToml};
 use crate::gpu_support;
+use glam::DVec3;
 
 use skylight::classify::classify;
 use skylight::render::{render_cpu, Frame, GpuRenderer, PixelKind};
@@ -211,22 +212,48 @@ fn compare_window_pixels(
 }
 
 /// The brute force for a scene of `scenes/`: its own rays through the room's convex solid
-/// and objects, or, under a ceiling in several planes (`attic.toml`), through the plan's
-/// walls and the ceiling's faces as triangles (a roof light lies in no face of the hull,
-/// and the blocks above the ceiling, cut at its plane, are open air beyond it: only rays
-/// that meet the ceiling itself find it).
+/// and objects, or, under a ceiling in several planes (`attic.toml`, `clerestory.toml`),
+/// through the plan's walls and the room's faces inside its hull as triangles (the
+/// ceiling's faces, the walls and the steps' faces: a roof light or a clerestory lies in
+/// no face of the hull, and the blocks above the ceiling, cut at its plane, are open air
+/// beyond it: only rays that meet the room's faces themselves find it), meeting those
+/// faces from outside with the scene's facade luminances (the values only).
 fn brute_for(scene: &Scene) -> common::BruteScene {
     match &scene.room.plan {
         Some(plan) if !plan.roof.is_empty() => {
-            let triangles = plan
+            let faces: Vec<Vec<DVec3>> = plan
                 .roof
+                .iter()
+                .cloned()
+                .chain(plan.walls.iter().map(|w| first_face(&w.solid)))
+                .collect();
+            let triangles = faces
                 .iter()
                 .flat_map(|face| (1..face.len() - 1).map(move |k| [face[0], face[k], face[k + 1]]))
                 .collect();
-            common::BruteScene::with_roof(scene, &plan.corners, plan.floor, triangles)
+            let brute = common::BruteScene::with_roof(scene, &plan.corners, plan.floor, triangles);
+            if scene.facade().is_empty() {
+                brute
+            } else {
+                let outer: Vec<(Vec<DVec3>, f64)> = plan
+                    .walls
+                    .iter()
+                    .map(|w| (first_face(&w.solid), w.luminance))
+                    .collect();
+                brute.with_outer_surfaces(&outer)
+            }
         }
         _ => common::BruteScene::new(scene),
     }
+}
+
+/// The first face of `solid` (a flat polygon's own) from its raw vertex and index lists.
+fn first_face(solid: &skylight::geometry::ConvexSolid) -> Vec<DVec3> {
+    solid.faces[0]
+        .vertices
+        .iter()
+        .map(|&i| solid.vertices[i as usize])
+        .collect()
 }
 
 /// Pixels sit on surfaces found by an f32 ray cast versus an f64 one, so they differ by
