@@ -356,54 +356,70 @@ fn facade_faces(
 
 /// Merges the convex polygons `parts` (each anticlockwise seen from its normal) that lie
 /// in one plane, facing the same way, and share an edge, wherever their union is convex
-/// (its convex hull has the two areas' sum), until no two can be merged. Corners are
-/// kept as they are (the hull is taken over their indices).
+/// (its convex hull has the two areas' sum). Corners are kept as they are (the hull is
+/// taken over their indices). Each part takes in its neighbours one by one, rescanning
+/// after each (its grown outline may now join others), in passes until one changes
+/// nothing: work about quadratic in the parts, not cubic, for a finely triangulated
+/// ceiling of a mesh's ≤ 1 024 faces.
 fn merge_coplanar(parts: &mut Vec<Vec<DVec3>>, tol: f64) {
     let plane = |p: &[DVec3]| {
         let n = crate::geometry::newell_normal(p).normalize();
         (n, n.dot(p[0]))
     };
-    'again: loop {
+    let planes: Vec<(DVec3, f64)> = parts.iter().map(|p| plane(p)).collect();
+    let mut alive = vec![true; parts.len()];
+    // The union of parts i and j when it is one convex polygon.
+    let union = |a: &[DVec3], b: &[DVec3], n: DVec3| -> Option<Vec<DVec3>> {
+        let shared = a
+            .iter()
+            .filter(|v| b.iter().any(|w| (**v - *w).length() <= tol))
+            .count();
+        if shared < 2 {
+            return None;
+        }
+        let pts: Vec<DVec3> = a.iter().chain(b).copied().collect();
+        let e1 = (pts[1] - pts[0]).normalize();
+        let e2 = n.cross(e1);
+        let flat: Vec<DVec2> = pts
+            .iter()
+            .map(|v| DVec2::new((*v - pts[0]).dot(e1), (*v - pts[0]).dot(e2)))
+            .collect();
+        let straight =
+            |o: DVec2, p: DVec2, q: DVec2| (p - o).perp_dot(q - o) <= tol * (q - o).length();
+        let hull: Vec<DVec3> = crate::geometry::polygon::convex_hull_indices(&flat, straight)
+            .into_iter()
+            .map(|k| pts[k])
+            .collect();
+        let sum = crate::geometry::polygon_area(a) + crate::geometry::polygon_area(b);
+        let slack = tol * crate::geometry::diameter(&pts);
+        (hull.len() >= 3 && crate::geometry::polygon_area(&hull) <= sum + slack).then_some(hull)
+    };
+    let mut changed = true;
+    while changed {
+        changed = false;
         for i in 0..parts.len() {
-            for j in i + 1..parts.len() {
-                let ((ni, ci), (nj, cj)) = (plane(&parts[i]), plane(&parts[j]));
-                if ni.dot(nj) < 1.0 - 1e-9 || (ci - cj).abs() > tol {
-                    continue;
-                }
-                let shared = parts[i]
-                    .iter()
-                    .filter(|v| parts[j].iter().any(|w| (**v - *w).length() <= tol))
-                    .count();
-                if shared < 2 {
-                    continue;
-                }
-                let pts: Vec<DVec3> = parts[i].iter().chain(&parts[j]).copied().collect();
-                let e1 = (pts[1] - pts[0]).normalize();
-                let e2 = ni.cross(e1);
-                let flat: Vec<DVec2> = pts
-                    .iter()
-                    .map(|v| DVec2::new((*v - pts[0]).dot(e1), (*v - pts[0]).dot(e2)))
-                    .collect();
-                let straight = |o: DVec2, a: DVec2, b: DVec2| {
-                    (a - o).perp_dot(b - o) <= tol * (b - o).length()
-                };
-                let hull: Vec<DVec3> =
-                    crate::geometry::polygon::convex_hull_indices(&flat, straight)
-                        .into_iter()
-                        .map(|k| pts[k])
-                        .collect();
-                let sum = crate::geometry::polygon_area(&parts[i])
-                    + crate::geometry::polygon_area(&parts[j]);
-                let scale = crate::geometry::diameter(&pts);
-                if hull.len() >= 3 && crate::geometry::polygon_area(&hull) <= sum + tol * scale {
-                    parts[i] = hull;
-                    parts.remove(j);
-                    continue 'again;
+            let mut j = 0;
+            while alive[i] && j < parts.len() {
+                let ((ni, ci), (nj, cj)) = (planes[i], planes[j]);
+                let candidate =
+                    j != i && alive[j] && ni.dot(nj) >= 1.0 - 1e-9 && (ci - cj).abs() <= tol;
+                match candidate.then(|| union(&parts[i], &parts[j], ni)).flatten() {
+                    Some(merged) => {
+                        parts[i] = merged;
+                        alive[j] = false;
+                        changed = true;
+                        j = 0;
+                    }
+                    None => j += 1,
                 }
             }
         }
-        return;
     }
+    let mut k = 0;
+    parts.retain(|_| {
+        k += 1;
+        alive[k - 1]
+    });
 }
 
 /// The walls of the notch `notch` (anticlockwise; its last edge, back to its first
@@ -1109,6 +1125,30 @@ mod tests {
         let mut parts = vec![square, back];
         merge_coplanar(&mut parts, 1e-9);
         assert_eq!(parts.len(), 2);
+        // A finely triangulated level ceiling (a 16 × 16 grid of squares, 512 triangles,
+        // shuffled) becomes the one square it covers.
+        let mut tris = Vec::new();
+        for i in 0..16 {
+            for j in 0..16 {
+                let (x, y) = (i as f64, j as f64);
+                tris.push(vec![
+                    v(x, y, 3.0),
+                    v(x + 1.0, y, 3.0),
+                    v(x + 1.0, y + 1.0, 3.0),
+                ]);
+                tris.push(vec![
+                    v(x, y, 3.0),
+                    v(x + 1.0, y + 1.0, 3.0),
+                    v(x, y + 1.0, 3.0),
+                ]);
+            }
+        }
+        let n = tris.len();
+        let mut parts: Vec<Vec<DVec3>> = (0..n).map(|k| tris[k * 389 % n].clone()).collect();
+        merge_coplanar(&mut parts, 1e-9);
+        assert_eq!(parts.len(), 1);
+        assert_eq!(parts[0].len(), 4, "{:?}", parts[0]);
+        assert!((crate::geometry::polygon_area(&parts[0]) - 256.0).abs() < 1e-9);
     }
 
     #[test]
