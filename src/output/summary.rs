@@ -199,13 +199,23 @@ fn write_room(w: &mut String, scene: &Scene) {
         );
     }
     // Through windows in notch walls the room's own facade is seen.
-    if let (Some(plan), false) = (&room.plan, scene.facade().is_empty()) {
+    let facade = scene.facade();
+    if let (Some(plan), false) = (&room.plan, facade.is_empty()) {
         for (k, wall) in plan.walls.iter().enumerate() {
             let normal = wall.solid.faces[0].plane.normal;
+            let outer = if facade.iter().any(|(f, _, _)| *f == k) {
+                format!(
+                    "its outer side (the facade seen through windows in notch walls) {} cd/m² \
+                     (facade reflectance {})",
+                    num(wall.luminance),
+                    num(plan.facade_reflectance.unwrap_or(0.0))
+                )
+            } else {
+                "its outer side is seen through no window".to_string()
+            };
             let _ = writeln!(
                 w,
-                "  notch wall {k}{}: outward normal {}, {} m²; its outer side (the facade seen \
-                 through windows in notch walls) {} cd/m² (facade reflectance {})",
+                "  notch wall {k}{}: outward normal {}, {} m²; {outer}",
                 if normal.z.abs() > crate::scene::VERTICAL_TOL {
                     " (a ceiling face: the roof over it)"
                 } else {
@@ -213,8 +223,6 @@ fn write_room(w: &mut String, scene: &Scene) {
                 },
                 direction(normal),
                 num(crate::geometry::polygon_area(&wall.solid.face_points(0))),
-                num(wall.luminance),
-                num(plan.facade_reflectance.unwrap_or(0.0))
             );
         }
     }
