@@ -190,7 +190,9 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
             object_entries.push(entry);
         }
     }
-    // A window in a notch wall: the notch blocks are cut at its wall's plane.
+    // A window in a notch wall: the notch blocks are cut at its wall's plane (once per
+    // such wall, so their number is bounded first).
+    check_notch_window_walls(&room, &windows, &err)?;
     let windowed = super::model::windowed_notch_walls(&windows);
     // At the reach `Scene::object_hides_notch_wall` allows, not at the (larger) length
     // tolerance: a block reaching across by less than that but more than the reach would
@@ -217,7 +219,6 @@ pub fn parse_str(text: &str, source: &Path) -> Result<Scene> {
         tol,
         &err,
     )?;
-    check_notch_window_walls(&room, &windows, &err)?;
     // An object reaching across the plane of a notch wall that holds a window is cut
     // there: the part on the room's side may hide that window, the part beyond cannot.
     if let Some(plan) = room.plan.as_ref().filter(|_| !windowed.is_empty()) {

@@ -1077,6 +1077,43 @@ fn notch_window_rules_are_kept() {
             "wanted {wanted:?} in: {msg}\n--- scene ---\n{toml}"
         );
     }
+    // A comb of twelve teeth has 33 notch walls (three per gap); windows in 31 of them
+    // are more than the 30 windowed walls allowed, refused before any block is cut.
+    // A 23 × 2 m base with teeth x = 2k … 2k + 1 up to y = 4, gaps between them.
+    let mut comb = vec![(0.0, 0.0), (23.0, 0.0), (23.0, 4.0), (22.0, 4.0)];
+    for k in (0..11).rev() {
+        let x = 2.0 * k as f64;
+        comb.extend([(x + 2.0, 2.0), (x + 1.0, 2.0), (x + 1.0, 4.0), (x, 4.0)]);
+    }
+    let mut toml = format!(
+        "[room]\n{}reflectance = 0.5\nfacade_reflectance = 0.3\n",
+        plan_toml(&comb)
+    );
+    let mut walls = 0;
+    for gap in 0..11 {
+        let (a, b) = (2.0 * gap as f64 + 1.0, 2.0 * gap as f64 + 2.0);
+        for poly in [
+            format!(
+                "[[{}, 2, 1], [{}, 2, 1], [{}, 2, 2], [{}, 2, 2]]",
+                a + 0.2,
+                b - 0.2,
+                b - 0.2,
+                a + 0.2
+            ),
+            format!("[[{a}, 2.5, 1], [{a}, 3.5, 1], [{a}, 3.5, 2], [{a}, 2.5, 2]]"),
+            format!("[[{b}, 2.5, 1], [{b}, 3.5, 1], [{b}, 3.5, 2], [{b}, 2.5, 2]]"),
+        ] {
+            if walls < 31 {
+                toml.push_str(&format!("\n[[window]]\npolygon = {poly}\n"));
+                walls += 1;
+            }
+        }
+    }
+    let msg = refused(&toml);
+    assert!(
+        msg.contains("the windows lie in 31 of the room's faces inside its hull; at most 30"),
+        "{msg}"
+    );
 }
 
 /// A staircase plan whose notch is not convex: a window in the notch wall x = 6 (facing
