@@ -161,6 +161,21 @@ fn shape_of(solid: &skylight::geometry::ConvexSolid) -> Shape {
     }
 }
 
+/// Where the ray p + t·d crosses the triangle `tri` (Möller–Trumbore, edges included): t
+/// of any sign; None when it misses or runs parallel to it.
+fn ray_triangle(p: DVec3, d: DVec3, [a, b, c]: [DVec3; 3]) -> Option<f64> {
+    let (e1, e2) = (b - a, c - a);
+    let q = d.cross(e2);
+    let det = e1.dot(q);
+    if det == 0.0 {
+        return None;
+    }
+    let s = p - a;
+    let (u, r) = (s.dot(q) / det, s.cross(e1));
+    let v = d.dot(r) / det;
+    (u >= 0.0 && v >= 0.0 && u + v <= 1.0).then(|| e2.dot(r) / det)
+}
+
 /// Where the ray p + t·d crosses the walls of the plan `corners` in plan view: (edge i,
 /// from corner i to corner i + 1, and t) for each edge whose segment its trace meets
 /// (t of any sign; a trace parallel to an edge meets none).
@@ -338,23 +353,10 @@ impl BruteScene {
             // The ceiling's triangles from outside (Möller–Trumbore): from the space above
             // it, only their outer sides can be met.
             for [a, b, c] in &self.roof {
-                let (e1, e2) = (*b - *a, *c - *a);
-                let q = d.cross(e2);
-                let det = e1.dot(q);
-                if det == 0.0 {
-                    continue;
-                }
-                let s = p - *a;
-                let (u, r) = (s.dot(q) / det, s.cross(e1));
-                let v = d.dot(r) / det;
-                let t = e2.dot(r) / det;
-                if u >= 0.0
-                    && v >= 0.0
-                    && u + v <= 1.0
-                    && t > t_min
-                    && best.is_none_or(|(bt, _)| t < bt)
-                {
-                    best = Some((t, None));
+                if let Some(t) = ray_triangle(p, d, [*a, *b, *c]) {
+                    if t > t_min && best.is_none_or(|(bt, _)| t < bt) {
+                        best = Some((t, None));
+                    }
                 }
             }
         }
@@ -414,17 +416,7 @@ impl BruteScene {
         if !self.roof.is_empty() {
             // The nearest ceiling triangle ahead (Möller–Trumbore).
             for [a, b, c] in &self.roof {
-                let (e1, e2) = (*b - *a, *c - *a);
-                let q = d.cross(e2);
-                let det = e1.dot(q);
-                if det == 0.0 {
-                    continue;
-                }
-                let s = p - *a;
-                let (u, r) = (s.dot(q) / det, s.cross(e1));
-                let v = d.dot(r) / det;
-                let t = e2.dot(r) / det;
-                if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0 {
+                if let Some(t) = ray_triangle(p, d, [*a, *b, *c]).filter(|t| *t > 0.0) {
                     t_exit = t_exit.min(t);
                 }
             }
